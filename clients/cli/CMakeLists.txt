@@ -1,0 +1,1 @@
+# percept: the reference client and local tools

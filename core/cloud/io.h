@@ -1,0 +1,38 @@
+// Reading and writing clouds. Formats by file extension:
+//   .pcd                PCL's PCD, ascii / binary / binary_compressed (read and write)
+//   .ply                PLY, ascii or binary (read and write)
+//   .xyz_label_conf     Oakland 3D: '#' header lines, then "x y z label conf"
+//                       (read); fields x y z (float32), label (int32),
+//                       confidence (float32)
+//   .3d                 3DTK scan, "x y z [reflectance]" per line in
+//                       centimetres, converted to metres; the sibling
+//                       .pose file (translation cm, Euler angles rad) sets
+//                       sensor_origin (read)
+// Every reader validates what it reads and names the file and line or field
+// on error; none throws.
+#pragma once
+
+#include <string>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/cloud/point_cloud.h"
+
+namespace percept::cloud {
+
+enum class PcdEncoding { kAscii, kBinary, kBinaryCompressed };
+
+absl::StatusOr<PointCloud> ReadCloud(const std::string& path);
+absl::StatusOr<PointCloud> ReadPcd(const std::string& path);
+absl::StatusOr<PointCloud> ReadPly(const std::string& path);
+absl::StatusOr<PointCloud> ReadOakland(const std::string& path);
+absl::StatusOr<PointCloud> Read3dtk(const std::string& path);
+
+// Writes by extension (.pcd or .ply). PCD is written binary_compressed unless
+// an encoding is given.
+absl::Status WriteCloud(const PointCloud& cloud, const std::string& path);
+absl::Status WritePcd(const PointCloud& cloud, const std::string& path,
+                      PcdEncoding encoding = PcdEncoding::kBinaryCompressed);
+absl::Status WritePly(const PointCloud& cloud, const std::string& path, bool binary = true);
+
+}  // namespace percept::cloud

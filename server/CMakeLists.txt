@@ -1,0 +1,1 @@
+# perceptd: the gRPC service. Handlers convert and call core/.

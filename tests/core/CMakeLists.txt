@@ -1,0 +1,3 @@
+foreach(dir cloud features pointwise eval)
+  add_subdirectory(${dir})
+endforeach()
