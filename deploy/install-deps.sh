@@ -10,7 +10,7 @@ packages=(
   libopencv-dev libdlib-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-grpcio python3-protobuf
+  python3 python3-grpcio python3-protobuf python3-numpy
 )
 
 sudo_cmd=()
