@@ -1,1 +1,1 @@
-# sources of core/sim
+target_sources(percept_core PRIVATE demo_scene.cc)
