@@ -87,16 +87,19 @@ PointCloud FromPoints(const Points& points);
 absl::StatusOr<Points> ReadPoints(const PointCloud& cloud);
 
 // Element 0 of field `name` for every point, converted.
-absl::StatusOr<std::vector<float>> ReadFloatField(const PointCloud& cloud,
-                                                  std::string_view name);
-absl::StatusOr<std::vector<int32_t>> ReadIntField(const PointCloud& cloud,
-                                                  std::string_view name);
+absl::StatusOr<std::vector<float>> ReadFloatField(const PointCloud& cloud, std::string_view name);
+absl::StatusOr<std::vector<int32_t>> ReadIntField(const PointCloud& cloud, std::string_view name);
 
 // Returns a copy of `cloud` with a field appended (or overwritten when a
 // field of that name and type already exists). values.size() must equal
 // cloud.size().
-absl::StatusOr<PointCloud> WithField(const PointCloud& cloud, std::string_view name,
-                                     DataType type, const std::vector<double>& values);
+absl::StatusOr<PointCloud> WithField(const PointCloud& cloud, std::string_view name, DataType type,
+                                     const std::vector<double>& values);
+
+// A copy with the fields laid out back to back in offset order (no padding
+// inside a point, row_step == width * point_step). Writers use it; it also
+// makes a cloud compact before sending. Requires a valid cloud.
+PointCloud Pack(const PointCloud& cloud);
 
 // Indices of the points whose x, y, z are all finite.
 std::vector<uint32_t> FiniteIndices(const Points& points);
