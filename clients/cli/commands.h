@@ -1,0 +1,29 @@
+// The subcommands of `percept`. Each Add*Command registers its subcommand
+// (options, help) on the root app; when the command line selects it, the
+// parse callback stores in `action` the function that runs it and returns the
+// exit code (see rpc.h). main() parses, then runs the stored action.
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+#include "clients/cli/rpc.h"
+
+namespace percept::cli {
+
+using Action = std::function<int()>;
+
+// Server commands; `globals` is read when the action runs, after parsing.
+void AddHealthCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddModelsCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddJobsCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action);
+
+// Local tools: no server involved.
+void AddRenderCommand(CLI::App& app, Action& action);
+void AddSimCommand(CLI::App& app, Action& action);
+
+}  // namespace percept::cli

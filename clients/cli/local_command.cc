@@ -1,0 +1,85 @@
+// percept render, percept sim demo: local tools, no server.
+#include <cstdio>
+#include <memory>
+#include <optional>
+
+#include "clients/cli/classes.h"
+#include "clients/cli/commands.h"
+#include "clients/cli/render.h"
+#include "core/cloud/io.h"
+#include "core/sim/demo_scene.h"
+
+namespace percept::cli {
+namespace {
+
+struct RenderOptions {
+  std::string in, out, label_map;
+  render::Options view;
+};
+
+int Render(const RenderOptions& o) {
+  auto cloud = cloud::ReadCloud(o.in);
+  if (!cloud.ok()) return Fail(cloud.status());
+  std::optional<cloud::LabelMap> map;
+  if (!o.label_map.empty()) {
+    auto loaded = cloud::LabelMap::Load(o.label_map);
+    if (!loaded.ok()) return Fail(loaded.status());
+    map = std::move(*loaded);
+  }
+  auto classes = render::ResolveClasses(*cloud, o.in, map ? &*map : nullptr);
+  if (!classes.ok()) return Fail(classes.status());
+  auto points = cloud::ReadPoints(*cloud);
+  if (!points.ok()) return Fail(points.status());
+  auto image = render::Render(*points, *classes ? &**classes : nullptr, o.view);
+  if (!image.ok()) return Fail(image.status());
+  if (absl::Status s = render::WritePng(*image, o.out); !s.ok()) return Fail(s);
+  std::printf("rendered %zu points (%s) to %s, %dx%d\n", points->size(),
+              *classes ? "by class" : "by height", o.out.c_str(), image->cols, image->rows);
+  return kOk;
+}
+
+struct SimOptions {
+  uint64_t seed = 1;
+  std::string out;
+};
+
+int SimDemo(const SimOptions& o) {
+  sim::DemoSceneOptions options;
+  options.seed = o.seed;
+  const cloud::PointCloud scene = sim::MakeDemoStreet(options);
+  if (absl::Status s = cloud::WritePcd(scene, o.out); !s.ok()) return Fail(s);
+  std::printf("wrote the synthetic demo street (seed %llu, %zu points) to %s\n",
+              static_cast<unsigned long long>(o.seed), scene.size(), o.out.c_str());
+  return kOk;
+}
+
+}  // namespace
+
+void AddRenderCommand(CLI::App& app, Action& action) {
+  auto o = std::make_shared<RenderOptions>();
+  CLI::App* render = app.add_subcommand(
+      "render",
+      "Draw a cloud to a PNG: an oblique perspective view, coloured by class with a legend "
+      "(labels of `percept label` outputs, or raw labels mapped with --label-map) or by height "
+      "when the cloud has no labels");
+  render->add_option("--in", o->in, "Cloud file (.pcd, .ply, .xyz_label_conf, .3d)")->required();
+  render->add_option("--out", o->out, "PNG file to write")->required();
+  render->add_option("--label-map", o->label_map, "Label-map file naming (or mapping) the labels");
+  render->callback([o, &action] { action = [o] { return Render(*o); }; });
+}
+
+void AddSimCommand(CLI::App& app, Action& action) {
+  CLI::App* sim = app.add_subcommand("sim", "Synthetic scenes with ground-truth labels");
+  sim->require_subcommand(1);
+  auto o = std::make_shared<SimOptions>();
+  CLI::App* demo = sim->add_subcommand(
+      "demo",
+      "Write the synthetic demo street (road, facade, poles with wires, trees; raw Oakland label "
+      "ids, so data/label_maps/oakland5.txt applies) as a PCD");
+  demo->add_option("--seed", o->seed, "Random seed; the same seed gives the same scene")
+      ->required();
+  demo->add_option("--out", o->out, "PCD file to write")->required();
+  demo->callback([o, &action] { action = [o] { return SimDemo(*o); }; });
+}
+
+}  // namespace percept::cli

@@ -1,0 +1,39 @@
+// percept: the command-line client of perceptd and its local tools.
+#include <cstdio>
+
+#include <CLI/CLI.hpp>
+
+#include "clients/cli/commands.h"
+
+int main(int argc, char** argv) {
+  using namespace percept::cli;
+  CLI::App app{
+      "percept: the client of the percept perception service (perceptd) and its local tools.\n"
+      "Server commands talk to --server (default 127.0.0.1:50051, or env PERCEPT_SERVER).\n"
+      "Exit codes: 0 ok, 1 usage error, 2 server/RPC error (gRPC code printed), 3 local file "
+      "error.",
+      "percept"};
+  app.require_subcommand(1);
+  Globals globals;
+  app.add_option("--server", globals.server, "perceptd address HOST:PORT")
+      ->envname("PERCEPT_SERVER")
+      ->capture_default_str();
+
+  Action action;
+  AddHealthCommand(app, globals, action);
+  AddModelsCommand(app, globals, action);
+  AddTrainCommand(app, globals, action);
+  AddJobsCommand(app, globals, action);
+  AddLabelCommand(app, globals, action);
+  AddEvalCommand(app, globals, action);
+  AddRenderCommand(app, action);
+  AddSimCommand(app, action);
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? kOk : kUsage;
+  }
+  return action ? action() : UsageError("no command given; see percept --help");
+}

@@ -1,0 +1,63 @@
+// Talking to perceptd from the CLI: the channel, deadlines, the health check
+// and how failures become messages and exit codes. Every command returns an
+// exit code: 0 success, 1 usage error, 2 server or RPC error, 3 local file
+// error, so that scripts can tell "the server said no" from "my file is bad".
+#pragma once
+
+#include <memory>
+#include <string>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "percept/v1/perception.grpc.pb.h"
+
+namespace percept::cli {
+
+enum ExitCode : int { kOk = 0, kUsage = 1, kRpcError = 2, kFileError = 3 };
+
+// Deadlines, seconds: control RPCs answer at once; labeling and uploads of
+// large clouds may take minutes.
+inline constexpr double kControlDeadline = 30;
+inline constexpr double kWorkDeadline = 600;
+
+// Options shared by every subcommand that talks to the server.
+struct Globals {
+  std::string server = "127.0.0.1:50051";  // --server, or env PERCEPT_SERVER.
+};
+
+// An insecure channel without message size limits (clouds are large; the
+// server enforces its own limit and answers RESOURCE_EXHAUSTED).
+std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address);
+std::unique_ptr<v1::Perception::Stub> Connect(const std::string& address);
+
+void SetDeadline(grpc::ClientContext& context, double seconds);
+
+// grpc.health.v1.Health/Check for `service` ("" is the whole server). On
+// success `serving_status` is the ServingStatus name, e.g. "SERVING".
+grpc::Status CheckHealth(const std::shared_ptr<grpc::Channel>& channel, const std::string& service,
+                         std::string* serving_status);
+
+// Downloads a stored model (ExportModel) as serialized v1::Model bytes.
+grpc::Status DownloadModel(v1::Perception::Stub& stub, const v1::ModelRef& ref, std::string* bytes);
+
+// Print "error: CODE: message" on stderr and return the matching exit code.
+int Fail(const grpc::Status& status);  // kRpcError
+int Fail(const absl::Status& status, int code = kFileError);
+int UsageError(absl::string_view message);  // kUsage
+
+// "NOT_FOUND", "UNAVAILABLE", ...
+std::string CodeName(grpc::StatusCode code);
+
+// "name" or "name:version" (version >= 1).
+absl::StatusOr<v1::ModelRef> ParseModelRef(const std::string& text);
+std::string FormatModelRef(const v1::ModelRef& ref);
+
+// A ModelKind by its enum name, case-insensitively, '-' read as '_'
+// ("pointwise", "AMN", "rgbd-mrf").
+absl::StatusOr<v1::ModelKind> ParseKind(const std::string& text);
+std::string KindName(v1::ModelKind kind);  // Lower case: "pointwise".
+
+}  // namespace percept::cli
