@@ -1,6 +1,7 @@
 # core/cloud: the PointCloud type, label maps, file readers/writers and the
 # wire conversions. PCL is used only inside pcd_ply_io.cc.
 target_sources(percept_core PRIVATE
+  file_guard.cc
   io.cc
   label_map.cc
   oakland_io.cc

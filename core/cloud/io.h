@@ -9,7 +9,21 @@
 //                       .pose file (translation cm, Euler angles rad) sets
 //                       sensor_origin (read)
 // Every reader validates what it reads and names the file and line or field
-// on error; none throws.
+// on error; none throws. A missing file is NOT_FOUND, a malformed one
+// INVALID_ARGUMENT. PCD and PLY headers are checked against the file size
+// before PCL parses them, so a corrupt header cannot crash the reader or make
+// it allocate what the header claims.
+//
+// 3DTK: points stay in the scanner frame, in 3DTK's own axes (left-handed,
+// y up), only scaled to metres. sensor_origin is the scan pose in the world:
+// translation = line 1 / 100 and rotation R = Rx(tx) * Ry(ty) * Rz(tz) from
+// line 2 (tx ty tz), i.e. world = R * p + t, the matrix of 3DTK's
+// EulerToMatrix4. Without a .pose file sensor_origin is the identity.
+//
+// Writers keep every field, datatype and count, the organization
+// (height/width) and sensor_origin. ASCII output prints enough digits to read
+// back every float exactly. PCL cannot write a PLY without points, so
+// WritePly refuses an empty cloud (INVALID_ARGUMENT); empty PCDs are fine.
 #pragma once
 
 #include <string>

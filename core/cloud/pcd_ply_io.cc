@@ -7,6 +7,7 @@
 #include <pcl/io/ply_io.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/cloud/file_guard.h"
 #include "core/cloud/io.h"
 
 namespace percept::cloud {
@@ -86,8 +87,10 @@ absl::Status CheckWritable(const std::string& path) {
 
 // Runs a PCL reader, turning its return code and exceptions into a status.
 template <typename Reader>
-absl::StatusOr<PointCloud> ReadWithPcl(const std::string& path, const char* format) {
+absl::StatusOr<PointCloud> ReadWithPcl(const std::string& path, const char* format,
+                                       absl::Status (*check_header)(const std::string&)) {
   if (absl::Status status = CheckReadable(path); !status.ok()) return status;
+  if (absl::Status status = check_header(path); !status.ok()) return status;
   pcl::PCLPointCloud2 blob;
   Eigen::Vector4f origin = Eigen::Vector4f::Zero();
   Eigen::Quaternionf orientation = Eigen::Quaternionf::Identity();
@@ -137,11 +140,11 @@ absl::Status WriteWithPcl(const PointCloud& cloud, const std::string& path, cons
 }  // namespace
 
 absl::StatusOr<PointCloud> ReadPcd(const std::string& path) {
-  return ReadWithPcl<pcl::PCDReader>(path, "PCD");
+  return ReadWithPcl<pcl::PCDReader>(path, "PCD", &internal::CheckPcdHeader);
 }
 
 absl::StatusOr<PointCloud> ReadPly(const std::string& path) {
-  return ReadWithPcl<pcl::PLYReader>(path, "PLY");
+  return ReadWithPcl<pcl::PLYReader>(path, "PLY", &internal::CheckPlyHeader);
 }
 
 absl::Status WritePcd(const PointCloud& cloud, const std::string& path, PcdEncoding encoding) {
@@ -158,11 +161,17 @@ absl::Status WritePcd(const PointCloud& cloud, const std::string& path, PcdEncod
                           case PcdEncoding::kBinaryCompressed:
                             break;
                         }
+                        // PCL refuses to compress nothing.
+                        if (blob.data.empty())
+                          return writer.writeBinary(path, blob, origin, orientation);
                         return writer.writeBinaryCompressed(path, blob, origin, orientation);
                       });
 }
 
 absl::Status WritePly(const PointCloud& cloud, const std::string& path, bool binary) {
+  if (cloud.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("cannot write ", path, ": PLY needs points"));
+  }
   const int precision = Precision(cloud);
   return WriteWithPcl(cloud, path, "PLY",
                       [&](const pcl::PCLPointCloud2& blob, const Eigen::Vector4f& origin,
