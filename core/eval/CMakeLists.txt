@@ -1,1 +1,1 @@
-# sources of core/eval
+target_sources(percept_core PRIVATE confusion.cc)

@@ -1,1 +1,1 @@
-# sources of core/features
+target_sources(percept_core PRIVATE point_features.cc)
