@@ -165,7 +165,7 @@ cv::Mat Shade(const DepthImage& image, const std::vector<cv::Vec3b>& colors, con
       if (i < 0) continue;
       const float t = std::clamp((image.depth(y, x) - v.depth.lo) / v.depth.span(), 0.0f, 1.0f);
       const float light =
-          (1.0f - 0.35f * t) * EyeDome(image, x, y, static_cast<float>(o.edl_strength));
+          (1.0f - 0.2f * t) * EyeDome(image, x, y, static_cast<float>(o.edl_strength));
       const cv::Vec3b& c = colors[i];
       out(y, x) =
           cv::Vec3b(cv::saturate_cast<uchar>(c[0] * light), cv::saturate_cast<uchar>(c[1] * light),
@@ -199,12 +199,18 @@ float ChooseYaw(const cloud::Points& points, const std::vector<uint32_t>& finite
   return best_yaw;
 }
 
-std::vector<cv::Vec3b> HeightColors(const cloud::Points& points,
-                                    const std::vector<uint32_t>& finite, Range z) {
+// 256 colours of the turbo colour map, low to high.
+cv::Mat3b TurboLut() {
   cv::Mat1b ramp(1, 256);
   for (int k = 0; k < 256; ++k) ramp(0, k) = static_cast<uchar>(k);
   cv::Mat3b lut;
   cv::applyColorMap(ramp, lut, cv::COLORMAP_TURBO);
+  return lut;
+}
+
+std::vector<cv::Vec3b> HeightColors(const cloud::Points& points,
+                                    const std::vector<uint32_t>& finite, Range z) {
+  const cv::Mat3b lut = TurboLut();
   std::vector<cv::Vec3b> colors;
   for (uint32_t i : finite) {
     const float t = std::clamp((points[i].z() - z.lo) / z.span(), 0.0f, 1.0f);
@@ -228,11 +234,29 @@ std::vector<cv::Vec3b> ClassTable(const std::vector<std::string>& names) {
   return table;
 }
 
-double FontScale(const cv::Mat& image) { return std::max(0.45, image.cols / 2400.0); }
+using LegendRows = std::vector<std::pair<cv::Vec3b, std::string>>;
 
-// A translucent dark box at the top left holding `rows` of swatch + text.
-void DrawLegend(cv::Mat& image, const std::vector<std::pair<cv::Vec3b, std::string>>& rows) {
-  const double scale = FontScale(image);
+// The corner of `size` (top left, top right, bottom left, bottom right) that
+// covers the fewest drawn points.
+cv::Rect EmptiestCorner(const cv::Mat1i& index, cv::Size size, int pad) {
+  const int w = std::min(size.width, index.cols - 2 * pad),
+            h = std::min(size.height, index.rows - 2 * pad);
+  cv::Rect best;
+  int best_count = std::numeric_limits<int>::max();
+  for (int x : {pad, index.cols - pad - w}) {
+    for (int y : {pad, index.rows - pad - h}) {
+      const cv::Rect box(x, y, w, h);
+      const int count = cv::countNonZero(index(box) >= 0);
+      if (count < best_count) best_count = count, best = box;
+    }
+  }
+  return best;
+}
+
+// A translucent dark box holding `rows` of swatch + text, in the corner
+// with the fewest points.
+void DrawLegend(cv::Mat& image, const cv::Mat1i& index, const LegendRows& rows) {
+  const double scale = std::max(0.45, image.cols / 2400.0);
   const int line = static_cast<int>(30 * scale / 0.66), pad = line / 2, swatch = line * 6 / 10;
   int text_width = 0;
   for (const auto& [color, text] : rows) {
@@ -240,8 +264,8 @@ void DrawLegend(cv::Mat& image, const std::vector<std::pair<cv::Vec3b, std::stri
     text_width = std::max(
         text_width, cv::getTextSize(text, cv::FONT_HERSHEY_SIMPLEX, scale, 1, &baseline).width);
   }
-  const cv::Rect box(pad, pad, std::min(image.cols - pad, 3 * pad + swatch + text_width),
-                     std::min(image.rows - pad, 2 * pad + line * static_cast<int>(rows.size())));
+  const cv::Rect box = EmptiestCorner(
+      index, {3 * pad + swatch + text_width, 2 * pad + line * static_cast<int>(rows.size())}, pad);
   cv::Mat roi = image(box);
   cv::Mat dark(roi.size(), roi.type(), cv::Scalar(16, 16, 16));
   cv::addWeighted(roi, 0.3, dark, 0.7, 0, roi);
@@ -254,13 +278,14 @@ void DrawLegend(cv::Mat& image, const std::vector<std::pair<cv::Vec3b, std::stri
   }
 }
 
-void ClassLegend(cv::Mat& image, const Classes& classes, const std::vector<cv::Vec3b>& table) {
+// Class name and share of the points, per class.
+LegendRows ClassLegend(const Classes& classes, const std::vector<cv::Vec3b>& table) {
   std::vector<int64_t> counts(classes.names.size() + 1, 0);
   for (int32_t l : classes.labels) {
     ++counts[l >= 0 && l < static_cast<int32_t>(classes.names.size()) ? l : classes.names.size()];
   }
   const double total = std::max<double>(1, classes.labels.size());
-  std::vector<std::pair<cv::Vec3b, std::string>> rows;
+  LegendRows rows;
   for (size_t k = 0; k < classes.names.size(); ++k) {
     rows.push_back(
         {table[k], absl::StrFormat("%s  %.1f%%", classes.names[k], 100 * counts[k] / total)});
@@ -268,21 +293,18 @@ void ClassLegend(cv::Mat& image, const Classes& classes, const std::vector<cv::V
   if (counts.back() > 0) {
     rows.push_back({kUnlabeled, absl::StrFormat("unlabeled  %.1f%%", 100 * counts.back() / total)});
   }
-  DrawLegend(image, rows);
+  return rows;
 }
 
-void HeightLegend(cv::Mat& image, Range z) {
-  cv::Mat1b ramp(1, 256);
-  for (int k = 0; k < 256; ++k) ramp(0, k) = static_cast<uchar>(k);
-  cv::Mat3b lut;
-  cv::applyColorMap(ramp, lut, cv::COLORMAP_TURBO);
-  std::vector<std::pair<cv::Vec3b, std::string>> rows;
+LegendRows HeightLegend(Range z) {
+  const cv::Mat3b lut = TurboLut();
+  LegendRows rows;
   for (int step = 4; step >= 0; --step) {
     const float t = step / 4.0f;
     rows.push_back(
         {lut(0, static_cast<int>(t * 255)), absl::StrFormat("z %.1f m", z.lo + t * z.span())});
   }
-  DrawLegend(image, rows);
+  return rows;
 }
 
 }  // namespace
@@ -366,13 +388,11 @@ absl::StatusOr<cv::Mat> Render(const cloud::Points& points, const Classes* class
   } else {
     colors = HeightColors(points, finite, RobustRange(axis[2], 0.01));
   }
-  cv::Mat image = Shade(Splat(projected, viewport, options), colors, viewport, options);
+  const DepthImage depth = Splat(projected, viewport, options);
+  cv::Mat image = Shade(depth, colors, viewport, options);
   if (options.legend) {
-    if (classes) {
-      ClassLegend(image, *classes, table);
-    } else {
-      HeightLegend(image, RobustRange(axis[2], 0.01));
-    }
+    DrawLegend(image, depth.index,
+               classes ? ClassLegend(*classes, table) : HeightLegend(RobustRange(axis[2], 0.01)));
   }
   return image;
 }

@@ -32,7 +32,7 @@ struct Options {
   double azimuth_deg = 30;    // Yaw away from facing the long axis side-on.
   double field_of_view_deg = 40;
   int near_point_px = 3;    // Splat side of the nearest points; the
-  int far_point_px = 1;     // farthest get far_point_px.
+  int far_point_px = 2;     // farthest get far_point_px.
   double edl_strength = 6;  // Eye-dome lighting; 0 turns it off.
   bool legend = true;
 
