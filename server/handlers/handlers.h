@@ -1,0 +1,82 @@
+// One handler per RPC of percept.v1.Perception. A handler checks its
+// request, converts it, calls the store, the job manager or a model's
+// runtime, and fills the response; it returns a status (status.h says what
+// each code means) and never throws past UnaryCall. service.cc registers
+// them all and chooses where each runs (worker pool or inline).
+#pragma once
+
+#include <cstddef>
+#include "absl/strings/string_view.h"
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/cloud/point_cloud.h"
+#include "percept/v1/perception.pb.h"
+#include "server/base/data_roots.h"
+#include "server/base/worker_pool.h"
+#include "server/handlers/call.h"
+#include "server/jobs/job_manager.h"
+#include "server/store/model_store.h"
+
+namespace percept::server {
+
+// What the handlers work with; owned by the Server, outliving every call.
+struct Services {
+  ModelStore* store = nullptr;
+  JobManager* jobs = nullptr;
+  const DataRoots* data_roots = nullptr;
+  WorkerPool* compute = nullptr;  // Perception work: decoding clouds, labeling.
+  WorkerPool* io = nullptr;       // Store writes, job submission.
+  size_t max_model_bytes = 0;     // ImportModel's limit.
+};
+
+namespace handlers {
+
+absl::Status Train(const Services& s, const v1::TrainRequest& request, v1::Job* response);
+absl::Status GetJob(const Services& s, const v1::GetJobRequest& request, v1::Job* response);
+absl::Status ListJobs(const Services& s, const v1::ListJobsRequest& request,
+                      v1::ListJobsResponse* response);
+absl::Status CancelJob(const Services& s, const v1::GetJobRequest& request, v1::Job* response);
+// Streams the job now and after every change until it finishes.
+grpc::ServerWriteReactor<v1::Job>* WatchJob(const Services& s, grpc::CallbackServerContext* context,
+                                            const v1::GetJobRequest& request);
+
+absl::Status ListModels(const Services& s, const v1::ListModelsRequest& request,
+                        v1::ListModelsResponse* response);
+absl::Status GetModel(const Services& s, const v1::ModelRef& request, v1::ModelInfo* response,
+                      CallScope& call);
+absl::Status DeleteModel(const Services& s, const v1::DeleteModelRequest& request,
+                         v1::DeleteModelResponse* response, CallScope& call);
+// The serialized Model in chunks of at most kModelChunkBytes; the first
+// chunk carries the info.
+grpc::ServerWriteReactor<v1::ModelChunk>* ExportModel(const Services& s,
+                                                      grpc::CallbackServerContext* context,
+                                                      const v1::ModelRef& request);
+// Concatenates the chunks (at most max_model_bytes), checks they are a
+// loadable Model and commits it as a new version of the first chunk's
+// info.name.
+grpc::ServerReadReactor<v1::ModelChunk>* ImportModel(const Services& s,
+                                                     grpc::CallbackServerContext* context,
+                                                     v1::ModelInfo* response);
+inline constexpr size_t kModelChunkBytes = 1 << 20;
+
+absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
+                   CallScope& call);
+// Until their methods land: the request is checked (model name, cloud), then
+// UNIMPLEMENTED naming the model kind the RPC needs.
+absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
+                                CallScope& call);
+absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call);
+absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call);
+
+// The cloud a perception request names, decoded and checked: inline (layout
+// validated), server_path (confined to the data roots), upload_id
+// (UNIMPLEMENTED for now). INVALID_ARGUMENT for an empty cloud or one
+// without a single finite point. Messages start with `field`.
+absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
+                                                  const DataRoots& roots, absl::string_view field);
+
+}  // namespace handlers
+}  // namespace percept::server

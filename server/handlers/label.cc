@@ -1,0 +1,124 @@
+#include <chrono>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "core/cloud/io.h"
+#include "core/cloud/proto_convert.h"
+#include "server/base/status.h"
+#include "server/handlers/handlers.h"
+#include "server/kinds/kind.h"
+
+namespace percept::server::handlers {
+namespace {
+
+class Stopwatch {
+ public:
+  double Seconds() const {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
+};
+
+absl::Status Prefixed(const absl::Status& status, absl::string_view field) {
+  if (absl::StartsWith(status.message(), field)) return status;
+  return Annotate(status, field);
+}
+
+absl::StatusOr<cloud::PointCloud> Decode(const v1::CloudSource& source, const DataRoots& roots,
+                                         absl::string_view field) {
+  switch (source.source_case()) {
+    case v1::CloudSource::kCloud: {
+      auto cloud = cloud::FromProto(source.cloud());
+      if (!cloud.ok()) return Prefixed(cloud.status(), field);
+      return cloud;
+    }
+    case v1::CloudSource::kServerPath: {
+      const std::string path_field = absl::StrCat(field, ".server_path");
+      auto path = roots.Resolve(source.server_path(), path_field);
+      if (!path.ok()) return path.status();
+      auto cloud = cloud::ReadCloud(path->string());
+      if (!cloud.ok()) return Annotate(cloud.status(), path_field);
+      return cloud;
+    }
+    case v1::CloudSource::kUploadId:
+      return absl::UnimplementedError(absl::StrCat(
+          field,
+          ".upload_id: streamed uploads are not implemented yet; send the cloud inline or "
+          "name a server_path"));
+    default:
+      return absl::InvalidArgumentError(
+          absl::StrCat(field, ": no cloud given (set cloud, server_path or upload_id)"));
+  }
+}
+
+}  // namespace
+
+absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
+                                                  const DataRoots& roots, absl::string_view field) {
+  auto cloud = Decode(source, roots, field);
+  if (!cloud.ok()) return cloud.status();
+  if (cloud->empty())
+    return absl::InvalidArgumentError(absl::StrCat(field, ": the cloud has no points"));
+  auto points = cloud::ReadPoints(*cloud);
+  if (!points.ok()) return Prefixed(points.status(), field);
+  if (cloud::FiniteIndices(*points).empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(field, ": none of the ", cloud->size(), " points has finite x, y and z"));
+  }
+  return cloud;
+}
+
+absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
+                   CallScope& call) {
+  const Stopwatch total;
+  auto key = ParseModelRef(request.model(), "model");
+  if (!key.ok()) return key.status();
+  call.set_model(key->ToString());
+  if (!request.options().empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("options: unknown option '", request.options().begin()->first, "'"));
+  }
+  auto version = s.store->Resolve(*key);
+  if (!version.ok()) return version.status();
+  const v1::ModelInfo& info = (*version)->info;
+  const std::string model = absl::StrCat(info.name(), ":", info.version());
+  call.set_model(model);
+  if (!(*version)->runtime->CanLabel()) {
+    return absl::FailedPreconditionError(absl::StrCat("model '", model, "' is of kind ",
+                                                      kinds::KindName(info.kind()),
+                                                      ", which cannot label points"));
+  }
+  if (!request.images().empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("images: model kind ", kinds::KindName(info.kind()), " takes no images"));
+  }
+
+  const Stopwatch decode;
+  auto cloud = ReadCloudSource(request.cloud(), *s.data_roots, "cloud");
+  if (!cloud.ok()) return cloud.status();
+  const double decode_s = decode.Seconds();
+
+  const Stopwatch label;
+  auto labeling = (*version)->runtime->Label(*cloud, call.cancel());
+  if (!labeling.ok()) return labeling.status();
+  if (labeling->labels.size() != cloud->size() || labeling->confidence.size() != cloud->size()) {
+    return absl::InternalError(absl::StrCat("model kind ", kinds::KindName(info.kind()),
+                                            " returned ", labeling->labels.size(), " labels for ",
+                                            cloud->size(), " points"));
+  }
+  const double label_s = label.Seconds();
+
+  *response->mutable_model() = info;
+  *response->mutable_class_names() = info.class_names();
+  response->mutable_labels()->Assign(labeling->labels.begin(), labeling->labels.end());
+  response->mutable_confidence()->Assign(labeling->confidence.begin(), labeling->confidence.end());
+  auto& seconds = *response->mutable_timing()->mutable_seconds();
+  seconds["decode"] = decode_s;
+  seconds["label"] = label_s;
+  seconds["total"] = total.Seconds();
+  return absl::OkStatus();
+}
+
+}  // namespace percept::server::handlers

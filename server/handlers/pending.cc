@@ -1,0 +1,50 @@
+#include "absl/strings/str_cat.h"
+#include "server/handlers/handlers.h"
+#include "server/kinds/kind.h"
+
+namespace percept::server::handlers {
+namespace {
+
+// Checks what every perception request carries, then answers UNIMPLEMENTED.
+absl::Status NotYet(const Services& s, absl::string_view rpc, v1::ModelKind kind,
+                    const v1::ModelRef& model, bool model_required, const v1::CloudSource& source,
+                    CallScope& call, absl::StatusOr<cloud::PointCloud>* cloud = nullptr) {
+  if (model_required || !model.name().empty()) {
+    auto key = ParseModelRef(model, "model");
+    if (!key.ok()) return key.status();
+    call.set_model(key->ToString());
+  }
+  absl::StatusOr<cloud::PointCloud> decoded = ReadCloudSource(source, *s.data_roots, "cloud");
+  if (!decoded.ok()) return decoded.status();
+  if (cloud != nullptr) *cloud = std::move(decoded);
+  return absl::UnimplementedError(
+      absl::StrCat(rpc, ": model kind ", kinds::KindName(kind), " is not implemented yet"));
+}
+
+}  // namespace
+
+absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
+                                CallScope& call) {
+  if (request.model().name().empty() && request.labels().empty()) {
+    return absl::InvalidArgumentError("model, labels: give a model to label the cloud or labels");
+  }
+  absl::StatusOr<cloud::PointCloud> cloud;
+  const absl::Status status = NotYet(s, "CompleteOcclusions", v1::AMN, request.model(), false,
+                                     request.cloud(), call, &cloud);
+  if (cloud.ok() && !request.labels().empty() &&
+      static_cast<size_t>(request.labels_size()) != cloud->size()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("labels: ", request.labels_size(), " labels for ", cloud->size(), " points"));
+  }
+  return status;
+}
+
+absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call) {
+  return NotYet(s, "Categorize", v1::BLN, request.model(), true, request.cloud(), call);
+}
+
+absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call) {
+  return NotYet(s, "Localize", v1::CASCADE, request.model(), true, request.cloud(), call);
+}
+
+}  // namespace percept::server::handlers

@@ -1,0 +1,73 @@
+// What the server knows about each model kind: how to train it, how to turn
+// a stored v1::Model into the runtime form requests use, and what that form
+// can serve. A kind's code lives in core/<kind>/; this is the thin adapter
+// the server calls, so adding a kind means one file here plus one line in
+// the registry (kind.cc). Kinds without an adapter answer UNIMPLEMENTED
+// "model kind AMN is not implemented yet".
+#pragma once
+
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/base/job_context.h"
+#include "core/cloud/label_map.h"
+#include "core/cloud/point_cloud.h"
+#include "percept/v1/model.pb.h"
+
+namespace percept::server::kinds {
+
+using Parameters = std::map<std::string, std::string>;
+
+// Per-point output of a labeling kind, in cloud order.
+struct Labeling {
+  std::vector<int32_t> labels;    // Class index into the model's class_names; -1: unlabeled.
+  std::vector<float> confidence;  // In [0, 1].
+};
+
+// The parsed, immutable form of one stored model version, built once when
+// the version loads and shared by every request.
+class Runtime {
+ public:
+  virtual ~Runtime() = default;
+  virtual bool CanLabel() const { return false; }
+  // Only called when CanLabel(). Stops with CANCELLED when `cancel` fires.
+  virtual absl::StatusOr<Labeling> Label(const cloud::PointCloud& cloud,
+                                         const CancelToken& cancel) const;
+};
+
+class Kind {
+ public:
+  virtual ~Kind() = default;
+  virtual v1::ModelKind kind() const = 0;
+  // Checks TrainRequest.parameters; the message names the bad key.
+  virtual absl::Status ValidateParameters(const Parameters& parameters) const = 0;
+  // Learns from labeled clouds (labels index `class_names`, -1 ignored) and
+  // returns a Model with its params and info.hyper_parameters set.
+  virtual absl::StatusOr<v1::Model> Train(const std::vector<cloud::LabeledCloud>& data,
+                                          const std::vector<std::string>& class_names,
+                                          const Parameters& parameters,
+                                          const JobContext& job) const = 0;
+  // Builds the runtime form; INVALID_ARGUMENT when the parameters are
+  // missing or inconsistent.
+  virtual absl::StatusOr<std::shared_ptr<const Runtime>> Load(const v1::Model& model) const = 0;
+};
+
+// "POINTWISE", "AMN", ...; "KIND_<n>" for a value outside the enum.
+std::string KindName(v1::ModelKind kind);
+
+// The adapter of `kind`. INVALID_ARGUMENT for MODEL_KIND_UNSPECIFIED or a
+// value outside the enum (naming `field`), UNIMPLEMENTED for a kind without
+// an adapter yet.
+absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field = "kind");
+
+// FindKind(model.info().kind()) then Load, with exceptions caught.
+absl::StatusOr<std::shared_ptr<const Runtime>> LoadRuntime(const v1::Model& model);
+
+// The adapter of POINTWISE (pointwise_kind.cc).
+const Kind& PointwiseKind();
+
+}  // namespace percept::server::kinds

@@ -1,0 +1,137 @@
+#include "server/server.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/health_check_service_interface.h>
+
+#include <chrono>
+
+#include <spdlog/spdlog.h>
+
+#include "absl/strings/str_cat.h"
+
+namespace percept::server {
+namespace {
+
+constexpr int kIoThreads = 2;
+constexpr int kIoQueue = 64;
+
+std::string HostOf(const std::string& listen) {
+  const auto colon = listen.rfind(':');
+  return colon == std::string::npos ? listen : listen.substr(0, colon);
+}
+
+}  // namespace
+
+absl::Status ServerConfig::Validate() const {
+  const auto positive = [](int value, absl::string_view name) {
+    return value >= 1
+               ? absl::OkStatus()
+               : absl::InvalidArgumentError(absl::StrCat(name, ": must be >= 1, got ", value));
+  };
+  if (listen.find(':') == std::string::npos) {
+    return absl::InvalidArgumentError(absl::StrCat("listen: '", listen, "' is not host:port"));
+  }
+  if (model_store.empty()) return absl::InvalidArgumentError("model_store: required");
+  for (const auto& [value, name] : {std::pair{workers, "workers"},
+                                    {max_message_mb, "max_message_mb"},
+                                    {max_model_mb, "max_model_mb"},
+                                    {max_concurrent_jobs, "max_concurrent_jobs"}}) {
+    if (auto status = positive(value, name); !status.ok()) return status;
+  }
+  if (max_message_mb > 2047) return absl::InvalidArgumentError("max_message_mb: must be < 2048");
+  if (max_queued_requests < 0 || max_queued_jobs < 0) {
+    return absl::InvalidArgumentError("max_queued_requests, max_queued_jobs: must be >= 0");
+  }
+  if (!(shutdown_grace_s >= 0)) return absl::InvalidArgumentError("shutdown_grace_s: must be >= 0");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config) {
+  if (auto status = config.Validate(); !status.ok()) return status;
+  std::unique_ptr<Server> server(new Server());
+  server->config_ = config;
+  auto roots = DataRoots::Create(config.data_roots);
+  if (!roots.ok()) return roots.status();
+  server->data_roots_ = *std::move(roots);
+  ModelStore::Options store_options;
+  store_options.root = config.model_store;
+  auto store = ModelStore::Open(std::move(store_options));
+  if (!store.ok()) return store.status();
+  server->store_ = *std::move(store);
+  auto jobs = JobManager::Open({.records_dir = server->store_->root() / ".jobs",
+                                .max_concurrent = config.max_concurrent_jobs,
+                                .max_queued = config.max_queued_jobs});
+  if (!jobs.ok()) return jobs.status();
+  server->jobs_ = *std::move(jobs);
+  server->compute_ =
+      std::make_unique<WorkerPool>("compute", config.workers, config.max_queued_requests);
+  server->io_ = std::make_unique<WorkerPool>("io", kIoThreads, kIoQueue);
+  server->service_ = std::make_unique<PerceptionService>(Services{
+      .store = server->store_.get(),
+      .jobs = server->jobs_.get(),
+      .data_roots = &server->data_roots_,
+      .compute = server->compute_.get(),
+      .io = server->io_.get(),
+      .max_model_bytes = static_cast<size_t>(config.max_model_mb) << 20,
+  });
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &server->port_);
+  builder.SetMaxReceiveMessageSize(config.max_message_mb << 20);
+  builder.SetMaxSendMessageSize(config.max_message_mb << 20);
+  builder.RegisterService(server->service_.get());
+  server->grpc_ = builder.BuildAndStart();
+  if (!server->grpc_ || server->port_ == 0) {
+    return absl::UnavailableError(absl::StrCat("cannot listen on ", config.listen));
+  }
+  server->address_ = absl::StrCat(HostOf(config.listen), ":", server->port_);
+  auto* health = server->grpc_->GetHealthCheckService();
+  health->SetServingStatus("", false);
+  health->SetServingStatus(v1::Perception::service_full_name(), false);
+  server->loader_ = std::thread([s = server.get()] { s->LoadModels(); });
+  return server;
+}
+
+void Server::LoadModels() {
+  store_->LoadAll(stop_loading_);
+  std::lock_guard lock(mu_);
+  if (shut_down_) return;
+  auto* health = grpc_->GetHealthCheckService();
+  health->SetServingStatus("", true);
+  health->SetServingStatus(v1::Perception::service_full_name(), true);
+  serving_ = true;
+  serving_cv_.notify_all();
+  spdlog::info("perceptd: serving on {} ({} model versions)", address_, store_->List(true).size());
+}
+
+void Server::WaitUntilServing() {
+  std::unique_lock lock(mu_);
+  serving_cv_.wait(lock, [this] { return serving_ || shut_down_; });
+}
+
+void Server::Shutdown() {
+  {
+    std::lock_guard lock(mu_);
+    if (shut_down_ || !grpc_) return;
+    shut_down_ = true;
+    serving_cv_.notify_all();
+  }
+  spdlog::info("perceptd: shutting down (grace {} s)", config_.shutdown_grace_s);
+  grpc_->GetHealthCheckService()->Shutdown();
+  stop_loading_.Cancel();
+  jobs_->Shutdown("server shutting down");
+  const auto grace = std::chrono::duration_cast<std::chrono::system_clock::duration>(
+      std::chrono::duration<double>(config_.shutdown_grace_s));
+  grpc_->Shutdown(std::chrono::system_clock::now() + grace);
+  if (loader_.joinable()) loader_.join();
+  jobs_.reset();
+  compute_.reset();
+  io_.reset();
+  spdlog::info("perceptd: stopped");
+}
+
+Server::~Server() { Shutdown(); }
+
+}  // namespace percept::server

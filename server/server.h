@@ -1,0 +1,90 @@
+// perceptd as a library: the model store, the job manager, the worker pools
+// and the gRPC server (percept.v1.Perception, grpc.health.v1, reflection)
+// wired together. main.cc adds flags and signals; tests start it in-process
+// on 127.0.0.1:0.
+//
+// Start order: open the store (a directory scan, every version LOADING),
+// mark interrupted jobs FAILED, start listening with health NOT_SERVING,
+// load the models in the background, then health SERVING for "" and
+// "percept.v1.Perception". Requests that arrive before a model is loaded
+// get UNAVAILABLE for that model.
+//
+// Shutdown: health NOT_SERVING first, queued and running jobs cancelled and
+// recorded CANCELLED ("server shutting down"), then gRPC shutdown with the
+// grace period, after which calls still in flight are cancelled.
+#pragma once
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <grpcpp/grpcpp.h>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/base/job_context.h"
+#include "server/base/data_roots.h"
+#include "server/base/worker_pool.h"
+#include "server/handlers/service.h"
+#include "server/jobs/job_manager.h"
+#include "server/store/model_store.h"
+
+namespace percept::server {
+
+struct ServerConfig {
+  std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks a free one.
+  std::string model_store = "./models";
+  std::vector<std::string> data_roots;  // Directories clients may name files in.
+  int workers = 2;                      // Threads of the compute pool.
+  int max_queued_requests = 16;         // Waiting compute requests; beyond: RESOURCE_EXHAUSTED.
+  int max_message_mb = 64;              // Largest request or response message.
+  int max_model_mb = 1024;              // Largest ImportModel stream.
+  int max_concurrent_jobs = 1;          // Training jobs running at once.
+  int max_queued_jobs = 16;             // Training jobs waiting.
+  double shutdown_grace_s = 10;         // In-flight calls get this long at shutdown.
+
+  absl::Status Validate() const;  // Names the first bad field.
+};
+
+class Server {
+ public:
+  static absl::StatusOr<std::unique_ptr<Server>> Start(const ServerConfig& config);
+  ~Server();  // Shutdown().
+
+  // The address actually bound, "host:port".
+  const std::string& address() const { return address_; }
+  int port() const { return port_; }
+
+  // Blocks until every stored version has been loaded (READY or FAILED) and
+  // health reports SERVING.
+  void WaitUntilServing();
+
+  void Shutdown();
+
+ private:
+  Server() = default;
+  void LoadModels();
+
+  ServerConfig config_;
+  std::string address_;
+  int port_ = 0;
+  DataRoots data_roots_;
+  std::unique_ptr<ModelStore> store_;
+  std::unique_ptr<JobManager> jobs_;
+  std::unique_ptr<WorkerPool> compute_;
+  std::unique_ptr<WorkerPool> io_;
+  std::unique_ptr<PerceptionService> service_;
+  std::unique_ptr<grpc::Server> grpc_;
+  std::thread loader_;
+  CancelToken stop_loading_;
+
+  std::mutex mu_;
+  std::condition_variable serving_cv_;
+  bool serving_ = false;
+  bool shut_down_ = false;
+};
+
+}  // namespace percept::server
