@@ -66,6 +66,8 @@ struct BadMap {
   std::string message;
 };
 
+void PrintTo(const BadMap& param, std::ostream* os) { *os << param.what; }
+
 class LabelMapErrorTest : public ::testing::TestWithParam<BadMap> {};
 
 TEST_P(LabelMapErrorTest, NamesTheLineAndProblem) {

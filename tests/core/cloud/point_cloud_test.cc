@@ -175,6 +175,8 @@ struct BadLayout {
   std::string message;
 };
 
+void PrintTo(const BadLayout& param, std::ostream* os) { *os << param.what; }
+
 class ValidateTest : public ::testing::TestWithParam<BadLayout> {};
 
 TEST_P(ValidateTest, NamesTheOffendingField) {

@@ -70,6 +70,8 @@ struct BadMessage {
   std::string message;
 };
 
+void PrintTo(const BadMessage& param, std::ostream* os) { *os << param.what; }
+
 class CloudProtoErrorTest : public ::testing::TestWithParam<BadMessage> {};
 
 TEST_P(CloudProtoErrorTest, IsInvalidArgumentNamingTheField) {

@@ -159,5 +159,19 @@ TEST(SharedDataTest, TdtkScanInMetresWithPose) {
   EXPECT_NEAR(r(0, 2), std::sin(-0.852409), 1e-9);
 }
 
+// The header guard must accept every real PCD, whatever PCL version wrote it.
+TEST(SharedDataTest, EverySharedPcdReads) {
+  PERCEPT_REQUIRE_SHARED_DATA(dir, "models");
+  int files = 0;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir.parent_path())) {
+    if (entry.path().extension() != ".pcd") continue;
+    ++files;
+    const auto cloud = ReadPcd(entry.path().string());
+    ASSERT_TRUE(cloud.ok()) << cloud.status();
+    EXPECT_GT(cloud->size(), 0u) << entry.path();
+  }
+  EXPECT_GE(files, 40);
+}
+
 }  // namespace
 }  // namespace percept::cloud
