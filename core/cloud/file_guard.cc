@@ -1,7 +1,6 @@
 #include "core/cloud/file_guard.h"
 
 #include <cstdint>
-#include <cstring>
 #include <fstream>
 #include <sstream>
 #include <vector>
