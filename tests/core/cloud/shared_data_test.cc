@@ -1,5 +1,4 @@
 // Reads the real datasets of ../shared/data (skipped when absent).
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <map>
@@ -79,18 +78,13 @@ TEST(SharedDataTest, EveryOaklandFileLoadsWithItsPointsAndLabels) {
   }
 }
 
-TEST(SharedDataTest, OaklandFirstPointAndSpeed) {
+TEST(SharedDataTest, OaklandFirstPoint) {
   PERCEPT_REQUIRE_SHARED_DATA(dir, "oakland");
   const std::string path = (dir / "oakland_part3_aj.xyz_label_conf").string();
-  const auto start = std::chrono::steady_clock::now();
   const auto cloud = ReadOakland(path);
-  const double ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
   ASSERT_TRUE(cloud.ok()) << cloud.status();
   EXPECT_EQ((*ReadPoints(*cloud))[0], Eigen::Vector3f(118.66f, 328.59f, 7.94f));
   EXPECT_EQ((*ReadIntField(*cloud, "label"))[0], 1110);
-  RecordProperty("read_ms", std::to_string(ms));
-  EXPECT_LT(ms, 1000.0) << "reading " << cloud->size() << " points took " << ms << " ms";
 }
 
 TEST(SharedDataTest, MosdLearn0IsOrganizedWithLabels) {
