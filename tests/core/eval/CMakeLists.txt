@@ -1,1 +1,2 @@
 # tests of core/eval
+percept_add_test(eval_test confusion_test.cc)
