@@ -6,8 +6,8 @@
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/ascii.h"
-#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_replace.h"
 #include "server/base/status.h"
 
 namespace percept::server {
@@ -67,7 +67,7 @@ grpc::Status CallScope::Finish(absl::Status status) {
   } else {
     spdlog::log(server_fault ? spdlog::level::err : spdlog::level::info,
                 "rpc={} id={} model={} peer={} status={} ms={:.1f} error=\"{}\"", rpc_, id_, model_,
-                peer_, code, ms, absl::CEscape(status.message()));
+                peer_, code, ms, absl::StrReplaceAll(status.message(), {{"\n", " "}, {"\"", "'"}}));
   }
   return ToGrpcStatus(status);
 }

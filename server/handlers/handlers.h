@@ -65,7 +65,8 @@ inline constexpr size_t kModelChunkBytes = 1 << 20;
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
                    CallScope& call);
 // Until their methods land: the request is checked (model name, cloud), then
-// UNIMPLEMENTED naming the model kind the RPC needs.
+// UNIMPLEMENTED naming the model kind the RPC needs (AMN, BLN, CASCADE). An
+// existing model of a kind the RPC cannot use is FAILED_PRECONDITION.
 absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
                                 CallScope& call);
 absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call);

@@ -1,3 +1,6 @@
+#include <algorithm>
+#include <initializer_list>
+
 #include "absl/strings/str_cat.h"
 #include "server/handlers/handlers.h"
 #include "server/kinds/kind.h"
@@ -6,19 +9,32 @@ namespace percept::server::handlers {
 namespace {
 
 // Checks what every perception request carries, then answers UNIMPLEMENTED.
-absl::Status NotYet(const Services& s, absl::string_view rpc, v1::ModelKind kind,
-                    const v1::ModelRef& model, bool model_required, const v1::CloudSource& source,
-                    CallScope& call, absl::StatusOr<cloud::PointCloud>* cloud = nullptr) {
+// A request naming an existing model of a kind the RPC cannot use gets
+// FAILED_PRECONDITION, the answer it will keep once the method lands.
+absl::Status NotYet(const Services& s, absl::string_view rpc, v1::ModelKind needed,
+                    std::initializer_list<v1::ModelKind> accepted, const v1::ModelRef& model,
+                    bool model_required, const v1::CloudSource& source, CallScope& call,
+                    absl::StatusOr<cloud::PointCloud>* cloud = nullptr) {
   if (model_required || !model.name().empty()) {
     auto key = ParseModelRef(model, "model");
     if (!key.ok()) return key.status();
     call.set_model(key->ToString());
+    if (auto found = s.store->Find(*key); found.ok()) {
+      const v1::ModelInfo& info = (*found)->info;
+      if (info.state() == v1::ModelInfo::READY &&
+          std::find(accepted.begin(), accepted.end(), info.kind()) == accepted.end()) {
+        return absl::FailedPreconditionError(
+            absl::StrCat(rpc, ": model '", info.name(), ":", info.version(), "' is of kind ",
+                         kinds::KindName(info.kind()), "; ", rpc, " needs a ",
+                         kinds::KindName(needed), " model"));
+      }
+    }
   }
   absl::StatusOr<cloud::PointCloud> decoded = ReadCloudSource(source, *s.data_roots, "cloud");
   if (!decoded.ok()) return decoded.status();
   if (cloud != nullptr) *cloud = std::move(decoded);
   return absl::UnimplementedError(
-      absl::StrCat(rpc, ": model kind ", kinds::KindName(kind), " is not implemented yet"));
+      absl::StrCat(rpc, ": model kind ", kinds::KindName(needed), " is not implemented yet"));
 }
 
 }  // namespace
@@ -29,8 +45,8 @@ absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsR
     return absl::InvalidArgumentError("model, labels: give a model to label the cloud or labels");
   }
   absl::StatusOr<cloud::PointCloud> cloud;
-  const absl::Status status = NotYet(s, "CompleteOcclusions", v1::AMN, request.model(), false,
-                                     request.cloud(), call, &cloud);
+  const absl::Status status = NotYet(s, "CompleteOcclusions", v1::AMN, {v1::AMN, v1::POINTWISE},
+                                     request.model(), false, request.cloud(), call, &cloud);
   if (cloud.ok() && !request.labels().empty() &&
       static_cast<size_t>(request.labels_size()) != cloud->size()) {
     return absl::InvalidArgumentError(
@@ -40,11 +56,12 @@ absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsR
 }
 
 absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call) {
-  return NotYet(s, "Categorize", v1::BLN, request.model(), true, request.cloud(), call);
+  return NotYet(s, "Categorize", v1::BLN, {v1::BLN}, request.model(), true, request.cloud(), call);
 }
 
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call) {
-  return NotYet(s, "Localize", v1::CASCADE, request.model(), true, request.cloud(), call);
+  return NotYet(s, "Localize", v1::CASCADE, {v1::CASCADE}, request.model(), true, request.cloud(),
+                call);
 }
 
 }  // namespace percept::server::handlers

@@ -58,9 +58,7 @@ class Pointwise final : public Kind {
     if (names.empty())
       return absl::InvalidArgumentError("info.class_names: the model has no classes");
     auto parsed = pointwise::Model::FromProto(model.pointwise(), {names.begin(), names.end()});
-    if (!parsed.ok()) {
-      return absl::InvalidArgumentError(absl::StrCat("pointwise: ", parsed.status().message()));
-    }
+    if (!parsed.ok()) return absl::InvalidArgumentError(parsed.status().message());
     return std::make_shared<const PointwiseRuntime>(*std::move(parsed));
   }
 };

@@ -69,7 +69,10 @@ VersionPtr LoadVersion(const fs::path& dir, const std::string& name, uint64_t ve
     return Placeholder(name, version, v1::ModelInfo::FAILED, std::string(error));
   };
   auto bytes = ReadFileToString(dir / kModelFile);
-  if (!bytes.ok()) return failed(bytes.status().message());
+  if (!bytes.ok()) {
+    return failed(absl::IsNotFound(bytes.status()) ? "model.pb is missing"
+                                                   : "model.pb cannot be read");
+  }
   v1::Model model;
   if (!model.ParseFromString(*bytes)) {
     return failed(absl::StrCat(kModelFile, " (", bytes->size(),

@@ -1,1 +1,11 @@
-# server tests
+# server tests: base utilities and status mapping, the model store, training
+# jobs, and the whole service in-process over gRPC on 127.0.0.1:0.
+add_library(percept_server_test_util STATIC test_util.cc)
+target_link_libraries(percept_server_test_util PUBLIC percept_server GTest::gtest
+                      PRIVATE percept_warnings)
+
+percept_add_test(server_base_test base_test.cc LIBS percept_server_test_util)
+percept_add_test(server_model_store_test model_store_test.cc LIBS percept_server_test_util)
+percept_add_test(server_jobs_test job_manager_test.cc training_test.cc
+                 LIBS percept_server_test_util)
+percept_add_test(server_grpc_test grpc_test.cc LIBS percept_server_test_util)

@@ -1,0 +1,526 @@
+// The whole service in-process over gRPC on 127.0.0.1:0: health, a real
+// train -> watch -> label round trip, export/import, and bad input for every
+// RPC with the exact status code it must get.
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <future>
+#include <limits>
+
+#include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/grpcpp.h>
+#include <gtest/gtest.h>
+
+#include "absl/strings/match.h"
+#include "core/cloud/io.h"
+#include "core/cloud/proto_convert.h"
+#include "percept/v1/perception.grpc.pb.h"
+#include "server/server.h"
+#include "tests/server/test_util.h"
+
+namespace percept::server {
+namespace {
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using testing::TempDir;
+using testing::TinyPointwiseModel;
+using testing::TwoPlanes;
+
+v1::PointCloud Message(const cloud::PointCloud& cloud) {
+  v1::PointCloud message;
+  cloud::ToProto(cloud, &message);
+  return message;
+}
+
+class GrpcTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    fs::create_directories(data_);
+    ASSERT_TRUE(cloud::WritePcd(TwoPlanes(1), (data_ / "planes.pcd").string()).ok());
+    testing::WriteFile(dir_.path() / "secret.pcd", "outside");
+    fs::create_symlink(dir_.path() / "secret.pcd", data_ / "link.pcd");
+    {
+      ModelStore::Options options;
+      options.root = store_;
+      auto store = *ModelStore::Open(std::move(options));
+      ASSERT_TRUE(store->Commit("tiny", TinyPointwiseModel(2)).ok());
+    }
+    testing::WriteFile(store_ / "broken" / "1" / "model.pb", "garbage");
+    StartServer();
+  }
+
+  void StartServer(int max_model_mb = 1) {
+    ServerConfig config;
+    config.listen = "127.0.0.1:0";
+    config.model_store = store_.string();
+    config.data_roots = {data_.string()};
+    config.max_model_mb = max_model_mb;
+    config.shutdown_grace_s = 2;
+    auto server = Server::Start(config);
+    ASSERT_TRUE(server.ok()) << server.status();
+    server_ = *std::move(server);
+    server_->WaitUntilServing();
+    channel_ = grpc::CreateChannel(server_->address(), grpc::InsecureChannelCredentials());
+    stub_ = v1::Perception::NewStub(channel_);
+  }
+
+  std::unique_ptr<grpc::ClientContext> Context() {
+    auto context = std::make_unique<grpc::ClientContext>();
+    context->set_deadline(std::chrono::system_clock::now() + 60s);
+    return context;
+  }
+
+  grpc::Status Label(const v1::LabelRequest& request, v1::LabelResponse* response = nullptr) {
+    v1::LabelResponse ignored;
+    return stub_->Label(Context().get(), request, response ? response : &ignored);
+  }
+
+  v1::LabelRequest LabelInline(const v1::PointCloud& cloud, const std::string& model = "tiny") {
+    v1::LabelRequest request;
+    request.mutable_model()->set_name(model);
+    *request.mutable_cloud()->mutable_cloud() = cloud;
+    return request;
+  }
+
+  v1::LabelRequest LabelPath(const std::string& path) {
+    v1::LabelRequest request;
+    request.mutable_model()->set_name("tiny");
+    request.mutable_cloud()->set_server_path(path);
+    return request;
+  }
+
+  v1::TrainRequest TrainPlanes() {
+    v1::TrainRequest request;
+    request.set_kind(v1::POINTWISE);
+    request.set_model_name("planes");
+    (*request.mutable_parameters())["max_iterations"] = "60";
+    *request.add_clouds() = Message(TwoPlanes(1));
+    *request.add_clouds() = Message(TwoPlanes(2));
+    request.set_validation_fraction(0.5);
+    return request;
+  }
+
+  grpc::StatusCode TrainCode(const v1::TrainRequest& request) {
+    v1::Job job;
+    return stub_->Train(Context().get(), request, &job).error_code();
+  }
+
+  // grpc.health.v1.Health/Check, encoded by hand: field 1 (service) in the
+  // request, field 1 (status) in the response.
+  int HealthStatus(const std::string& service) {
+    grpc::GenericStub generic(channel_);
+    std::string bytes;
+    if (!service.empty()) bytes = std::string("\x0a") + static_cast<char>(service.size()) + service;
+    grpc::Slice slice(bytes);
+    grpc::ByteBuffer request(&slice, 1), response;
+    grpc::ClientContext context;
+    std::promise<grpc::Status> done;
+    generic.UnaryCall(&context, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request,
+                      &response, [&](grpc::Status status) { done.set_value(status); });
+    if (!done.get_future().get().ok()) return -1;
+    std::vector<grpc::Slice> slices;
+    response.Dump(&slices);
+    std::string out;
+    for (const auto& s : slices) out.append(reinterpret_cast<const char*>(s.begin()), s.size());
+    return out.size() == 2 && out[0] == 0x08 ? out[1] : 0;
+  }
+
+  v1::Job WaitForJob(const std::string& id) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + 120s);
+    v1::GetJobRequest request;
+    request.set_id(id);
+    auto reader = stub_->WatchJob(&context, request);
+    v1::Job job, last;
+    while (reader->Read(&job)) {
+      EXPECT_GE(job.fraction(), last.fraction());
+      last = job;
+    }
+    EXPECT_TRUE(reader->Finish().ok());
+    return last;
+  }
+
+  TempDir dir_;
+  fs::path data_ = dir_.path() / "data";
+  fs::path store_ = dir_.path() / "store";
+  std::unique_ptr<Server> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Perception::Stub> stub_;
+};
+
+TEST_F(GrpcTest, ReportsServingAndListsTheStore) {
+  EXPECT_TRUE(absl::StartsWith(server_->address(), "127.0.0.1:"));
+  EXPECT_GT(server_->port(), 0);
+  EXPECT_EQ(HealthStatus(""), 1);
+  EXPECT_EQ(HealthStatus("percept.v1.Perception"), 1);
+
+  v1::ListModelsRequest request;
+  request.set_all_versions(true);
+  v1::ListModelsResponse response;
+  ASSERT_TRUE(stub_->ListModels(Context().get(), request, &response).ok());
+  ASSERT_EQ(response.models_size(), 2);
+  EXPECT_EQ(response.models(0).name(), "broken");
+  EXPECT_EQ(response.models(0).state(), v1::ModelInfo::FAILED);
+  EXPECT_FALSE(response.models(0).error().empty());
+  EXPECT_EQ(response.models(1).name(), "tiny");
+  EXPECT_EQ(response.models(1).state(), v1::ModelInfo::READY);
+
+  v1::ModelRef ref;
+  ref.set_name("broken:1");
+  v1::ModelInfo info;
+  ASSERT_TRUE(stub_->GetModel(Context().get(), ref, &info).ok());
+  EXPECT_EQ(info.state(), v1::ModelInfo::FAILED);
+
+  server_->Shutdown();
+  EXPECT_EQ(HealthStatus(""), -1);
+}
+
+TEST_F(GrpcTest, TrainWatchAndLabelEndToEnd) {
+  v1::Job job;
+  ASSERT_TRUE(stub_->Train(Context().get(), TrainPlanes(), &job).ok());
+  EXPECT_EQ(job.state(), v1::Job::QUEUED);
+  EXPECT_FALSE(job.id().empty());
+  const v1::Job done = WaitForJob(job.id());
+  ASSERT_EQ(done.state(), v1::Job::SUCCEEDED) << done.error();
+  EXPECT_EQ(done.model_version(), 1u);
+  EXPECT_GT(done.metrics().at("overall_accuracy"), 0.9);
+
+  v1::ListJobsResponse jobs;
+  ASSERT_TRUE(stub_->ListJobs(Context().get(), {}, &jobs).ok());
+  ASSERT_EQ(jobs.jobs_size(), 1);
+  EXPECT_EQ(jobs.jobs(0).state(), v1::Job::SUCCEEDED);
+
+  const cloud::PointCloud scan = TwoPlanes(5);
+  v1::LabelResponse response;
+  ASSERT_TRUE(Label(LabelInline(Message(scan), "planes"), &response).ok());
+  EXPECT_EQ(response.model().name(), "planes");
+  EXPECT_EQ(response.model().version(), 1u);
+  EXPECT_EQ(std::vector<std::string>(response.class_names().begin(), response.class_names().end()),
+            (std::vector<std::string>{"1", "2"}));
+  ASSERT_EQ(response.labels_size(), static_cast<int>(scan.size()));
+  ASSERT_EQ(response.confidence_size(), static_cast<int>(scan.size()));
+  const auto truth = *cloud::ReadIntField(scan, "label");
+  int correct = 0;
+  for (size_t i = 0; i < scan.size(); ++i) correct += response.labels(i) + 1 == truth[i];
+  EXPECT_GT(correct, 0.9 * scan.size());
+  EXPECT_TRUE(response.timing().seconds().contains("label"));
+  EXPECT_TRUE(response.timing().seconds().contains("total"));
+
+  v1::LabelResponse by_path;
+  auto request = LabelPath("planes.pcd");
+  request.mutable_model()->set_name("planes:1");
+  ASSERT_TRUE(Label(request, &by_path).ok());
+  EXPECT_EQ(by_path.labels_size(), static_cast<int>(TwoPlanes(1).size()));
+}
+
+TEST_F(GrpcTest, CancelRunningJobAndRestartKeepsRecords) {
+  v1::TrainRequest request = TrainPlanes();
+  request.clear_clouds();
+  for (int i = 0; i < 4; ++i) *request.add_clouds() = Message(TwoPlanes(i, 0.03));
+  (*request.mutable_parameters())["max_iterations"] = "100000";
+  v1::Job job;
+  ASSERT_TRUE(stub_->Train(Context().get(), request, &job).ok());
+  v1::GetJobRequest id;
+  id.set_id(job.id());
+  v1::Job cancelled;
+  ASSERT_TRUE(stub_->CancelJob(Context().get(), id, &cancelled).ok());
+  const v1::Job done = WaitForJob(job.id());
+  EXPECT_EQ(done.state(), v1::Job::CANCELLED);
+  EXPECT_EQ(done.model_version(), 0u);
+
+  server_.reset();
+  StartServer();
+  v1::Job after;
+  ASSERT_TRUE(stub_->GetJob(Context().get(), id, &after).ok());
+  EXPECT_EQ(after.state(), v1::Job::CANCELLED);
+  v1::ModelRef ref;
+  ref.set_name("planes");
+  v1::ModelInfo info;
+  EXPECT_EQ(stub_->GetModel(Context().get(), ref, &info).error_code(), grpc::NOT_FOUND);
+}
+
+TEST_F(GrpcTest, LabelRejectsBadInputWithExactCodes) {
+  const v1::PointCloud good = Message(TwoPlanes(1, 0.2));
+  ASSERT_TRUE(Label(LabelInline(good)).ok());
+
+  v1::PointCloud empty = good;
+  empty.set_width(0);
+  empty.set_row_step(0);
+  empty.clear_data();
+  cloud::PointCloud nan_cloud = TwoPlanes(1, 0.2);
+  testing::MakeAllNaN(nan_cloud);
+  v1::PointCloud step = good;
+  step.set_point_step(8);  // Smaller than the fields (z ends at 12, label at 16).
+  v1::PointCloud truncated = good;
+  truncated.mutable_data()->resize(good.data().size() - 3);
+  v1::PointCloud row_step = good;
+  row_step.set_row_step(good.row_step() - 16);
+  v1::PointCloud big_endian = good;
+  big_endian.set_is_bigendian(true);
+  v1::PointCloud overflow = good;
+  overflow.set_width(std::numeric_limits<uint32_t>::max());
+  overflow.set_height(std::numeric_limits<uint32_t>::max());
+  v1::PointCloud no_xyz =
+      Message(*cloud::WithField(cloud::MakeCloud(10, 1, {{"intensity", cloud::DataType::kFloat32}}),
+                                "label", cloud::DataType::kInt32, std::vector<double>(10, 1)));
+
+  const std::pair<v1::LabelRequest, grpc::StatusCode> cases[] = {
+      {LabelInline(empty), grpc::INVALID_ARGUMENT},
+      {LabelInline(Message(nan_cloud)), grpc::INVALID_ARGUMENT},
+      {LabelInline(step), grpc::INVALID_ARGUMENT},
+      {LabelInline(truncated), grpc::INVALID_ARGUMENT},
+      {LabelInline(row_step), grpc::INVALID_ARGUMENT},
+      {LabelInline(big_endian), grpc::INVALID_ARGUMENT},
+      {LabelInline(overflow), grpc::INVALID_ARGUMENT},
+      {LabelInline(no_xyz), grpc::INVALID_ARGUMENT},
+      {LabelInline(good, "nosuchmodel"), grpc::NOT_FOUND},
+      {LabelInline(good, "tiny:9"), grpc::NOT_FOUND},
+      {LabelInline(good, "broken"), grpc::FAILED_PRECONDITION},
+      {LabelInline(good, ""), grpc::INVALID_ARGUMENT},
+      {LabelInline(good, "../tiny"), grpc::INVALID_ARGUMENT},
+      {LabelInline(good, "tiny:zero"), grpc::INVALID_ARGUMENT},
+      {LabelPath("../secret.pcd"), grpc::PERMISSION_DENIED},
+      {LabelPath((dir_.path() / "secret.pcd").string()), grpc::PERMISSION_DENIED},
+      {LabelPath("link.pcd"), grpc::PERMISSION_DENIED},
+      {LabelPath("/etc/passwd"), grpc::PERMISSION_DENIED},
+      {LabelPath("missing.pcd"), grpc::NOT_FOUND},
+  };
+  for (const auto& [request, code] : cases) {
+    const grpc::Status status = Label(request);
+    EXPECT_EQ(status.error_code(), code)
+        << request.ShortDebugString().substr(0, 300) << " -> " << status.error_message();
+    EXPECT_FALSE(status.error_message().empty());
+  }
+
+  v1::LabelRequest no_source;
+  no_source.mutable_model()->set_name("tiny");
+  EXPECT_EQ(Label(no_source).error_code(), grpc::INVALID_ARGUMENT);
+  v1::LabelRequest upload = no_source;
+  upload.mutable_cloud()->set_upload_id("u1");
+  EXPECT_EQ(Label(upload).error_code(), grpc::UNIMPLEMENTED);
+  v1::LabelRequest option = LabelInline(good);
+  (*option.mutable_options())["iterations"] = "3";
+  EXPECT_EQ(Label(option).error_code(), grpc::INVALID_ARGUMENT);
+  v1::LabelRequest images = LabelInline(good);
+  images.add_images();
+  EXPECT_EQ(Label(images).error_code(), grpc::INVALID_ARGUMENT);
+
+  const grpc::Status step_status = Label(LabelInline(step));
+  EXPECT_TRUE(absl::StrContains(step_status.error_message(), "point_step"))
+      << step_status.error_message();
+  const grpc::Status nan_status = Label(LabelInline(Message(nan_cloud)));
+  EXPECT_TRUE(absl::StrContains(nan_status.error_message(), "finite"))
+      << nan_status.error_message();
+}
+
+TEST_F(GrpcTest, PartlyNaNCloudGetsMinusOneWhereInvalid) {
+  cloud::PointCloud scan = TwoPlanes(1, 0.2);
+  const float nan = std::numeric_limits<float>::quiet_NaN();
+  std::memcpy(scan.PointData(3), &nan, sizeof(float));
+  v1::LabelResponse response;
+  ASSERT_TRUE(Label(LabelInline(Message(scan)), &response).ok());
+  ASSERT_EQ(response.labels_size(), static_cast<int>(scan.size()));
+  EXPECT_EQ(response.labels(3), -1);
+  EXPECT_EQ(response.labels(4), 0);
+}
+
+TEST_F(GrpcTest, TrainRejectsBadInputWithExactCodes) {
+  v1::TrainRequest good = TrainPlanes();
+  auto with = [&](auto edit) {
+    v1::TrainRequest request = good;
+    edit(request);
+    return TrainCode(request);
+  };
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::MODEL_KIND_UNSPECIFIED); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::AMN); }), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::CASCADE); }), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(with([](auto& r) { r.set_model_name("a/b"); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.set_model_name(std::string(65, 'a')); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { (*r.mutable_parameters())["nope"] = "1"; }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.set_validation_fraction(1.5); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.clear_clouds(); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.mutable_clouds(0)->set_point_step(4); }), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.mutable_clouds(0)->mutable_data()->resize(7); }),
+            grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(with([](auto& r) { r.add_data_paths("../secret.pcd"); }), grpc::PERMISSION_DENIED);
+  EXPECT_EQ(with([](auto& r) { r.add_data_paths("link.pcd"); }), grpc::PERMISSION_DENIED);
+  EXPECT_EQ(with([](auto& r) { r.add_data_paths("nothing.pcd"); }), grpc::NOT_FOUND);
+  EXPECT_EQ(with([](auto& r) { r.set_label_map_path("/etc/hosts"); }), grpc::PERMISSION_DENIED);
+
+  v1::ListJobsResponse jobs;
+  ASSERT_TRUE(stub_->ListJobs(Context().get(), {}, &jobs).ok());
+  EXPECT_EQ(jobs.jobs_size(), 0);  // Nothing bad was queued.
+}
+
+TEST_F(GrpcTest, JobAndModelRpcsRejectBadInput) {
+  v1::GetJobRequest job;
+  job.set_id("job-unknown");
+  v1::Job out;
+  EXPECT_EQ(stub_->GetJob(Context().get(), job, &out).error_code(), grpc::NOT_FOUND);
+  EXPECT_EQ(stub_->CancelJob(Context().get(), job, &out).error_code(), grpc::NOT_FOUND);
+  auto context = Context();
+  auto watch = stub_->WatchJob(context.get(), job);
+  EXPECT_FALSE(watch->Read(&out));
+  EXPECT_EQ(watch->Finish().error_code(), grpc::NOT_FOUND);
+
+  v1::ModelRef ref;
+  v1::ModelInfo info;
+  for (const auto& [name, code] :
+       std::vector<std::pair<std::string, grpc::StatusCode>>{{"nosuch", grpc::NOT_FOUND},
+                                                             {"tiny:4", grpc::NOT_FOUND},
+                                                             {"", grpc::INVALID_ARGUMENT},
+                                                             {"..", grpc::INVALID_ARGUMENT},
+                                                             {"tiny:0", grpc::INVALID_ARGUMENT}}) {
+    ref.set_name(name);
+    EXPECT_EQ(stub_->GetModel(Context().get(), ref, &info).error_code(), code) << name;
+    v1::DeleteModelRequest del;
+    *del.mutable_model() = ref;
+    v1::DeleteModelResponse deleted;
+    EXPECT_EQ(stub_->DeleteModel(Context().get(), del, &deleted).error_code(), code) << name;
+    auto export_context = Context();
+    auto reader = stub_->ExportModel(export_context.get(), ref);
+    v1::ModelChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), code) << name;
+  }
+  ref.set_name("broken");
+  auto export_context = Context();
+  auto reader = stub_->ExportModel(export_context.get(), ref);
+  v1::ModelChunk chunk;
+  while (reader->Read(&chunk)) {
+  }
+  EXPECT_EQ(reader->Finish().error_code(), grpc::FAILED_PRECONDITION);
+}
+
+TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
+  const v1::PointCloud good = Message(TwoPlanes(1, 0.2));
+  v1::PointCloud truncated = good;
+  truncated.mutable_data()->resize(10);
+  v1::CategorizeResponse categorized;
+  v1::CategorizeRequest categorize;
+  categorize.mutable_model()->set_name("tabletop");
+  *categorize.mutable_cloud()->mutable_cloud() = good;
+  grpc::Status status = stub_->Categorize(Context().get(), categorize, &categorized);
+  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(status.error_message(), "Categorize: model kind BLN is not implemented yet");
+  categorize.mutable_model()->set_name("tiny");
+  status = stub_->Categorize(Context().get(), categorize, &categorized);
+  EXPECT_EQ(status.error_code(), grpc::FAILED_PRECONDITION);  // Wrong kind.
+  EXPECT_TRUE(absl::StrContains(status.error_message(), "POINTWISE")) << status.error_message();
+  categorize.mutable_model()->set_name("bad name");
+  EXPECT_EQ(stub_->Categorize(Context().get(), categorize, &categorized).error_code(),
+            grpc::INVALID_ARGUMENT);
+  categorize.mutable_model()->set_name("tabletop");
+  *categorize.mutable_cloud()->mutable_cloud() = truncated;
+  EXPECT_EQ(stub_->Categorize(Context().get(), categorize, &categorized).error_code(),
+            grpc::INVALID_ARGUMENT);
+
+  v1::LocalizeRequest localize;
+  v1::LocalizeResponse localized;
+  localize.mutable_model()->set_name("objects");
+  localize.mutable_cloud()->set_server_path("planes.pcd");
+  status = stub_->Localize(Context().get(), localize, &localized);
+  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(status.error_message(), "Localize: model kind CASCADE is not implemented yet");
+  localize.mutable_cloud()->set_server_path("../secret.pcd");
+  EXPECT_EQ(stub_->Localize(Context().get(), localize, &localized).error_code(),
+            grpc::PERMISSION_DENIED);
+  localize.mutable_model()->set_name("tiny");
+  localize.mutable_cloud()->set_server_path("planes.pcd");
+  EXPECT_EQ(stub_->Localize(Context().get(), localize, &localized).error_code(),
+            grpc::FAILED_PRECONDITION);
+
+  v1::CompleteOcclusionsRequest complete;
+  v1::CompleteOcclusionsResponse completed;
+  *complete.mutable_cloud()->mutable_cloud() = good;
+  EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
+            grpc::INVALID_ARGUMENT);  // Neither model nor labels.
+  complete.mutable_model()->set_name("tiny");
+  status = stub_->CompleteOcclusions(Context().get(), complete, &completed);
+  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(status.error_message(), "CompleteOcclusions: model kind AMN is not implemented yet");
+  complete.clear_model();
+  complete.add_labels(1);
+  EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
+            grpc::INVALID_ARGUMENT);  // One label for many points.
+  cloud::PointCloud nan_cloud = TwoPlanes(1, 0.2);
+  testing::MakeAllNaN(nan_cloud);
+  *complete.mutable_cloud()->mutable_cloud() = Message(nan_cloud);
+  EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
+            grpc::INVALID_ARGUMENT);
+}
+
+TEST_F(GrpcTest, ExportImportRoundTripInChunks) {
+  {  // A model larger than one chunk: many classes.
+    ModelStore::Options options;
+    server_.reset();
+    options.root = store_;
+    auto store = *ModelStore::Open(std::move(options));
+    ASSERT_TRUE(store->Commit("wide", TinyPointwiseModel(6000)).ok());
+  }
+  StartServer(/*max_model_mb=*/4);
+  v1::ModelRef ref;
+  ref.set_name("wide");
+  auto context = Context();
+  auto reader = stub_->ExportModel(context.get(), ref);
+  std::vector<v1::ModelChunk> chunks;
+  v1::ModelChunk chunk;
+  std::string bytes;
+  while (reader->Read(&chunk)) {
+    EXPECT_LE(chunk.data().size(), 1u << 20);
+    bytes += chunk.data();
+    chunks.push_back(chunk);
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_GE(chunks.size(), 2u);
+  EXPECT_EQ(chunks[0].info().name(), "wide");
+  EXPECT_FALSE(chunks[1].has_info());
+  v1::Model model;
+  ASSERT_TRUE(model.ParseFromString(bytes));
+  EXPECT_EQ(model.info().class_names_size(), 6000);
+
+  const auto import = [&](const std::string& name, const std::string& data, v1::ModelInfo* info) {
+    auto import_context = Context();
+    auto writer = stub_->ImportModel(import_context.get(), info);
+    for (size_t offset = 0; offset < data.size() || offset == 0; offset += 1 << 20) {
+      v1::ModelChunk part;
+      if (offset == 0) part.mutable_info()->set_name(name);
+      part.set_data(data.substr(offset, 1 << 20));
+      if (!writer->Write(part)) break;
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  };
+  v1::ModelInfo imported;
+  ASSERT_TRUE(import("copy", bytes, &imported).ok());
+  EXPECT_EQ(imported.name(), "copy");
+  EXPECT_EQ(imported.version(), 1u);
+  EXPECT_EQ(imported.state(), v1::ModelInfo::READY);
+  EXPECT_EQ(imported.class_names_size(), 6000);
+  ASSERT_TRUE(import("copy", bytes, &imported).ok());
+  EXPECT_EQ(imported.version(), 2u);
+
+  v1::Model amn = TinyPointwiseModel();
+  amn.mutable_info()->set_kind(v1::AMN);
+  v1::Model no_params = TinyPointwiseModel();
+  no_params.clear_pointwise();
+  EXPECT_EQ(import("x", "not a model", &imported).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("x", "", &imported).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("../x", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("x", amn.SerializeAsString(), &imported).error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(import("x", no_params.SerializeAsString(), &imported).error_code(),
+            grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("x", std::string(5 << 20, 'x'), &imported).error_code(),
+            grpc::RESOURCE_EXHAUSTED);
+
+  v1::DeleteModelRequest del;
+  del.mutable_model()->set_name("copy");
+  v1::DeleteModelResponse deleted;
+  ASSERT_TRUE(stub_->DeleteModel(Context().get(), del, &deleted).ok());
+  EXPECT_EQ(deleted.deleted_versions_size(), 2);
+}
+
+}  // namespace
+}  // namespace percept::server
