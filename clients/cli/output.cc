@@ -37,7 +37,7 @@ template <typename Map>
 std::string FormatMap(const Map& map) {
   const std::map<std::string, typename Map::mapped_type> sorted(map.begin(), map.end());
   return absl::StrJoin(sorted, ", ", [](std::string* out, const auto& kv) {
-    absl::StrAppend(out, kv.first, "=", absl::StrFormat("%v", kv.second));
+    absl::StrAppend(out, kv.first, "=", kv.second);
   });
 }
 

@@ -1,0 +1,432 @@
+// End to end through the wire: perceptd on a free loopback port with a
+// temporary model store, driven by the percept CLI and the Python client.
+// Each test starts its own server and trains on a small synthetic demo
+// street (core/sim), so tests are independent and finish in seconds.
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "core/cloud/io.h"
+#include "core/sim/demo_scene.h"
+#include "tests/integration/process.h"
+
+namespace percept {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::Not;
+using testing::Perceptd;
+using testing::RunResult;
+
+std::string Env(const char* name) {
+  const char* value = std::getenv(name);
+  return value ? value : "";
+}
+
+std::string BinaryRoot() { return Env("PERCEPT_BINARY_ROOT"); }
+std::string SourceRoot() { return Env("PERCEPT_SOURCE_ROOT"); }
+std::string LabelMapPath() { return SourceRoot() + "/data/label_maps/oakland5.txt"; }
+
+std::string Describe(const RunResult& r) {
+  return "exit " + std::to_string(r.exit_code) + (r.timed_out ? " (timed out)" : "") +
+         "\n--- stdout\n" + r.out + "--- stderr\n" + r.err;
+}
+
+std::vector<int32_t> Labels(const std::string& path) {
+  auto cloud = cloud::ReadPcd(path);
+  EXPECT_TRUE(cloud.ok()) << cloud.status();
+  if (!cloud.ok()) return {};
+  auto labels = cloud::ReadIntField(*cloud, "label");
+  EXPECT_TRUE(labels.ok()) << labels.status();
+  return labels.ok() ? *labels : std::vector<int32_t>{};
+}
+
+class CliServerTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_FALSE(BinaryRoot().empty()) << "PERCEPT_BINARY_ROOT is not set (run through ctest)";
+    dir_ = testing::MakeTempDir("percept-it-");
+    ASSERT_FALSE(dir_.empty());
+    store_ = dir_ + "/store";
+    std::filesystem::create_directories(store_);
+    StartServer();
+  }
+
+  void TearDown() override {
+    server_.reset();
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+
+  void StartServer() {
+    std::string error;
+    server_ = Perceptd::Start(BinaryRoot() + "/bin/perceptd", store_,
+                              dir_ + "/perceptd" + std::to_string(starts_++) + ".log", 20, &error);
+    ASSERT_TRUE(server_) << error;
+  }
+
+  // percept --server ADDR args...
+  RunResult Cli(std::vector<std::string> args, double timeout_s = 30) {
+    args.insert(args.begin(), {BinaryRoot() + "/bin/percept", "--server", server_->address()});
+    return testing::Run(args, timeout_s, dir_);
+  }
+
+  // A small demo street (about 20k points) written as PCD.
+  std::string DemoScene(uint64_t seed) {
+    sim::DemoSceneOptions options;
+    options.seed = seed;
+    options.length = 16;
+    options.point_spacing = 0.15;
+    const std::string path = dir_ + "/demo" + std::to_string(seed) + ".pcd";
+    EXPECT_TRUE(cloud::WritePcd(sim::MakeDemoStreet(options), path).ok());
+    return path;
+  }
+
+  RunResult Train(const std::string& name, const std::string& data, bool wait = true) {
+    std::vector<std::string> args = {"train",
+                                     "--kind",
+                                     "pointwise",
+                                     "--name",
+                                     name,
+                                     "--data",
+                                     data,
+                                     "--label-map",
+                                     LabelMapPath(),
+                                     "--param",
+                                     "max_iterations=100"};
+    if (wait) args.push_back("--wait");
+    return Cli(args, 50);
+  }
+
+  void TrainDemo(const std::string& name = "demo") {
+    const RunResult r = Train(name, DemoScene(1));
+    ASSERT_EQ(r.exit_code, 0) << Describe(r) << server_->Log();
+  }
+
+  std::string dir_, store_;
+  std::unique_ptr<Perceptd> server_;
+  int starts_ = 0;
+};
+
+TEST_F(CliServerTest, HealthReportsServing) {
+  const RunResult r = Cli({"health"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  EXPECT_THAT(r.out, HasSubstr("server                 SERVING"));
+  EXPECT_THAT(r.out, HasSubstr("percept.v1.Perception  SERVING"));
+}
+
+TEST_F(CliServerTest, TrainWaitShowsProgressAndMetricsAndStoresTheModel) {
+  const RunResult r = Train("demo", DemoScene(1));
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  EXPECT_THAT(r.out, HasSubstr("SUCCEEDED: model demo version 1"));
+  EXPECT_THAT(r.err, HasSubstr("100%"));
+
+  const RunResult list = Cli({"models", "list"});
+  ASSERT_EQ(list.exit_code, 0) << Describe(list);
+  EXPECT_THAT(list.out, HasSubstr("demo"));
+  EXPECT_THAT(list.out, HasSubstr("pointwise"));
+
+  const RunResult show = Cli({"models", "show", "demo", "--json"});
+  ASSERT_EQ(show.exit_code, 0) << Describe(show);
+  const auto info = nlohmann::json::parse(show.out);
+  EXPECT_EQ(info["name"], "demo");
+  EXPECT_EQ(info["version"], "1");  // uint64 is a string in proto3 JSON.
+  EXPECT_EQ(info["kind"], "POINTWISE");
+  EXPECT_EQ(info["state"], "READY");
+  EXPECT_EQ(info["class_names"],
+            nlohmann::json({"wire", "pole", "facade", "ground", "vegetation"}));
+}
+
+TEST_F(CliServerTest, TrainWithoutWaitPrintsTheJobIdThatJobsCommandsFollow) {
+  const RunResult r = Train("demo", DemoScene(1), /*wait=*/false);
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  const std::string id = r.out.substr(0, r.out.find('\n'));
+  ASSERT_FALSE(id.empty());
+  EXPECT_EQ(r.out, id + "\n");
+
+  const RunResult watch = Cli({"jobs", "watch", id}, 50);
+  ASSERT_EQ(watch.exit_code, 0) << Describe(watch);
+  EXPECT_THAT(watch.out, HasSubstr("SUCCEEDED"));
+  const RunResult show = Cli({"jobs", "show", id});
+  ASSERT_EQ(show.exit_code, 0) << Describe(show);
+  EXPECT_THAT(show.out, HasSubstr("SUCCEEDED"));
+  EXPECT_THAT(show.out, HasSubstr("model version:  1"));
+  const RunResult list = Cli({"jobs", "list"});
+  ASSERT_EQ(list.exit_code, 0) << Describe(list);
+  EXPECT_THAT(list.out, HasSubstr(id));
+}
+
+TEST_F(CliServerTest, CancelledJobIsReportedAsCancelled) {
+  sim::DemoSceneOptions options;  // The full street: long enough to cancel.
+  const std::string big = dir_ + "/big.pcd";
+  ASSERT_TRUE(cloud::WritePcd(sim::MakeDemoStreet(options), big).ok());
+  const RunResult r = Train("slow", big, /*wait=*/false);
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  const std::string id = r.out.substr(0, r.out.find('\n'));
+  const RunResult cancel = Cli({"jobs", "cancel", id});
+  ASSERT_EQ(cancel.exit_code, 0) << Describe(cancel);
+  const RunResult watch = Cli({"jobs", "watch", id}, 50);
+  EXPECT_EQ(watch.exit_code, 2) << Describe(watch);
+  EXPECT_THAT(watch.err, HasSubstr("CANCELLED"));
+  const RunResult list = Cli({"models", "list"});
+  EXPECT_THAT(list.out, Not(HasSubstr("slow")));
+}
+
+TEST_F(CliServerTest, ModelsExportImportAndDelete) {
+  TrainDemo();
+  const std::string file = dir_ + "/demo.model";
+  const RunResult exported = Cli({"models", "export", "demo", file});
+  ASSERT_EQ(exported.exit_code, 0) << Describe(exported);
+  ASSERT_GT(std::filesystem::file_size(file), 100u);
+
+  const RunResult copy = Cli({"models", "import", file, "--name", "copy"});
+  ASSERT_EQ(copy.exit_code, 0) << Describe(copy);
+  EXPECT_THAT(copy.out, HasSubstr("as copy:1"));
+  const RunResult again = Cli({"models", "import", file, "--json"});
+  ASSERT_EQ(again.exit_code, 0) << Describe(again);
+  EXPECT_EQ(nlohmann::json::parse(again.out)["version"], "2");
+
+  const RunResult list = Cli({"models", "list", "--json"});
+  ASSERT_EQ(list.exit_code, 0) << Describe(list);
+  std::set<std::string> names;
+  for (const auto& m : nlohmann::json::parse(list.out)["models"]) names.insert(m["name"]);
+  EXPECT_EQ(names, (std::set<std::string>{"copy", "demo"}));
+
+  const RunResult deleted = Cli({"models", "delete", "copy"});
+  ASSERT_EQ(deleted.exit_code, 0) << Describe(deleted);
+  EXPECT_THAT(deleted.out, HasSubstr("deleted copy:1"));
+  EXPECT_THAT(Cli({"models", "list"}).out, Not(HasSubstr("copy")));
+  const RunResult gone = Cli({"models", "show", "copy"});
+  EXPECT_EQ(gone.exit_code, 2) << Describe(gone);
+  EXPECT_THAT(gone.err, HasSubstr("NOT_FOUND"));
+}
+
+TEST_F(CliServerTest, LabelWritesLabeledPcdClassNamesAndPng) {
+  TrainDemo();
+  const std::string in = DemoScene(2), out = dir_ + "/labeled.pcd", png = dir_ + "/labeled.png";
+  const RunResult r = Cli({"label", "--model", "demo:1", "--in", in, "--out", out, "--png", png});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+
+  auto input = cloud::ReadPcd(in);
+  auto labeled = cloud::ReadPcd(out);
+  ASSERT_TRUE(input.ok() && labeled.ok());
+  ASSERT_EQ(labeled->size(), input->size());
+  ASSERT_TRUE(labeled->HasField("confidence"));
+  EXPECT_EQ(labeled->FindField("label")->datatype, cloud::DataType::kInt32);
+  EXPECT_EQ(labeled->FindField("confidence")->datatype, cloud::DataType::kFloat32);
+  const std::vector<int32_t> labels = Labels(out);
+  std::set<int32_t> distinct(labels.begin(), labels.end());
+  EXPECT_GE(distinct.size(), 3u);
+  for (int32_t l : distinct) EXPECT_TRUE(l >= -1 && l < 5) << l;
+  auto confidence = cloud::ReadFloatField(*labeled, "confidence");
+  ASSERT_TRUE(confidence.ok());
+  for (float c : *confidence) ASSERT_TRUE(c >= 0 && c <= 1) << c;
+  EXPECT_EQ(testing::ReadFile(out + ".classes.txt"), "wire\npole\nfacade\nground\nvegetation\n");
+
+  const cv::Mat image = cv::imread(png);
+  ASSERT_FALSE(image.empty());
+  EXPECT_EQ(image.cols, 1600);
+
+  const RunResult render = Cli({"render", "--in", out, "--out", dir_ + "/again.png"});
+  ASSERT_EQ(render.exit_code, 0) << Describe(render);
+  EXPECT_THAT(render.out, HasSubstr("by class"));
+}
+
+TEST_F(CliServerTest, EvalJsonIsExactlyOneObjectWithTheScores) {
+  TrainDemo();
+  const std::string held_out = DemoScene(2);
+  const RunResult r = Cli({"eval", "--model", "demo", "--data", held_out, "--json"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  nlohmann::json report;
+  ASSERT_NO_THROW(report = nlohmann::json::parse(r.out)) << r.out;  // Rejects trailing text.
+  ASSERT_TRUE(report.is_object());
+  for (const char* key : {"overall_accuracy", "macro_f1", "per_class", "confusion", "class_names",
+                          "seconds", "model", "files", "points"}) {
+    EXPECT_TRUE(report.contains(key)) << key;
+  }
+  EXPECT_GT(report["overall_accuracy"].get<double>(), 0.85);
+  EXPECT_GT(report["macro_f1"].get<double>(), 0.5);
+  EXPECT_GT(report["seconds"].get<double>(), 0);
+  EXPECT_EQ(report["model"]["name"], "demo");
+  EXPECT_EQ(report["model"]["version"], 1);
+  const auto names = report["class_names"].get<std::vector<std::string>>();
+  ASSERT_EQ(names.size(), 5u);
+  int64_t confusion_total = 0;
+  for (const auto& row : report["confusion"]) {
+    ASSERT_EQ(row.size(), 5u);
+    for (const auto& count : row) confusion_total += count.get<int64_t>();
+  }
+  int64_t support = 0;
+  for (const auto& name : names) {
+    const auto& c = report["per_class"][name];
+    for (const char* key : {"precision", "recall", "f1", "support"}) {
+      EXPECT_TRUE(c.contains(key)) << name << "." << key;
+    }
+    support += c["support"].get<int64_t>();
+  }
+  EXPECT_EQ(support, report["points"].get<int64_t>());
+  EXPECT_LE(confusion_total, support);
+  EXPECT_GT(confusion_total, support * 9 / 10);
+  ASSERT_EQ(report["files"].size(), 1u);
+  EXPECT_EQ(report["files"][0]["points"], cloud::ReadPcd(held_out)->size());
+
+  const RunResult table =
+      Cli({"eval", "--model", "demo", "--data", held_out, "--label-map", LabelMapPath()});
+  ASSERT_EQ(table.exit_code, 0) << Describe(table);
+  EXPECT_THAT(table.out, HasSubstr("overall accuracy"));
+  EXPECT_THAT(table.out, HasSubstr("vegetation"));
+}
+
+TEST_F(CliServerTest, PythonExampleChecksHealthListsModelsAndLabels) {
+  TrainDemo();
+  const std::string scene = DemoScene(3);
+  const RunResult r = testing::Run({"/usr/bin/python3", SourceRoot() + "/clients/python/example.py",
+                                    "--server", server_->address(), "--model", "demo", scene},
+                                   40, dir_, {"PERCEPT_PY_STUBS=" + BinaryRoot() + "/python"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  const size_t points = cloud::ReadPcd(scene)->size();
+  EXPECT_THAT(r.out, HasSubstr("health: SERVING"));
+  EXPECT_THAT(r.out, HasSubstr("models: 1\n  demo:1 classes=wire,pole,facade,ground,vegetation"));
+  EXPECT_THAT(r.out, HasSubstr("labeled " + std::to_string(points) + " points"));
+  EXPECT_THAT(r.out, HasSubstr("ground"));
+  EXPECT_THAT(r.out, HasSubstr("mean confidence: 0."));
+}
+
+TEST_F(CliServerTest, PythonReaderMatchesEveryPcdEncoding) {
+  sim::DemoSceneOptions options;
+  options.length = 4;
+  options.point_spacing = 0.2;
+  const cloud::PointCloud scene = sim::MakeDemoStreet(options);
+  const cloud::Points points = *cloud::ReadPoints(scene);
+  double sum = 0;
+  for (const auto& p : points) sum += p.sum();
+  for (auto [encoding, name] : {std::pair{cloud::PcdEncoding::kAscii, "ascii"},
+                                {cloud::PcdEncoding::kBinary, "binary"},
+                                {cloud::PcdEncoding::kBinaryCompressed, "compressed"}}) {
+    const std::string path = dir_ + "/" + name + ".pcd";
+    ASSERT_TRUE(cloud::WritePcd(scene, path, encoding).ok());
+    const RunResult r =
+        testing::Run({"/usr/bin/python3", "-c",
+                      "import sys; sys.path.insert(0, sys.argv[1]); import percept_client as pc; "
+                      "p = pc.read_pcd(sys.argv[2]); "
+                      "print(len(p.xyz()), sorted(p.fields), '%.2f' % p.xyz().astype('f8').sum(), "
+                      "sorted(set(p.fields['label'].tolist())))",
+                      SourceRoot() + "/clients/python", path},
+                     20, dir_, {"PERCEPT_PY_STUBS=" + BinaryRoot() + "/python"});
+    ASSERT_EQ(r.exit_code, 0) << name << ": " << Describe(r);
+    char expected[64];
+    std::snprintf(expected, sizeof(expected), "%.2f", sum);
+    EXPECT_EQ(r.out, std::to_string(scene.size()) + " ['confidence', 'label', 'x', 'y', 'z'] " +
+                         expected + " [1100, 1103, 1200, 1300, 1400]\n")
+        << name;
+  }
+}
+
+TEST_F(CliServerTest, RestartedServerListsTheModelAndLabelsTheSame) {
+  TrainDemo();
+  const std::string in = DemoScene(2);
+  const RunResult before = Cli({"label", "--model", "demo", "--in", in, "--out", dir_ + "/a.pcd"});
+  ASSERT_EQ(before.exit_code, 0) << Describe(before);
+
+  ASSERT_TRUE(server_->Stop(15)) << server_->Log();
+  StartServer();
+  const RunResult list = Cli({"models", "list"});
+  ASSERT_EQ(list.exit_code, 0) << Describe(list);
+  EXPECT_THAT(list.out, HasSubstr("demo"));
+  const RunResult after = Cli({"label", "--model", "demo:1", "--in", in, "--out", dir_ + "/b.pcd"});
+  ASSERT_EQ(after.exit_code, 0) << Describe(after);
+  EXPECT_EQ(Labels(dir_ + "/a.pcd"), Labels(dir_ + "/b.pcd"));
+}
+
+TEST_F(CliServerTest, FailuresPrintTheStatusAndUseDistinctExitCodes) {
+  const std::string scene = DemoScene(1);
+  const RunResult unknown =
+      Cli({"label", "--model", "nosuch", "--in", scene, "--out", dir_ + "/o.pcd"});
+  EXPECT_EQ(unknown.exit_code, 2) << Describe(unknown);
+  EXPECT_THAT(unknown.err, HasSubstr("error: NOT_FOUND:"));
+
+  const RunResult missing =
+      Cli({"label", "--model", "demo", "--in", dir_ + "/none.pcd", "--out", dir_ + "/o.pcd"});
+  EXPECT_EQ(missing.exit_code, 3) << Describe(missing);
+
+  const RunResult kind = Cli({"train", "--kind", "nosuch", "--name", "x", "--data", scene});
+  EXPECT_EQ(kind.exit_code, 1) << Describe(kind);
+  EXPECT_THAT(kind.err, HasSubstr("known kinds: pointwise, amn"));
+  EXPECT_EQ(Cli({}).exit_code, 1);
+  EXPECT_EQ(Cli({"models", "show", "demo:zero"}).exit_code, 1);
+
+  const RunResult bad_name =
+      Cli({"train", "--kind", "POINTWISE", "--name", "../evil", "--data", scene, "--wait"});
+  EXPECT_EQ(bad_name.exit_code, 2) << Describe(bad_name);
+  EXPECT_THAT(bad_name.err, HasSubstr("INVALID_ARGUMENT"));
+
+  ASSERT_TRUE(server_->Stop(15));
+  const std::string address = server_->address();
+  const RunResult down =
+      testing::Run({BinaryRoot() + "/bin/percept", "--server", address, "health"}, 20, dir_);
+  EXPECT_EQ(down.exit_code, 2) << Describe(down);
+  EXPECT_THAT(down.err, HasSubstr("UNAVAILABLE"));
+}
+
+class CliLocalTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_FALSE(BinaryRoot().empty()) << "PERCEPT_BINARY_ROOT is not set (run through ctest)";
+    dir_ = testing::MakeTempDir("percept-local-");
+  }
+  void TearDown() override {
+    std::error_code ignored;
+    std::filesystem::remove_all(dir_, ignored);
+  }
+  RunResult Cli(std::vector<std::string> args) {
+    args.insert(args.begin(), BinaryRoot() + "/bin/percept");
+    return testing::Run(args, 30, dir_);
+  }
+  std::string dir_;
+};
+
+TEST_F(CliLocalTest, SimDemoIsDeterministicAndRawLabeled) {
+  const RunResult a = Cli({"sim", "demo", "--seed", "7", "--out", dir_ + "/a.pcd"});
+  const RunResult b = Cli({"sim", "demo", "--seed", "7", "--out", dir_ + "/b.pcd"});
+  ASSERT_EQ(a.exit_code, 0) << Describe(a);
+  ASSERT_EQ(b.exit_code, 0) << Describe(b);
+  EXPECT_THAT(a.out, HasSubstr("synthetic demo street"));
+  EXPECT_EQ(testing::ReadFile(dir_ + "/a.pcd"), testing::ReadFile(dir_ + "/b.pcd"));
+  const std::vector<int32_t> labels = Labels(dir_ + "/a.pcd");
+  EXPECT_EQ(std::set<int32_t>(labels.begin(), labels.end()),
+            (std::set<int32_t>{1100, 1103, 1200, 1300, 1400}));
+}
+
+TEST_F(CliLocalTest, RenderDrawsByClassWithALabelMapAndByHeightWithout) {
+  ASSERT_EQ(Cli({"sim", "demo", "--seed", "1", "--out", dir_ + "/s.pcd"}).exit_code, 0);
+  const RunResult by_class = Cli(
+      {"render", "--in", dir_ + "/s.pcd", "--out", dir_ + "/c.png", "--label-map", LabelMapPath()});
+  ASSERT_EQ(by_class.exit_code, 0) << Describe(by_class);
+  EXPECT_THAT(by_class.out, HasSubstr("by class"));
+  EXPECT_FALSE(cv::imread(dir_ + "/c.png").empty());
+
+  sim::DemoSceneOptions options;
+  options.length = 10;
+  ASSERT_TRUE(cloud::WritePcd(cloud::FromPoints(*cloud::ReadPoints(sim::MakeDemoStreet(options))),
+                              dir_ + "/xyz.pcd")
+                  .ok());
+  const RunResult by_height = Cli({"render", "--in", dir_ + "/xyz.pcd", "--out", dir_ + "/h.png"});
+  ASSERT_EQ(by_height.exit_code, 0) << Describe(by_height);
+  EXPECT_THAT(by_height.out, HasSubstr("by height"));
+
+  const RunResult missing = Cli({"render", "--in", dir_ + "/none.pcd", "--out", dir_ + "/x.png"});
+  EXPECT_EQ(missing.exit_code, 3) << Describe(missing);
+}
+
+}  // namespace
+}  // namespace percept
