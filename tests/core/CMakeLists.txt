@@ -1,3 +1,3 @@
-foreach(dir cloud features pointwise eval)
+foreach(dir cloud features pointwise eval learn amn)
   add_subdirectory(${dir})
 endforeach()
