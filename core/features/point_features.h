@@ -75,10 +75,10 @@ int FeatureDim(const FeatureOptions& options);
 std::vector<std::string> FeatureNames(const FeatureOptions& options);
 
 // Features of `points` (all finite), one row per point, FeatureDim columns.
-// O(sum over scales of voxels x max_neighbours x log voxels); about 0.3 s
-// for 100 k Oakland points on two cores. Uses every hardware thread, polls
-// `cancel` and returns CANCELLED when it fires; INVALID_ARGUMENT for bad
-// options or a non-finite point.
+// O(sum over scales of voxels x max_neighbours x log voxels); about 0.4 s of
+// CPU for 100 k Oakland points with the defaults (0.2 s on two idle cores). Uses every hardware
+// thread, polls `cancel` and returns CANCELLED when it fires; INVALID_ARGUMENT for bad options or a
+// non-finite point.
 absl::StatusOr<Eigen::MatrixXf> ComputeFeatures(const cloud::Points& points,
                                                 const FeatureOptions& options,
                                                 const CancelToken& cancel = {});

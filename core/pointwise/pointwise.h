@@ -34,12 +34,15 @@ struct Options {
   // L-BFGS iterations at most, in [1, 100000]; training also stops when the
   // objective improves by less than 1e-7 in one iteration.
   int max_iterations = 300;
-  // Weight each class's points by frequency^-balance_power, normalized to a
-  // mean weight of 1: 1 is fully balanced (every class counts alike), 0 is
-  // unweighted. Partial balancing keeps the rare classes (wire, pole) found
-  // without giving away the overall accuracy on the common ones.
+  // Weight each class's points by count^-balance_power, normalized to a
+  // mean weight of 1: power 1 is fully balanced (every class weighs alike),
+  // 0 is unweighted (as class_balanced = false). The default 0.5 keeps the
+  // rare classes found without giving away the common ones: leave-one-file-
+  // out on the seven Oakland part-3 scans, overall accuracy / macro F1 /
+  // wire and pole recall are 0.968 / 0.796 / 0.54 / 0.46 at power 0,
+  // 0.966 / 0.799 / 0.72 / 0.64 at 0.5, and 0.945 / 0.721 / 0.81 / 0.75 at 1.
   bool class_balanced = true;
-  double balance_power = 1.0;  // In [0, 1]; used when class_balanced.
+  double balance_power = 0.5;  // In [0, 1]; used when class_balanced.
   // Training points drawn at most per run, in [10, 10^8]: stratified by
   // class (every class keeps the same share of its points, but at least
   // min(its count, 1000)), reproducible for a given seed.

@@ -1,1 +1,10 @@
-# bench tests
+# Benchmarks of the hot paths (Google Benchmark), in-process. Real data from
+# $PERCEPT_SHARED_DATA; run e.g.
+#   PERCEPT_SHARED_DATA=../shared/data build/tests/bench/percept_bench_pointwise
+find_package(benchmark REQUIRED)
+
+add_executable(percept_bench_pointwise pointwise_bench.cc)
+target_link_libraries(percept_bench_pointwise PRIVATE percept_core percept_warnings
+                      benchmark::benchmark)
+target_compile_definitions(percept_bench_pointwise PRIVATE
+                           PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
