@@ -2,9 +2,10 @@
 // (oakland_part3_ao, about 100 k points), in-process: features, inference on
 // precomputed features, and Label (features + inference). Reads the scan
 // from $PERCEPT_SHARED_DATA/oakland; each benchmark reports points/s and
-// skips with an error when the data is absent. Wall-clock time (the
-// features use every core).
+// skips with an error when the data is absent. Times are wall clock (the
+// features use every core); process_cpu_ms is the CPU time of all threads.
 #include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <optional>
@@ -66,22 +67,30 @@ const Fixture* GetFixture(std::string* error) {
   return fixture.get();
 }
 
-void SetPointRate(benchmark::State& state, size_t points) {
+// CPU seconds of the whole process (every thread) so far.
+double ProcessCpuSeconds() { return static_cast<double>(std::clock()) / CLOCKS_PER_SEC; }
+
+// Points/s (items_per_second, wall clock) and the process CPU time per
+// iteration, which on a shared machine says more than wall time.
+void SetPointRate(benchmark::State& state, size_t points, double cpu_start) {
   state.SetItemsProcessed(static_cast<int64_t>(state.iterations() * points));
   state.counters["points"] = static_cast<double>(points);
+  state.counters["process_cpu_ms"] =
+      1e3 * (ProcessCpuSeconds() - cpu_start) / static_cast<double>(state.iterations());
 }
 
 void BM_Features(benchmark::State& state) {
   std::string error;
   const Fixture* f = GetFixture(&error);
   if (!f) return state.SkipWithError(error.c_str());
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     auto features = features::ComputeFeatures(f->points, f->model.feature_options());
     if (!features.ok())
       return state.SkipWithError(std::string(features.status().message()).c_str());
     benchmark::DoNotOptimize(features->data());
   }
-  SetPointRate(state, f->points.size());
+  SetPointRate(state, f->points.size(), cpu_start);
 }
 
 void BM_Inference(benchmark::State& state) {
@@ -90,24 +99,26 @@ void BM_Inference(benchmark::State& state) {
   if (!f) return state.SkipWithError(error.c_str());
   const auto features = features::ComputeFeatures(f->points, f->model.feature_options());
   if (!features.ok()) return state.SkipWithError(std::string(features.status().message()).c_str());
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     Eigen::MatrixXf p = f->model.Probabilities(*features);
     benchmark::DoNotOptimize(p.data());
   }
-  SetPointRate(state, f->points.size());
+  SetPointRate(state, f->points.size(), cpu_start);
 }
 
 void BM_Label(benchmark::State& state) {
   std::string error;
   const Fixture* f = GetFixture(&error);
   if (!f) return state.SkipWithError(error.c_str());
+  const double cpu_start = ProcessCpuSeconds();
   for (auto _ : state) {
     auto labeling = pointwise::Label(f->model, f->cloud);
     if (!labeling.ok())
       return state.SkipWithError(std::string(labeling.status().message()).c_str());
     benchmark::DoNotOptimize(labeling->labels.data());
   }
-  SetPointRate(state, f->cloud.size());
+  SetPointRate(state, f->cloud.size(), cpu_start);
 }
 
 BENCHMARK(BM_Features)->Name("pointwise/features")->Unit(benchmark::kMillisecond)->UseRealTime();
