@@ -4,8 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <functional>
 #include <future>
 #include <limits>
+#include <thread>
 
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
@@ -49,13 +51,14 @@ class GrpcTest : public ::testing::Test {
     StartServer();
   }
 
-  void StartServer(int max_model_mb = 1) {
+  void StartServer(const std::function<void(ServerConfig&)>& configure = {}) {
     ServerConfig config;
     config.listen = "127.0.0.1:0";
     config.model_store = store_.string();
     config.data_roots = {data_.string()};
-    config.max_model_mb = max_model_mb;
+    config.max_model_mb = 1;
     config.shutdown_grace_s = 2;
+    if (configure) configure(config);
     auto server = Server::Start(config);
     ASSERT_TRUE(server.ok()) << server.status();
     server_ = *std::move(server);
@@ -213,30 +216,90 @@ TEST_F(GrpcTest, TrainWatchAndLabelEndToEnd) {
   EXPECT_EQ(by_path.labels_size(), static_cast<int>(TwoPlanes(1).size()));
 }
 
-TEST_F(GrpcTest, CancelRunningJobAndRestartKeepsRecords) {
-  v1::TrainRequest request = TrainPlanes();
-  request.clear_clouds();
-  for (int i = 0; i < 4; ++i) *request.add_clouds() = Message(TwoPlanes(i, 0.03));
+// A training request that keeps the job busy until it is cancelled.
+v1::TrainRequest SlowTraining() {
+  v1::TrainRequest request;
+  request.set_kind(v1::POINTWISE);
+  request.set_model_name("slow");
   (*request.mutable_parameters())["max_iterations"] = "100000";
+  for (int i = 0; i < 4; ++i) *request.add_clouds() = Message(TwoPlanes(i, 0.03));
+  return request;
+}
+
+TEST_F(GrpcTest, CancelRunningJobCommitsNothing) {
   v1::Job job;
-  ASSERT_TRUE(stub_->Train(Context().get(), request, &job).ok());
+  ASSERT_TRUE(stub_->Train(Context().get(), SlowTraining(), &job).ok());
   v1::GetJobRequest id;
   id.set_id(job.id());
+  v1::Job current;
+  for (int i = 0; i < 20000 && current.state() != v1::Job::RUNNING; ++i) {
+    ASSERT_TRUE(stub_->GetJob(Context().get(), id, &current).ok());
+    std::this_thread::sleep_for(1ms);
+  }
+  ASSERT_EQ(current.state(), v1::Job::RUNNING);
   v1::Job cancelled;
   ASSERT_TRUE(stub_->CancelJob(Context().get(), id, &cancelled).ok());
   const v1::Job done = WaitForJob(job.id());
   EXPECT_EQ(done.state(), v1::Job::CANCELLED);
+  EXPECT_EQ(done.error(), "cancelled by request");
   EXPECT_EQ(done.model_version(), 0u);
+  v1::ModelRef ref;
+  ref.set_name("slow");
+  v1::ModelInfo info;
+  EXPECT_EQ(stub_->GetModel(Context().get(), ref, &info).error_code(), grpc::NOT_FOUND);
+}
 
-  server_.reset();
+TEST_F(GrpcTest, ShutdownCancelsJobsEndsWatchersAndRestartKeepsTheRecords) {
+  v1::Job job;
+  ASSERT_TRUE(stub_->Train(Context().get(), SlowTraining(), &job).ok());
+  grpc::ClientContext watch_context;
+  v1::GetJobRequest id;
+  id.set_id(job.id());
+  auto watch = stub_->WatchJob(&watch_context, id);
+  v1::Job seen;
+  ASSERT_TRUE(watch->Read(&seen));
+  server_->Shutdown();
+  v1::Job last = seen;
+  while (watch->Read(&seen)) last = seen;
+  EXPECT_EQ(last.state(), v1::Job::CANCELLED);
+  EXPECT_EQ(last.error(), "server shutting down");
+
   StartServer();
   v1::Job after;
   ASSERT_TRUE(stub_->GetJob(Context().get(), id, &after).ok());
   EXPECT_EQ(after.state(), v1::Job::CANCELLED);
-  v1::ModelRef ref;
-  ref.set_name("planes");
-  v1::ModelInfo info;
-  EXPECT_EQ(stub_->GetModel(Context().get(), ref, &info).error_code(), grpc::NOT_FOUND);
+  v1::ListModelsResponse models;
+  ASSERT_TRUE(stub_->ListModels(Context().get(), {}, &models).ok());
+  EXPECT_EQ(models.models_size(), 2);  // tiny and broken, no "slow".
+}
+
+TEST_F(GrpcTest, FullComputeQueueIsResourceExhaustedAtOnce) {
+  server_.reset();
+  StartServer([](ServerConfig& config) {
+    config.workers = 1;
+    config.max_queued_requests = 0;
+  });
+  const v1::LabelRequest request = LabelInline(Message(TwoPlanes(1, 0.005)));
+  constexpr int kCalls = 4;
+  std::vector<grpc::ClientContext> contexts(kCalls);
+  std::vector<v1::LabelResponse> responses(kCalls);
+  std::vector<grpc::Status> statuses(kCalls);
+  std::vector<std::promise<void>> done(kCalls);
+  for (int i = 0; i < kCalls; ++i) {
+    stub_->async()->Label(&contexts[i], &request, &responses[i], [&, i](grpc::Status status) {
+      statuses[i] = status;
+      done[i].set_value();
+    });
+  }
+  int ok = 0, exhausted = 0;
+  for (int i = 0; i < kCalls; ++i) {
+    done[i].get_future().wait();
+    ok += statuses[i].ok();
+    exhausted += statuses[i].error_code() == grpc::RESOURCE_EXHAUSTED;
+  }
+  EXPECT_GE(ok, 1);
+  EXPECT_GE(exhausted, 1);
+  EXPECT_EQ(ok + exhausted, kCalls);
 }
 
 TEST_F(GrpcTest, LabelRejectsBadInputWithExactCodes) {
@@ -459,7 +522,7 @@ TEST_F(GrpcTest, ExportImportRoundTripInChunks) {
     auto store = *ModelStore::Open(std::move(options));
     ASSERT_TRUE(store->Commit("wide", TinyPointwiseModel(6000)).ok());
   }
-  StartServer(/*max_model_mb=*/4);
+  StartServer([](ServerConfig& config) { config.max_model_mb = 4; });
   v1::ModelRef ref;
   ref.set_name("wide");
   auto context = Context();

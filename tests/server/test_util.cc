@@ -7,12 +7,19 @@
 #include <random>
 
 #include <gtest/gtest.h>
+#include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
 #include "core/features/point_features.h"
 
 namespace percept::server::testing {
 namespace fs = std::filesystem;
+
+// Request and job lines would drown the test output; warnings still show.
+const bool kQuietLogs = [] {
+  spdlog::set_level(spdlog::level::warn);
+  return true;
+}();
 
 TempDir::TempDir() {
   std::random_device random;
