@@ -16,6 +16,9 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
 #include "core/cloud/io.h"
 #include "core/sim/demo_scene.h"
 #include "tests/integration/process.h"
@@ -28,13 +31,13 @@ using ::testing::Not;
 using testing::Perceptd;
 using testing::RunResult;
 
-std::string Env(const char* name) {
+std::string EnvOr(const char* name, const char* fallback) {
   const char* value = std::getenv(name);
-  return value ? value : "";
+  return value && *value ? value : fallback;
 }
 
-std::string BinaryRoot() { return Env("PERCEPT_BINARY_ROOT"); }
-std::string SourceRoot() { return Env("PERCEPT_SOURCE_ROOT"); }
+std::string BinaryRoot() { return EnvOr("PERCEPT_BINARY_ROOT", PERCEPT_DEFAULT_BINARY_ROOT); }
+std::string SourceRoot() { return EnvOr("PERCEPT_SOURCE_ROOT", PERCEPT_DEFAULT_SOURCE_ROOT); }
 std::string LabelMapPath() { return SourceRoot() + "/data/label_maps/oakland5.txt"; }
 
 std::string Describe(const RunResult& r) {
@@ -54,7 +57,6 @@ std::vector<int32_t> Labels(const std::string& path) {
 class CliServerTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_FALSE(BinaryRoot().empty()) << "PERCEPT_BINARY_ROOT is not set (run through ctest)";
     dir_ = testing::MakeTempDir("percept-it-");
     ASSERT_FALSE(dir_.empty());
     store_ = dir_ + "/store";
@@ -198,8 +200,9 @@ TEST_F(CliServerTest, ModelsExportImportAndDelete) {
 
   const RunResult list = Cli({"models", "list", "--json"});
   ASSERT_EQ(list.exit_code, 0) << Describe(list);
+  const auto listed = nlohmann::json::parse(list.out);
   std::set<std::string> names;
-  for (const auto& m : nlohmann::json::parse(list.out)["models"]) names.insert(m["name"]);
+  for (const auto& m : listed["models"]) names.insert(m["name"].get<std::string>());
   EXPECT_EQ(names, (std::set<std::string>{"copy", "demo"}));
 
   const RunResult deleted = Cli({"models", "delete", "copy"});
@@ -304,12 +307,19 @@ TEST_F(CliServerTest, PythonExampleChecksHealthListsModelsAndLabels) {
 
 TEST_F(CliServerTest, PythonReaderMatchesEveryPcdEncoding) {
   sim::DemoSceneOptions options;
-  options.length = 4;
-  options.point_spacing = 0.2;
+  options.length = 40;
+  options.point_spacing = 0.3;
   const cloud::PointCloud scene = sim::MakeDemoStreet(options);
   const cloud::Points points = *cloud::ReadPoints(scene);
+  const std::vector<int32_t> labels = *cloud::ReadIntField(scene, "label");
+  const std::set<int32_t> distinct(labels.begin(), labels.end());
+  ASSERT_EQ(distinct.size(), 5u);  // Every class is present.
   double sum = 0;
   for (const auto& p : points) sum += p.sum();
+  const std::string expected =
+      absl::StrCat(points.size(), " ['confidence', 'label', 'x', 'y', 'z'] ",
+                   absl::StrFormat("%.2f", sum), " [", absl::StrJoin(distinct, ", "), "]\n");
+
   for (auto [encoding, name] : {std::pair{cloud::PcdEncoding::kAscii, "ascii"},
                                 {cloud::PcdEncoding::kBinary, "binary"},
                                 {cloud::PcdEncoding::kBinaryCompressed, "compressed"}}) {
@@ -324,11 +334,7 @@ TEST_F(CliServerTest, PythonReaderMatchesEveryPcdEncoding) {
                       SourceRoot() + "/clients/python", path},
                      20, dir_, {"PERCEPT_PY_STUBS=" + BinaryRoot() + "/python"});
     ASSERT_EQ(r.exit_code, 0) << name << ": " << Describe(r);
-    char expected[64];
-    std::snprintf(expected, sizeof(expected), "%.2f", sum);
-    EXPECT_EQ(r.out, std::to_string(scene.size()) + " ['confidence', 'label', 'x', 'y', 'z'] " +
-                         expected + " [1100, 1103, 1200, 1300, 1400]\n")
-        << name;
+    EXPECT_EQ(r.out, expected) << name;
   }
 }
 
@@ -381,7 +387,6 @@ TEST_F(CliServerTest, FailuresPrintTheStatusAndUseDistinctExitCodes) {
 class CliLocalTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_FALSE(BinaryRoot().empty()) << "PERCEPT_BINARY_ROOT is not set (run through ctest)";
     dir_ = testing::MakeTempDir("percept-local-");
   }
   void TearDown() override {

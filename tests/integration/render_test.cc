@@ -52,12 +52,15 @@ TEST(RenderTest, ColoursEveryClassWithItsPaletteColour) {
   auto image = Render(points, &classes, options);
   ASSERT_TRUE(image.ok()) << image.status();
   EXPECT_EQ(image->cols, 1600);
-  const int pixels = image->rows * image->cols;
+  const cv::Vec3b background = (*image).at<cv::Vec3b>(0, 0);
+  int drawn = 0;
+  for (const cv::Vec3b& p : cv::Mat3b(*image)) drawn += p != background;
   const int ground = ShadesOf(*image, ClassColor(0, "ground"));
   const int facade = ShadesOf(*image, ClassColor(1, "facade"));
-  EXPECT_GT(ground, pixels / 10);
-  EXPECT_GT(facade, pixels / 20);
-  EXPECT_GT(ground + facade, pixels / 3);
+  EXPECT_GT(drawn, image->rows * image->cols / 10);
+  EXPECT_GT(ground, drawn / 5);
+  EXPECT_GT(facade, drawn / 10);
+  EXPECT_GT(ground + facade, drawn * 9 / 10);
 }
 
 TEST(RenderTest, HeightFollowsTheViewWithinTheAspectLimits) {
