@@ -21,7 +21,7 @@ absl::StatusOr<DataRoots> DataRoots::Create(const std::vector<std::string>& root
   for (const auto& root : roots) {
     std::error_code error;
     const fs::path canonical = fs::canonical(root, error);
-    if (error || !fs::is_directory(canonical)) {
+    if (error || !fs::is_directory(canonical, error)) {
       return absl::InvalidArgumentError(
           absl::StrCat("data root '", root, "' is not an existing directory"));
     }

@@ -103,7 +103,8 @@ absl::Status ReplaceFileAtomically(const fs::path& path, absl::string_view bytes
 
 absl::Status CreateDirectoriesDurably(const fs::path& dir) {
   std::vector<fs::path> missing;
-  for (fs::path p = dir; !p.empty() && !fs::exists(p); p = p.parent_path()) {
+  std::error_code error;
+  for (fs::path p = dir; !p.empty() && !fs::exists(p, error); p = p.parent_path()) {
     missing.push_back(p);
     if (p == p.parent_path()) break;
   }

@@ -37,7 +37,10 @@ JobManager::JobManager(Options options) : options_(std::move(options)) {}
 absl::StatusOr<std::unique_ptr<JobManager>> JobManager::Open(Options options) {
   if (auto status = CreateDirectoriesDurably(options.records_dir); !status.ok()) return status;
   std::unique_ptr<JobManager> manager(new JobManager(std::move(options)));
-  if (auto status = manager->LoadRecords(); !status.ok()) return status;
+  if (auto status = CatchExceptions("job records", [&] { return manager->LoadRecords(); });
+      !status.ok()) {
+    return status;
+  }
   for (int i = 0; i < std::max(1, manager->options_.max_concurrent); ++i) {
     manager->runners_.emplace_back([m = manager.get()] { m->RunLoop(); });
   }
@@ -190,6 +193,8 @@ void JobManager::Shutdown(absl::string_view reason) {
     }
   }
   cv_.notify_all();
+  if (!active.empty())
+    spdlog::info("jobs: cancelling {} job(s): {}", active.size(), std::string(reason));
   for (const auto& entry : active) {
     Update(entry, [&](v1::Job& job) {
       if (job.state() == v1::Job::QUEUED) {

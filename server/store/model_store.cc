@@ -16,6 +16,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "server/base/durable_file.h"
+#include "server/base/status.h"
 #include "server/store/manifest.h"
 
 namespace percept::server {
@@ -100,7 +101,7 @@ absl::StatusOr<std::unique_ptr<ModelStore>> ModelStore::Open(Options options) {
   if (auto status = CreateDirectoriesDurably(options.root); !status.ok()) return status;
   std::error_code error;
   options.root = fs::canonical(options.root, error);
-  if (error || !fs::is_directory(options.root)) {
+  if (error || !fs::is_directory(options.root, error)) {
     return absl::InvalidArgumentError(
         absl::StrCat("model store: ", options.root.string(), " is not a directory"));
   }
@@ -111,7 +112,9 @@ absl::StatusOr<std::unique_ptr<ModelStore>> ModelStore::Open(Options options) {
     spdlog::info("model store: removed {} leftover entries of {}", removed, tmp.string());
   if (auto status = CreateDirectoriesDurably(tmp); !status.ok()) return status;
   std::unique_ptr<ModelStore> store(new ModelStore(std::move(options)));
-  if (auto status = store->Scan(); !status.ok()) return status;
+  if (auto status = CatchExceptions("model store", [&] { return store->Scan(); }); !status.ok()) {
+    return status;
+  }
   return store;
 }
 

@@ -128,6 +128,46 @@ class GrpcTest : public ::testing::Test {
     return out.size() == 2 && out[0] == 0x08 ? out[1] : 0;
   }
 
+  // grpc.reflection.v1alpha list_services (request field 7), by hand: the
+  // raw response bytes, which name every service.
+  std::string ReflectionListServices() {
+    grpc::GenericStub generic(channel_);
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + 10s);
+    grpc::CompletionQueue cq;
+    const auto step = [&cq](int expected) {
+      void* tag = nullptr;
+      bool ok = false;
+      return cq.Next(&tag, &ok) && ok && tag == reinterpret_cast<void*>(expected);
+    };
+    auto call = generic.PrepareCall(
+        &context, "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo", &cq);
+    call->StartCall(reinterpret_cast<void*>(1));
+    if (!step(1)) return "";
+    grpc::Slice slice(std::string("\x3a\x00", 2));
+    grpc::ByteBuffer request(&slice, 1), response;
+    call->Write(request, reinterpret_cast<void*>(2));
+    if (!step(2)) return "";
+    call->Read(&response, reinterpret_cast<void*>(3));
+    const bool read = step(3);
+    call->WritesDone(reinterpret_cast<void*>(4));
+    step(4);
+    grpc::Status status;
+    call->Finish(&status, reinterpret_cast<void*>(5));
+    step(5);
+    cq.Shutdown();
+    void* tag;
+    bool ok;
+    while (cq.Next(&tag, &ok)) {
+    }
+    if (!read) return "";
+    std::vector<grpc::Slice> slices;
+    response.Dump(&slices);
+    std::string out;
+    for (const auto& s : slices) out.append(reinterpret_cast<const char*>(s.begin()), s.size());
+    return out;
+  }
+
   v1::Job WaitForJob(const std::string& id) {
     grpc::ClientContext context;
     context.set_deadline(std::chrono::system_clock::now() + 120s);
@@ -156,6 +196,9 @@ TEST_F(GrpcTest, ReportsServingAndListsTheStore) {
   EXPECT_GT(server_->port(), 0);
   EXPECT_EQ(HealthStatus(""), 1);
   EXPECT_EQ(HealthStatus("percept.v1.Perception"), 1);
+  const std::string services = ReflectionListServices();
+  EXPECT_TRUE(absl::StrContains(services, "percept.v1.Perception")) << services;
+  EXPECT_TRUE(absl::StrContains(services, "grpc.health.v1.Health")) << services;
 
   v1::ListModelsRequest request;
   request.set_all_versions(true);
