@@ -217,8 +217,10 @@ int Eval(const Globals& globals, const EvalOptions& o) {
                      {"scored_points", file_matrix.total()},
                      {"overall_accuracy", file_matrix.OverallAccuracy()},
                      {"label_seconds", label_seconds}});
-    std::fprintf(stderr, "%s: %zu points, accuracy %.3f, %.2f s\n", path.c_str(), cloud->size(),
-                 file_matrix.OverallAccuracy(), label_seconds);
+    if (o.json) {
+      std::fprintf(stderr, "%s: %zu points, accuracy %.3f, %.2f s\n", path.c_str(), cloud->size(),
+                   file_matrix.OverallAccuracy(), label_seconds);
+    }
   }
   nlohmann::json report = matrix->ToJson();
   report["model"] = {
@@ -249,11 +251,11 @@ int Eval(const Globals& globals, const EvalOptions& o) {
 
 void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action) {
   auto o = std::make_shared<LabelOptions>();
-  CLI::App* label = app.add_subcommand(
-      "label",
-      "Label a cloud with a stored model. Writes the cloud plus 'label' (int32 class index, -1 "
-      "unlabeled) and 'confidence' (float32) fields as PCD, the class names beside it in "
-      "FILE.classes.txt, and with --png a picture");
+  CLI::App* label = app.add_subcommand("label", "Label a cloud with a stored model");
+  label->footer(
+      "Writes the input cloud plus 'label' (int32 class index, -1 unlabeled) and 'confidence' "
+      "(float32) fields to --out as PCD, the class names beside it in OUT.classes.txt (read by "
+      "percept render), and with --png a picture of the labeled cloud.");
   label->add_option("--model", o->model, "NAME or NAME:VERSION (default the latest)")->required();
   label->add_option("--in", o->in, "Cloud file (.pcd, .ply, .xyz_label_conf, .3d)")->required();
   label->add_option("--out", o->out, "Labeled PCD to write")->required();
@@ -264,12 +266,14 @@ void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action) {
 
 void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App* eval = app.add_subcommand(
-      "eval",
-      "Score a model on raw-labeled files: each is labeled by the server and compared with its "
-      "own labels, mapped to classes by --label-map or the model's stored label map. Prints "
-      "per-class precision/recall/F1, overall accuracy, macro F1 and the confusion matrix "
-      "(rows = truth); with --json exactly one JSON object");
+  CLI::App* eval = app.add_subcommand("eval", "Score a model on labeled files");
+  eval->footer(
+      "Each file is labeled by the server and compared with its own raw labels, mapped to "
+      "classes by --label-map or else the label map the model was trained with. Prints per-class "
+      "precision, recall, F1 and support, overall accuracy, macro F1, the confusion matrix (rows "
+      "= truth) and per-file counts; with --json exactly one JSON object on stdout with keys "
+      "overall_accuracy, macro_f1, per_class, confusion, class_names, seconds, model, label_map, "
+      "points, files.");
   eval->add_option("--model", o->model, "NAME or NAME:VERSION (default the latest)")->required();
   eval->add_option("--data", o->data, "Labeled cloud files")->required()->expected(1, -1);
   eval->add_option("--label-map", o->label_map, "Label-map file (default: the model's)");

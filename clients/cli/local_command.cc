@@ -57,11 +57,12 @@ int SimDemo(const SimOptions& o) {
 
 void AddRenderCommand(CLI::App& app, Action& action) {
   auto o = std::make_shared<RenderOptions>();
-  CLI::App* render = app.add_subcommand(
-      "render",
-      "Draw a cloud to a PNG: an oblique perspective view, coloured by class with a legend "
-      "(labels of `percept label` outputs, or raw labels mapped with --label-map) or by height "
-      "when the cloud has no labels");
+  CLI::App* render = app.add_subcommand("render", "Draw a cloud to a PNG (no server)");
+  render->footer(
+      "An oblique perspective view fitted to the cloud. Coloured by class with a legend when the "
+      "cloud has a 'label' field: class indices named by FILE.classes.txt (written by percept "
+      "label), or raw ids mapped by --label-map, or else one class per distinct id. Coloured by "
+      "height when it has no labels.");
   render->add_option("--in", o->in, "Cloud file (.pcd, .ply, .xyz_label_conf, .3d)")->required();
   render->add_option("--out", o->out, "PNG file to write")->required();
   render->add_option("--label-map", o->label_map, "Label-map file naming (or mapping) the labels");
@@ -69,13 +70,14 @@ void AddRenderCommand(CLI::App& app, Action& action) {
 }
 
 void AddSimCommand(CLI::App& app, Action& action) {
-  CLI::App* sim = app.add_subcommand("sim", "Synthetic scenes with ground-truth labels");
+  CLI::App* sim = app.add_subcommand("sim", "Synthetic labeled scenes (no server)");
   sim->require_subcommand(1);
   auto o = std::make_shared<SimOptions>();
-  CLI::App* demo = sim->add_subcommand(
-      "demo",
-      "Write the synthetic demo street (road, facade, poles with wires, trees; raw Oakland label "
-      "ids, so data/label_maps/oakland5.txt applies) as a PCD");
+  CLI::App* demo = sim->add_subcommand("demo", "Write the synthetic demo street as PCD");
+  demo->footer(
+      "A road, a building facade, poles carrying wires and trees, with raw Oakland label ids "
+      "(so data/label_maps/oakland5.txt applies) in 'label' and ground-truth 'confidence'. "
+      "Synthetic: the quick start's stand-in where the real Oakland scans are absent.");
   demo->add_option("--seed", o->seed, "Random seed; the same seed gives the same scene")
       ->required();
   demo->add_option("--out", o->out, "PCD file to write")->required();

@@ -13,6 +13,19 @@ int main(int argc, char** argv) {
       "Exit codes: 0 ok, 1 usage error, 2 server/RPC error (gRPC code printed), 3 local file "
       "error.",
       "percept"};
+  app.footer(
+      "Commands (each has --help):\n"
+      "  percept [--server ADDR] health\n"
+      "  percept [--server ADDR] models list|show NAME|delete NAME|export NAME FILE|import FILE "
+      "[--name NAME] [--json]\n"
+      "  percept [--server ADDR] train --kind KIND --name NAME --data FILE... [--label-map FILE] "
+      "[--param KEY=VALUE]... [--validation-fraction F] [--server-side] [--wait]\n"
+      "  percept [--server ADDR] jobs list | show ID | cancel ID | watch ID\n"
+      "  percept [--server ADDR] label --model NAME[:VERSION] --in FILE --out FILE [--png FILE]\n"
+      "  percept [--server ADDR] eval --model NAME[:VERSION] --data FILE... [--label-map FILE] "
+      "[--json]\n"
+      "  percept render --in FILE --out FILE.png [--label-map FILE]\n"
+      "  percept sim demo --seed N --out FILE.pcd");
   app.require_subcommand(1);
   Globals globals;
   app.add_option("--server", globals.server, "perceptd address HOST:PORT")

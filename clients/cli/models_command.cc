@@ -156,9 +156,10 @@ CLI::App* Leaf(CLI::App& models, const char* name, const char* help, Runner run,
 }  // namespace
 
 void AddHealthCommand(CLI::App& app, const Globals& globals, Action& action) {
-  app.add_subcommand("health",
-                     "Check the server's grpc.health.v1 status (whole server and "
-                     "percept.v1.Perception); exit 2 unless both are SERVING")
+  app.add_subcommand("health", "Check that the server is SERVING")
+      ->footer(
+          "Asks grpc.health.v1 for the whole server and for percept.v1.Perception; exits 2 "
+          "unless both are SERVING.")
       ->callback([&globals, &action] { action = [&globals] { return Health(globals); }; });
 }
 

@@ -176,12 +176,13 @@ int JobsWatch(const Globals& globals, const std::string& id) {
 
 void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action) {
   auto o = std::make_shared<TrainOptions>();
-  CLI::App* train = app.add_subcommand(
-      "train",
-      "Start a training job on labeled clouds. The files are read here (any format percept "
-      "reads) and sent inline with the label map, or with --server-side their paths are sent "
-      "for the server to read under its data roots. Prints the job id, or with --wait a "
-      "progress bar on stderr and the job's metrics.");
+  CLI::App* train = app.add_subcommand("train", "Train a model on labeled clouds (a job)");
+  train->footer(
+      "The --data files are read here (.pcd .ply .xyz_label_conf .3d) and sent inline with the "
+      "label map; with --server-side their paths are sent for the server to read under its "
+      "--data-root directories. Prints the job id, or with --wait a progress bar on stderr and "
+      "the job's metrics on stdout.\nExample: percept train --kind pointwise --name oakland "
+      "--data a.xyz_label_conf b.xyz_label_conf --label-map data/label_maps/oakland5.txt --wait");
   train->add_option("--kind", o->kind, "Model kind: pointwise, amn, ... (case-insensitive)")
       ->required();
   train->add_option("--name", o->name, "Model name, [A-Za-z0-9][A-Za-z0-9._-]{0,63}")->required();
@@ -203,7 +204,7 @@ void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action) {
 }
 
 void AddJobsCommand(CLI::App& app, const Globals& globals, Action& action) {
-  CLI::App* jobs = app.add_subcommand("jobs", "List, inspect, cancel and watch training jobs");
+  CLI::App* jobs = app.add_subcommand("jobs", "List, show, cancel and watch training jobs");
   jobs->require_subcommand(1);
   auto id = std::make_shared<std::string>();
   jobs->add_subcommand("list", "List the server's jobs")->callback([&globals, &action] {

@@ -72,7 +72,9 @@ class CliServerTest : public ::testing::Test {
 
   void StartServer() {
     std::string error;
-    server_ = Perceptd::Start(BinaryRoot() + "/bin/perceptd", store_,
+    data_root_ = dir_ + "/data";
+    std::filesystem::create_directories(data_root_);
+    server_ = Perceptd::Start(BinaryRoot() + "/bin/perceptd", store_, {"--data-root", data_root_},
                               dir_ + "/perceptd" + std::to_string(starts_++) + ".log", 20, &error);
     ASSERT_TRUE(server_) << error;
   }
@@ -115,7 +117,7 @@ class CliServerTest : public ::testing::Test {
     ASSERT_EQ(r.exit_code, 0) << Describe(r) << server_->Log();
   }
 
-  std::string dir_, store_;
+  std::string dir_, store_, data_root_;
   std::unique_ptr<Perceptd> server_;
   int starts_ = 0;
 };
@@ -166,6 +168,20 @@ TEST_F(CliServerTest, TrainWithoutWaitPrintsTheJobIdThatJobsCommandsFollow) {
   const RunResult list = Cli({"jobs", "list"});
   ASSERT_EQ(list.exit_code, 0) << Describe(list);
   EXPECT_THAT(list.out, HasSubstr(id));
+}
+
+TEST_F(CliServerTest, TrainServerSideReadsPathsUnderTheDataRoot) {
+  std::filesystem::rename(DemoScene(1), data_root_ + "/street.pcd");
+  const RunResult r = Cli({"train", "--kind", "pointwise", "--name", "remote", "--data",
+                           "street.pcd", "--label-map", LabelMapPath(), "--server-side", "--wait"},
+                          50);
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  EXPECT_THAT(r.out, HasSubstr("SUCCEEDED: model remote version 1"));
+
+  const RunResult outside = Cli({"train", "--kind", "pointwise", "--name", "x", "--data",
+                                 store_ + "/../outside.pcd", "--server-side", "--wait"});
+  EXPECT_EQ(outside.exit_code, 2) << Describe(outside);
+  EXPECT_THAT(outside.err, HasSubstr("error: "));
 }
 
 TEST_F(CliServerTest, CancelledJobIsReportedAsCancelled) {
@@ -386,9 +402,7 @@ TEST_F(CliServerTest, FailuresPrintTheStatusAndUseDistinctExitCodes) {
 
 class CliLocalTest : public ::testing::Test {
  protected:
-  void SetUp() override {
-    dir_ = testing::MakeTempDir("percept-local-");
-  }
+  void SetUp() override { dir_ = testing::MakeTempDir("percept-local-"); }
   void TearDown() override {
     std::error_code ignored;
     std::filesystem::remove_all(dir_, ignored);

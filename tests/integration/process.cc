@@ -107,10 +107,12 @@ RunResult Run(const std::vector<std::string>& argv, double timeout_s, const std:
 }
 
 std::unique_ptr<Perceptd> Perceptd::Start(const std::string& binary, const std::string& store,
+                                          const std::vector<std::string>& flags,
                                           const std::string& log_path, double timeout_s,
                                           std::string* error) {
-  const pid_t pid =
-      Spawn({binary, "--listen", "127.0.0.1:0", "--model-store", store}, {}, log_path, log_path);
+  std::vector<std::string> argv = {binary, "--listen", "127.0.0.1:0", "--model-store", store};
+  argv.insert(argv.end(), flags.begin(), flags.end());
+  const pid_t pid = Spawn(argv, {}, log_path, log_path);
   if (pid < 0) {
     *error = "fork failed";
     return nullptr;

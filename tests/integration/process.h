@@ -27,9 +27,11 @@ RunResult Run(const std::vector<std::string>& argv, double timeout_s, const std:
 // A perceptd on 127.0.0.1:0, its stdout and stderr in `log_path`.
 class Perceptd {
  public:
-  // Waits up to `timeout_s` for "perceptd listening on HOST:PORT"; nullptr
-  // (with the reason in *error) when it exits or stays silent.
+  // Runs `binary --listen 127.0.0.1:0 --model-store store flags...`; waits up
+  // to `timeout_s` for "perceptd listening on HOST:PORT". nullptr (with the
+  // reason in *error) when it exits or stays silent.
   static std::unique_ptr<Perceptd> Start(const std::string& binary, const std::string& store,
+                                         const std::vector<std::string>& flags,
                                          const std::string& log_path, double timeout_s,
                                          std::string* error);
   ~Perceptd();  // Kills the server if it still runs.
