@@ -153,9 +153,6 @@ Shape Describe(const std::vector<Eigen::Vector3f>& centroids, const std::vector<
   shape.values[8] = degenerate ? 0.0f : static_cast<float>(std::sqrt(l1) / radius);
   shape.values[9] = static_cast<float>(std::log1p(static_cast<double>(points) / volume));
   shape.mean_z = static_cast<float>(mean.z());
-  for (float& v : shape.values) {
-    if (!std::isfinite(v)) v = 0;
-  }
   return shape;
 }
 
@@ -194,13 +191,14 @@ bool ComputeScale(const cloud::Points& points, double radius, int max_neighbours
   for (size_t i = 0; i < points.size(); ++i) {
     const Shape& shape = shapes[support.voxel_of_point[i]];
     for (int f = 0; f < kFeaturesPerScale - 1; ++f) out(i, column + f) = shape.values[f];
-    const float offset = static_cast<float>((points[i].z() - shape.mean_z) / radius);
-    out(i, column + kFeaturesPerScale - 1) = std::isfinite(offset) ? offset : 0.0f;
+    out(i, column + kFeaturesPerScale - 1) =
+        static_cast<float>((points[i].z() - shape.mean_z) / radius);
   }
   return true;
 }
 
-// Height above the local ground, column extent and depth below the top.
+// Height above the local ground, column extent and depth below the top,
+// log(1 + metres).
 void ComputeHeights(const cloud::Points& points, double cell, int column, Eigen::MatrixXf& out) {
   using Key2 = std::pair<int64_t, int64_t>;
   struct Hash {
@@ -235,11 +233,12 @@ void ComputeHeights(const cloud::Points& points, double cell, int column, Eigen:
     }
     ground[c] = g;
   }
+  const auto log_height = [](double h) { return static_cast<float>(std::log1p(std::max(0.0, h))); };
   for (size_t i = 0; i < points.size(); ++i) {
     const int c = cell_of_point[i];
-    out(i, column) = points[i].z() - ground[c];
-    out(i, column + 1) = top[c] - ground[c];
-    out(i, column + 2) = top[c] - points[i].z();
+    out(i, column) = log_height(points[i].z() - ground[c]);
+    out(i, column + 1) = log_height(top[c] - ground[c]);
+    out(i, column + 2) = log_height(top[c] - points[i].z());
   }
 }
 
@@ -326,6 +325,8 @@ absl::StatusOr<Eigen::MatrixXf> ComputeFeatures(const cloud::Points& points,
   }
   ComputeHeights(points, options.ground_cell,
                  static_cast<int>(options.radii.size()) * kFeaturesPerScale, out);
+  // Extreme coordinates (|x| near FLT_MAX) can overflow a difference.
+  out = out.unaryExpr([](float v) { return std::isfinite(v) ? v : 0.0f; });
   return out;
 }
 

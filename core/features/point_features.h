@@ -22,7 +22,10 @@
 //   vertical offset (z - neighbourhood mean z) / r of the point itself.
 // Then per point (kGlobalFeatures): height above the local ground, height
 // of the point's column top above the ground (column extent), and depth
-// below the column top, metres. The ground of a point is the lowest robust
+// below the column top, each as log(1 + metres) (negative heights read as
+// 0): the log tempers a linear model's extrapolation in height, e.g. calling
+// a 20 m facade a wire because wires hang higher than the low facades it
+// was trained on. The ground of a point is the lowest robust
 // floor (2nd percentile of z) among its ground_cell x ground_cell column and
 // the 8 around it; the column top is the highest z of its own column.
 //

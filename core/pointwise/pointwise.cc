@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <limits>
-#include <numeric>
 #include <random>
 #include <thread>
 
@@ -219,12 +217,12 @@ Eigen::VectorXd ClassWeights(const std::vector<int32_t>& labels, int classes,
   return weights / mean;
 }
 
-// Fits on rows that are already sampled and labeled in [0, classes).
 struct Fitted {
   Eigen::VectorXf mean, scale;
   Eigen::MatrixXf weights;
 };
 
+// Fits on rows that are already sampled and labeled in [0, classes).
 absl::StatusOr<Fitted> Fit(const Eigen::MatrixXf& features, std::vector<int32_t> labels,
                            const std::vector<std::string>& class_names, const Options& options,
                            const JobContext& job, double from) {

@@ -1,6 +1,7 @@
 #include "core/features/point_features.h"
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 #include <string>
 #include <vector>
@@ -117,7 +118,7 @@ TEST(PointFeaturesTest, VerticalPlaneIsVertical) {
     if (points[i].x() < 2 || points[i].x() > 6 || points[i].z() < 2 || points[i].z() > 6) continue;
     EXPECT_GT(verticality[i], 0.99);
     EXPECT_GT(planarity[i], 0.9);
-    EXPECT_NEAR(height[i], points[i].z(), 0.25);  // floor: 2nd percentile
+    EXPECT_NEAR(std::expm1(height[i]), points[i].z(), 0.25);  // floor: 2nd percentile
   }
 }
 
@@ -148,8 +149,8 @@ TEST(PointFeaturesTest, HeightAboveGroundAndColumnExtent) {
   const auto f = ComputeFeatures(points, options);
   ASSERT_TRUE(f.ok()) << f.status();
   const int wire = static_cast<int>(points.size()) - 1;
-  EXPECT_NEAR(Column(*f, options, "height_above_ground")[wire], 4.0, 1e-5);
-  EXPECT_NEAR(Column(*f, options, "column_extent")[wire], 4.0, 1e-5);
+  EXPECT_NEAR(Column(*f, options, "height_above_ground")[wire], std::log1p(4.0), 1e-5);
+  EXPECT_NEAR(Column(*f, options, "column_extent")[wire], std::log1p(4.0), 1e-5);
   EXPECT_NEAR(Column(*f, options, "below_column_top")[wire], 0.0, 1e-5);
   EXPECT_NEAR(Column(*f, options, "below_column_top")[0], 0.0, 1e-5);  // its own column is flat
 }
@@ -161,6 +162,7 @@ TEST(PointFeaturesTest, DegenerateInputsGiveFiniteFeatures) {
       {{1, 2, 3}, {1.1f, 2, 3}},
       cloud::Points(200, Eigen::Vector3f(5, 5, 5)),
       {{0, 0, 0}, {100, 0, 0}, {0, 100, 0}},
+      {{-3e38f, 0, -3e38f}, {3e38f, 3e38f, 3e38f}, {0, 0, 0}, {1e-30f, 0, 0}},
       Line(Eigen::Vector3f(1, 1, 0).normalized(), 0.1f, 0.05f),
   };
   for (const cloud::Points& points : inputs) {
