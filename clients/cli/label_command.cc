@@ -1,9 +1,9 @@
 // percept label, percept eval: labeling clouds through the server.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstring>
 #include <iostream>
-#include <map>
 #include <memory>
 #include <optional>
 

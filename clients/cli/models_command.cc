@@ -4,7 +4,6 @@
 #include <iostream>
 #include <iterator>
 #include <memory>
-#include <sstream>
 
 #include "absl/strings/str_cat.h"
 #include "clients/cli/commands.h"
