@@ -319,6 +319,13 @@ TEST_F(CliServerTest, PythonExampleChecksHealthListsModelsAndLabels) {
   EXPECT_THAT(r.out, HasSubstr("labeled " + std::to_string(points) + " points"));
   EXPECT_THAT(r.out, HasSubstr("ground"));
   EXPECT_THAT(r.out, HasSubstr("mean confidence: 0."));
+
+  const RunResult unknown =
+      testing::Run({"/usr/bin/python3", SourceRoot() + "/clients/python/example.py", "--server",
+                    server_->address(), "--model", "nosuch", scene},
+                   40, dir_, {"PERCEPT_PY_STUBS=" + BinaryRoot() + "/python"});
+  EXPECT_NE(unknown.exit_code, 0) << Describe(unknown);
+  EXPECT_THAT(unknown.err, HasSubstr("error: NOT_FOUND"));
 }
 
 TEST_F(CliServerTest, PythonReaderMatchesEveryPcdEncoding) {
