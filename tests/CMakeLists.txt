@@ -9,7 +9,8 @@ function(percept_add_test name)
   target_link_libraries(${name} PRIVATE percept_core percept_warnings GTest::gtest GTest::gmock
                         GTest::gtest_main ${T_LIBS})
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60
-    PROPERTIES ENVIRONMENT "PERCEPT_SHARED_DATA=${PERCEPT_SHARED_DATA};PERCEPT_SOURCE_ROOT=${PERCEPT_SOURCE_ROOT};PERCEPT_BINARY_ROOT=${CMAKE_BINARY_DIR}")
+    PROPERTIES ENVIRONMENT
+      "PERCEPT_SHARED_DATA=${PERCEPT_SHARED_DATA}\\;PERCEPT_SOURCE_ROOT=${PERCEPT_SOURCE_ROOT}\\;PERCEPT_BINARY_ROOT=${CMAKE_BINARY_DIR}")
 endfunction()
 
 add_subdirectory(core)

@@ -16,7 +16,7 @@ namespace percept::sim {
 struct DemoSceneOptions {
   uint64_t seed = 1;
   double length = 60.0;         // Street length along x, metres.
-  double point_spacing = 0.08;  // Mean sample spacing on surfaces, metres.
+  double point_spacing = 0.15;  // Mean sample spacing on surfaces, metres.
   double noise = 0.01;          // Range noise sigma, metres.
 };
 
