@@ -8,3 +8,9 @@ target_link_libraries(percept_bench_pointwise PRIVATE percept_core percept_warni
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_pointwise PRIVATE
                            PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+
+add_executable(percept_bench_label_rpc label_rpc_bench.cc)
+target_link_libraries(percept_bench_label_rpc PRIVATE percept_server percept_warnings
+                      benchmark::benchmark)
+target_compile_definitions(percept_bench_label_rpc PRIVATE
+                           PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
