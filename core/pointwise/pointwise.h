@@ -39,8 +39,8 @@ struct Options {
   // 0 is unweighted (as class_balanced = false). The default 0.5 keeps the
   // rare classes found without giving away the common ones: leave-one-file-
   // out on the seven Oakland part-3 scans, overall accuracy / macro F1 /
-  // wire and pole recall are 0.968 / 0.796 / 0.54 / 0.46 at power 0,
-  // 0.966 / 0.799 / 0.72 / 0.64 at 0.5, and 0.945 / 0.721 / 0.81 / 0.75 at 1.
+  // wire and pole recall are 0.969 / 0.802 / 0.54 / 0.46 at power 0,
+  // 0.966 / 0.803 / 0.72 / 0.64 at 0.5, and 0.944 / 0.722 / 0.81 / 0.76 at 1.
   bool class_balanced = true;
   double balance_power = 0.5;  // In [0, 1]; used when class_balanced.
   // Training points drawn at most per run, in [10, 10^8]: stratified by
