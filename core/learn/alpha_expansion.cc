@@ -1,6 +1,8 @@
 #include "core/learn/alpha_expansion.h"
 
 #include <cmath>
+#include <cstdint>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 #include "core/learn/min_cut.h"
@@ -79,6 +81,122 @@ void FillExpansion(const AssociativeEnergy& energy, const std::vector<int32_t>& 
   }
 }
 
+struct Persistency {
+  std::vector<int32_t> label;  // The fixed label, or -1 for a free node.
+  size_t count = 0;
+};
+
+// Node i with unary argmin a is fixed when, for every other label b,
+// unary(i, b) - unary(i, a) > sum of reward(e, b) over its edges: then
+// moving i from b to a lowers the energy whatever its neighbours hold.
+Persistency FindPersistent(const AssociativeEnergy& energy) {
+  const size_t n = energy.num_nodes();
+  RowMatrixXf reach = RowMatrixXf::Zero(energy.unary.rows(), energy.unary.cols());
+  for (size_t e = 0; e < energy.edges.size(); ++e) {
+    const auto row = energy.reward.row(static_cast<Eigen::Index>(e));
+    reach.row(energy.edges[e].first) += row;
+    reach.row(energy.edges[e].second) += row;
+  }
+  Persistency result;
+  result.label.assign(n, -1);
+  for (size_t i = 0; i < n; ++i) {
+    const auto r = static_cast<Eigen::Index>(i);
+    Eigen::Index best = 0;
+    const float low = energy.unary.row(r).minCoeff(&best);
+    bool dominant = true;
+    for (Eigen::Index k = 0; k < energy.unary.cols() && dominant; ++k) {
+      dominant = k == best || energy.unary(r, k) - low > reach(r, k);
+    }
+    if (dominant) {
+      result.label[i] = static_cast<int32_t>(best);
+      ++result.count;
+    }
+  }
+  return result;
+}
+
+// The energy of the free nodes: edges to fixed nodes fold into the unary.
+struct FreePart {
+  AssociativeEnergy energy;
+  std::vector<uint32_t> node;   // Free index -> node.
+  std::vector<int32_t> labels;  // Free index -> current label.
+};
+
+FreePart Restrict(const AssociativeEnergy& energy, const Persistency& fixed,
+                  const std::vector<int32_t>& labels) {
+  FreePart part;
+  std::vector<uint32_t> index(energy.num_nodes(), UINT32_MAX);
+  for (size_t i = 0; i < energy.num_nodes(); ++i) {
+    if (fixed.label[i] >= 0) continue;
+    index[i] = static_cast<uint32_t>(part.node.size());
+    part.node.push_back(static_cast<uint32_t>(i));
+    part.labels.push_back(labels[i]);
+  }
+  part.energy.unary.resize(static_cast<Eigen::Index>(part.node.size()), energy.num_labels());
+  for (size_t f = 0; f < part.node.size(); ++f) {
+    part.energy.unary.row(static_cast<Eigen::Index>(f)) = energy.unary.row(part.node[f]);
+  }
+  std::vector<size_t> kept;
+  for (size_t e = 0; e < energy.edges.size(); ++e) {
+    const auto [i, j] = energy.edges[e];
+    const auto r = static_cast<Eigen::Index>(e);
+    if (index[i] != UINT32_MAX && index[j] != UINT32_MAX) {
+      kept.push_back(e);
+    } else if (index[i] != UINT32_MAX) {
+      part.energy.unary(index[i], fixed.label[j]) -= energy.reward(r, fixed.label[j]);
+    } else if (index[j] != UINT32_MAX) {
+      part.energy.unary(index[j], fixed.label[i]) -= energy.reward(r, fixed.label[i]);
+    }
+  }
+  part.energy.edges.reserve(kept.size());
+  part.energy.reward.resize(static_cast<Eigen::Index>(kept.size()), energy.num_labels());
+  for (size_t m = 0; m < kept.size(); ++m) {
+    const auto [i, j] = energy.edges[kept[m]];
+    part.energy.edges.emplace_back(index[i], index[j]);
+    part.energy.reward.row(static_cast<Eigen::Index>(m)) =
+        energy.reward.row(static_cast<Eigen::Index>(kept[m]));
+  }
+  return part;
+}
+
+// Exact cut (K = 2) or alpha-expansion from `labels`; returns the cycles run.
+absl::StatusOr<int> Expand(const AssociativeEnergy& energy, const ExpansionOptions& options,
+                           const CancelToken& cancel, std::vector<int32_t>* labels) {
+  const size_t n = energy.num_nodes();
+  const int k = energy.num_labels();
+  MinCutGraph graph(static_cast<uint32_t>(n), energy.edges);
+  Cut cut(n, energy.edges.size());
+  if (k == 2) {
+    FillBinary(energy, &cut);
+    graph.Solve(cut.take, cut.keep, cut.forward, cut.backward, &cut.x);
+    for (size_t i = 0; i < n; ++i) (*labels)[i] = cut.x[i];
+    return 1;
+  }
+  double current = energy.Evaluate(*labels);
+  std::vector<int32_t> proposal;
+  int cycle = 1;
+  for (; cycle <= options.max_cycles; ++cycle) {
+    bool improved = false;
+    for (int alpha = 0; alpha < k; ++alpha) {
+      if (cancel.Cancelled()) return absl::CancelledError("inference cancelled");
+      FillExpansion(energy, *labels, alpha, &cut);
+      graph.Solve(cut.take, cut.keep, cut.forward, cut.backward, &cut.x);
+      proposal = *labels;
+      for (size_t i = 0; i < n; ++i) {
+        if (cut.x[i]) proposal[i] = alpha;
+      }
+      const double value = energy.Evaluate(proposal);
+      if (value < current - 1e-9 * std::max(1.0, std::abs(current))) {
+        improved = true;
+        current = value;
+        labels->swap(proposal);
+      }
+    }
+    if (!improved) break;
+  }
+  return std::min(cycle, options.max_cycles);
+}
+
 }  // namespace
 
 absl::Status AssociativeEnergy::Validate() const {
@@ -128,6 +246,7 @@ absl::StatusOr<ExpansionResult> MinimizeAssociative(const AssociativeEnergy& ene
                                                     const std::vector<int32_t>& initial) {
   if (absl::Status status = options.Validate(); !status.ok()) return status;
   if (absl::Status status = energy.Validate(); !status.ok()) return status;
+  if (cancel.Cancelled()) return absl::CancelledError("inference cancelled");
   const size_t n = energy.num_nodes();
   const int k = energy.num_labels();
   ExpansionResult result;
@@ -152,40 +271,21 @@ absl::StatusOr<ExpansionResult> MinimizeAssociative(const AssociativeEnergy& ene
     return result;
   }
 
-  MinCutGraph graph(static_cast<uint32_t>(n), energy.edges);
-  Cut cut(n, energy.edges.size());
-  if (k == 2) {
-    FillBinary(energy, &cut);
-    graph.Solve(cut.take, cut.keep, cut.forward, cut.backward, &cut.x);
-    for (size_t i = 0; i < n; ++i) result.labels[i] = cut.x[i];
-    result.energy = energy.Evaluate(result.labels);
-    result.cycles = 1;
-    return result;
+  // Nodes whose unary margin beats every reward they could collect keep
+  // their unary argmin in every minimizer (and in every optimal move).
+  const Persistency fixed = FindPersistent(energy);
+  result.fixed_nodes = fixed.count;
+  for (size_t i = 0; i < n; ++i) {
+    if (fixed.label[i] >= 0) result.labels[i] = fixed.label[i];
   }
-
-  double current = energy.Evaluate(result.labels);
-  std::vector<int32_t> proposal;
-  for (result.cycles = 1; result.cycles <= options.max_cycles; ++result.cycles) {
-    bool improved = false;
-    for (int alpha = 0; alpha < k; ++alpha) {
-      if (cancel.Cancelled()) return absl::CancelledError("inference cancelled");
-      FillExpansion(energy, result.labels, alpha, &cut);
-      graph.Solve(cut.take, cut.keep, cut.forward, cut.backward, &cut.x);
-      proposal = result.labels;
-      for (size_t i = 0; i < n; ++i) {
-        if (cut.x[i]) proposal[i] = alpha;
-      }
-      const double value = energy.Evaluate(proposal);
-      if (value < current - 1e-9 * std::max(1.0, std::abs(current))) {
-        improved = true;
-        current = value;
-        result.labels.swap(proposal);
-      }
-    }
-    if (!improved) break;
+  if (fixed.count < n) {
+    FreePart part = Restrict(energy, fixed, result.labels);
+    absl::StatusOr<int> cycles = Expand(part.energy, options, cancel, &part.labels);
+    if (!cycles.ok()) return cycles.status();
+    result.cycles = *cycles;
+    for (size_t f = 0; f < part.node.size(); ++f) result.labels[part.node[f]] = part.labels[f];
   }
-  result.cycles = std::min(result.cycles, options.max_cycles);
-  result.energy = current;
+  result.energy = energy.Evaluate(result.labels);
   return result;
 }
 

@@ -14,6 +14,13 @@
 // increases, and the local optimum is within a factor 2 of the global one
 // for Potts-type energies. Each cycle tries every label once; it stops after
 // a cycle without improvement or after max_cycles.
+//
+// Before any cut, a node is fixed to its unary argmin a when for every other
+// label b, unary(b) - unary(a) exceeds the sum of reward(., b) over its
+// edges: moving it from b to a alone always lowers the energy, so it has
+// label a in every minimizer and in every optimal expansion move. The cuts then run on the
+// remaining nodes only, with the edges to fixed nodes folded into their costs; results are the
+// same, and on confident data most nodes are fixed.
 #pragma once
 
 #include <cstdint>
@@ -52,8 +59,9 @@ struct ExpansionOptions {
 struct ExpansionResult {
   std::vector<int32_t> labels;
   double energy = 0;
-  int cycles = 0;      // Cycles run (1 for K = 2).
-  bool exact = false;  // True for K <= 2: the global minimum.
+  int cycles = 0;          // Cycles run (1 for K = 2; 0 when every node was fixed).
+  bool exact = false;      // True for K <= 2: the global minimum.
+  size_t fixed_nodes = 0;  // Nodes fixed by the margin test above.
 };
 
 // Minimizes a valid energy. `initial` (size N, labels in [0, K)) seeds the

@@ -11,24 +11,28 @@
 namespace percept::learn {
 namespace {
 
-struct ArcId {
-  uint32_t id = 0;
-};
-
-using Graph = boost::compressed_sparse_row_graph<boost::directedS, boost::no_property, ArcId>;
+// 32-bit vertex and edge indices keep every per-arc array small.
+using Graph =
+    boost::compressed_sparse_row_graph<boost::directedS, boost::no_property, boost::no_property,
+                                       boost::no_property, uint32_t, uint32_t>;
 using Vertex = boost::graph_traits<Graph>::vertex_descriptor;
 using Edge = boost::graph_traits<Graph>::edge_descriptor;
 
 }  // namespace
 
-// Arc ids: node i owns 4i (s->i), 4i+1 (i->s), 4i+2 (i->t), 4i+3 (t->i);
-// pair p owns 4n+2p (i->j) and 4n+2p+1 (j->i). The reverse of arc a is a^1.
+// Arcs are laid out sorted by source, so an arc's CSR edge index is its
+// position: inner node i owns [offset[i], offset[i + 1]) = i->s, i->t, then
+// its pair arcs; s owns s->i at source_arc + i, t owns t->i at
+// sink_arc + i. Every arc is paired with its reverse.
 struct MinCutGraph::Impl {
   uint32_t nodes = 0;
   size_t pairs = 0;
   Graph graph;
-  std::vector<size_t> position;  // arc id -> CSR edge index
-  std::vector<Edge> reverse;     // CSR edge index -> reverse edge
+  size_t source_arc = 0, sink_arc = 0;
+  std::vector<uint32_t> offset;        // First arc of each inner node.
+  std::vector<uint32_t> forward_arc;   // Position of i->j of each pair.
+  std::vector<uint32_t> backward_arc;  // Position of j->i.
+  std::vector<Edge> reverse;           // Arc position -> reverse edge.
   std::vector<double> capacity, residual;
   std::vector<Edge> predecessor;
   std::vector<boost::default_color_type> color;
@@ -37,28 +41,42 @@ struct MinCutGraph::Impl {
   Impl(uint32_t n, const std::vector<std::pair<uint32_t, uint32_t>>& node_pairs)
       : nodes(n), pairs(node_pairs.size()) {
     const Vertex s = n, t = n + 1;
-    std::vector<std::pair<Vertex, Vertex>> arcs;
-    arcs.reserve(4 * static_cast<size_t>(n) + 2 * pairs);
-    for (Vertex i = 0; i < n; ++i) {
-      arcs.insert(arcs.end(), {{s, i}, {i, s}, {i, t}, {t, i}});
+    offset.assign(static_cast<size_t>(n) + 1, 0);
+    for (const auto& [i, j] : node_pairs) {
+      ++offset[i + 1];
+      ++offset[j + 1];
     }
-    for (const auto& [i, j] : node_pairs) arcs.insert(arcs.end(), {{i, j}, {j, i}});
-    std::vector<ArcId> ids(arcs.size());
-    for (size_t a = 0; a < arcs.size(); ++a) ids[a].id = static_cast<uint32_t>(a);
-    graph = Graph(boost::edges_are_unsorted_multi_pass, arcs.begin(), arcs.end(), ids.begin(),
-                  static_cast<size_t>(n) + 2);
+    for (size_t i = 0; i < n; ++i) offset[i + 1] += offset[i] + 2;
+    source_arc = offset[n];
+    sink_arc = source_arc + n;
+    const size_t arcs = sink_arc + n;
 
-    position.resize(arcs.size());
-    std::vector<Edge> by_id(arcs.size());
-    boost::graph_traits<Graph>::edge_iterator it, end;
-    for (boost::tie(it, end) = boost::edges(graph); it != end; ++it) {
-      position[graph[*it].id] = boost::get(boost::edge_index, graph, *it);
-      by_id[graph[*it].id] = *it;
+    std::vector<std::pair<Vertex, Vertex>> sorted(arcs);
+    reverse.resize(arcs);
+    // Arc `position` u -> v whose reverse v -> u sits at `twin`.
+    auto place = [&](size_t position, Vertex u, Vertex v, size_t twin) {
+      sorted[position] = {u, v};
+      reverse[position] = Edge(v, static_cast<uint32_t>(twin));
+    };
+    for (Vertex i = 0; i < n; ++i) {
+      place(offset[i], i, s, source_arc + i);
+      place(offset[i] + 1, i, t, sink_arc + i);
+      place(source_arc + i, s, i, offset[i]);
+      place(sink_arc + i, t, i, offset[i] + 1);
     }
-    reverse.resize(arcs.size());
-    for (size_t a = 0; a < arcs.size(); ++a) reverse[position[a]] = by_id[a ^ 1];
-    capacity.assign(arcs.size(), 0.0);
-    residual.assign(arcs.size(), 0.0);
+    std::vector<uint32_t> cursor(offset.begin(), offset.end() - 1);
+    forward_arc.resize(pairs);
+    backward_arc.resize(pairs);
+    for (size_t p = 0; p < pairs; ++p) {
+      const auto [i, j] = node_pairs[p];
+      forward_arc[p] = cursor[i]++ + 2;
+      backward_arc[p] = cursor[j]++ + 2;
+      place(forward_arc[p], i, j, backward_arc[p]);
+      place(backward_arc[p], j, i, forward_arc[p]);
+    }
+    graph = Graph(boost::edges_are_sorted, sorted.begin(), sorted.end(), n + 2);
+    capacity.assign(arcs, 0.0);
+    residual.assign(arcs, 0.0);
     predecessor.resize(static_cast<size_t>(n) + 2);
     color.resize(static_cast<size_t>(n) + 2);
     distance.resize(static_cast<size_t>(n) + 2);
@@ -85,12 +103,12 @@ double MinCutGraph::Solve(const std::vector<double>& source, const std::vector<d
     // Exactly one of s->i and i->t is cut, so a common part is a constant.
     const double common = std::min(source[i], sink[i]);
     offset += common;
-    g.capacity[g.position[4 * i]] = source[i] - common;
-    g.capacity[g.position[4 * i + 2]] = sink[i] - common;
+    g.capacity[g.source_arc + i] = source[i] - common;
+    g.capacity[g.offset[i] + 1] = sink[i] - common;
   }
   for (size_t p = 0; p < g.pairs; ++p) {
-    g.capacity[g.position[4 * n + 2 * p]] = forward[p];
-    g.capacity[g.position[4 * n + 2 * p + 1]] = backward[p];
+    g.capacity[g.forward_arc[p]] = forward[p];
+    g.capacity[g.backward_arc[p]] = backward[p];
   }
   const auto edge_index = boost::get(boost::edge_index, g.graph);
   const auto vertex_index = boost::get(boost::vertex_index, g.graph);
