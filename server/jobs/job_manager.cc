@@ -83,7 +83,7 @@ absl::Status JobManager::LoadRecords() {
     job.set_state(v1::Job::FAILED);
     job.set_error("interrupted by server restart");
     job.set_error_code(static_cast<int>(absl::StatusCode::kAborted));
-    job.set_message("interrupted by server restart");
+    job.set_message(absl::StrCat("interrupted by server restart during ", job.stage()));
     *job.mutable_finished() = TimeUtil::GetCurrentTime();
     Persist(entry).IgnoreError();
   }
@@ -286,14 +286,15 @@ void JobManager::Run(const std::shared_ptr<Entry>& entry) {
 
 void JobManager::Update(const std::shared_ptr<Entry>& entry,
                         const std::function<void(v1::Job&)>& change) {
-  bool state_changed = false;
+  bool persist = false;
   {
     std::lock_guard lock(mu_);
-    const auto before = entry->job.state();
+    const auto state = entry->job.state();
+    const std::string stage = entry->job.stage();
     change(entry->job);
-    state_changed = entry->job.state() != before;
+    persist = entry->job.state() != state || entry->job.stage() != stage;
   }
-  if (state_changed) Persist(entry).IgnoreError();
+  if (persist) Persist(entry).IgnoreError();
   Notify(entry);
 }
 

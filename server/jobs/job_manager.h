@@ -4,10 +4,10 @@
 // labeling), reports progress, can be cancelled in any state, and ends
 // SUCCEEDED, FAILED or CANCELLED.
 //
-// Every state change is written to <records_dir>/<id>.pb (a serialized
-// v1::Job, replaced atomically). When the manager opens a records directory,
-// a job it finds QUEUED or RUNNING was cut off by a crash or kill: it is
-// recorded FAILED "interrupted by server restart" (ABORTED), never lost.
+// Every change of state or stage is written to <records_dir>/<id>.pb (a
+// serialized v1::Job, replaced atomically). When the manager opens a records
+// directory, a job it finds QUEUED or RUNNING was cut off by a crash or kill:
+// it is recorded FAILED "interrupted by server restart" (ABORTED), never lost.
 #pragma once
 
 #include <condition_variable>
@@ -96,7 +96,7 @@ class JobManager {
   void RunLoop();
   void Run(const std::shared_ptr<Entry>& entry);
   // Applies `change` to the job under the lock, persists it when its state
-  // changed, then notifies listeners with the latest job.
+  // or stage changed, then notifies listeners with the latest job.
   void Update(const std::shared_ptr<Entry>& entry, const std::function<void(v1::Job&)>& change);
   absl::Status Persist(const std::shared_ptr<Entry>& entry);  // Logs failures too.
   void Notify(const std::shared_ptr<Entry>& entry);

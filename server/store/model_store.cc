@@ -80,7 +80,16 @@ VersionPtr LoadVersion(const fs::path& dir, const std::string& name, uint64_t ve
                                " bytes) does not parse as a percept.v1.Model"));
   }
   auto runtime = kinds::LoadRuntime(model);
-  if (!runtime.ok()) return failed(runtime.status().message());
+  if (!runtime.ok()) {
+    auto entry = std::make_shared<ModelVersion>();
+    entry->info = model.info();
+    entry->info.set_name(name);
+    entry->info.set_version(version);
+    entry->info.set_state(v1::ModelInfo::FAILED);
+    entry->info.set_error(std::string(runtime.status().message()));
+    entry->info.set_size_bytes(bytes->size());
+    return entry;
+  }
   return Ready(std::move(model), *std::move(runtime), name, version, bytes->size());
 }
 

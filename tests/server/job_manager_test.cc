@@ -219,6 +219,8 @@ TEST_F(JobManagerTest, JobsCutOffByACrashAreFailedAfterRestart) {
     EXPECT_EQ(job->error_code(), static_cast<int>(absl::StatusCode::kAborted));
     EXPECT_TRUE(job->has_finished());
   }
+  EXPECT_EQ(restarted->Get(running->id())->message(),
+            "interrupted by server restart during optimizing");
   restarted.reset();
   EXPECT_EQ(Open(crashed)->Get(running->id())->state(), v1::Job::FAILED);  // Recorded so.
 }

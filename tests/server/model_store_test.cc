@@ -164,6 +164,11 @@ TEST_F(ModelStoreTest, ParsableModelWithBadParametersFails) {
     EXPECT_EQ((*found)->info.state(), v1::ModelInfo::FAILED);
     EXPECT_FALSE((*found)->info.error().empty());
   }
+  const v1::ModelInfo& parsed = (*store->Find({"oak", 1}))->info;  // Its stored info is kept.
+  EXPECT_EQ(parsed.kind(), v1::POINTWISE);
+  EXPECT_EQ(parsed.class_names_size(), 2);
+  EXPECT_TRUE(absl::StrContains(parsed.error(), "pointwise.weights")) << parsed.error();
+  EXPECT_EQ((*store->Find({"oak", 2}))->info.error(), "model.pb is missing");
   EXPECT_EQ(store->Resolve({"oak", 0}).status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_EQ((*store->Find({"oak", 0}))->info.version(), 2u);  // Newest, though failed.
 }
