@@ -16,6 +16,7 @@
 
 #include <benchmark/benchmark.h>
 #include <grpcpp/grpcpp.h>
+#include <spdlog/spdlog.h>
 
 #include "core/cloud/io.h"
 #include "core/cloud/label_map.h"
@@ -94,6 +95,7 @@ const Fixture* GetFixture(std::string* error) {
     if (!map.ok() || !scan.ok()) return nullptr;
     auto model = TrainSmallModel(*map);
     if (!model.ok()) return nullptr;
+    spdlog::set_level(spdlog::level::warn);
     auto f = std::make_unique<Fixture>();
     f->cloud = *std::move(scan);
     f->model = *std::move(model);
