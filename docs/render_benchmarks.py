@@ -19,7 +19,8 @@ def machine():
 
 def medians(path):
     runs = json.load(open(path))["benchmarks"]
-    return {r["run_name"]: r for r in runs if r.get("aggregate_name") == "median"}
+    return {r["run_name"].removesuffix("/real_time"): r for r in runs
+            if r.get("aggregate_name") == "median"}
 
 
 def rate_rows(runs):
