@@ -4,11 +4,13 @@
 // street (core/sim), so tests are independent and finish in seconds.
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <memory>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gmock/gmock.h>
@@ -373,6 +375,42 @@ TEST_F(CliServerTest, RestartedServerListsTheModelAndLabelsTheSame) {
   ASSERT_EQ(list.exit_code, 0) << Describe(list);
   EXPECT_THAT(list.out, HasSubstr("demo"));
   const RunResult after = Cli({"label", "--model", "demo:1", "--in", in, "--out", dir_ + "/b.pcd"});
+  ASSERT_EQ(after.exit_code, 0) << Describe(after);
+  EXPECT_EQ(Labels(dir_ + "/a.pcd"), Labels(dir_ + "/b.pcd"));
+}
+
+TEST_F(CliServerTest, KillDuringTrainingKeepsThePreviousVersionServing) {
+  TrainDemo();
+  const std::string in = DemoScene(2);
+  const RunResult before = Cli({"label", "--model", "demo", "--in", in, "--out", dir_ + "/a.pcd"});
+  ASSERT_EQ(before.exit_code, 0) << Describe(before);
+
+  sim::DemoSceneOptions options;  // The full street: training runs for seconds.
+  const std::string big = dir_ + "/big.pcd";
+  ASSERT_TRUE(cloud::WritePcd(sim::MakeDemoStreet(options), big).ok());
+  const RunResult started = Train("demo", big, /*wait=*/false);
+  ASSERT_EQ(started.exit_code, 0) << Describe(started);
+  const std::string id = started.out.substr(0, started.out.find('\n'));
+  bool running = false;
+  for (int i = 0; i < 200 && !running; ++i) {
+    running = Cli({"jobs", "show", id}).out.find("RUNNING") != std::string::npos;
+    if (!running) std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(running) << server_->Log();
+  server_.reset();  // SIGKILL, mid-training.
+
+  StartServer();
+  const RunResult show = Cli({"models", "show", "demo"});
+  ASSERT_EQ(show.exit_code, 0) << Describe(show);
+  EXPECT_THAT(show.out, HasSubstr("READY"));
+  const RunResult second = Cli({"models", "show", "demo:2"});
+  EXPECT_EQ(second.exit_code, 2) << Describe(second);
+  EXPECT_THAT(second.err, HasSubstr("NOT_FOUND"));
+  const RunResult job = Cli({"jobs", "show", id});
+  ASSERT_EQ(job.exit_code, 0) << Describe(job);
+  EXPECT_THAT(job.out, HasSubstr("FAILED"));
+  EXPECT_THAT(job.out, HasSubstr("interrupted by server restart"));
+  const RunResult after = Cli({"label", "--model", "demo", "--in", in, "--out", dir_ + "/b.pcd"});
   ASSERT_EQ(after.exit_code, 0) << Describe(after);
   EXPECT_EQ(Labels(dir_ + "/a.pcd"), Labels(dir_ + "/b.pcd"));
 }
