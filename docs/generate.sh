@@ -14,7 +14,8 @@ trap 'kill "$(cat "$out/pid" 2>/dev/null)" 2>/dev/null || true; rm -rf "$out"' E
 
 cmake --build "$build" --target percept perceptd percept_bench_pointwise percept_bench_label_rpc >/dev/null
 
-echo "benchmarks ..." >&2
+load="$(cut -d' ' -f1-3 /proc/loadavg)"
+echo "benchmarks (load average $load) ..." >&2
 "$build/tests/bench/percept_bench_pointwise" --benchmark_repetitions=3 \
   --benchmark_report_aggregates_only=true --benchmark_format=json >"$out/pointwise.json"
 "$build/tests/bench/percept_bench_label_rpc" --benchmark_repetitions=3 \
@@ -39,5 +40,5 @@ echo "$(( ($(date +%s%N) - start) / 1000000 ))" >"$out/train_ms"
 
 /usr/bin/python3 "$root/docs/render_benchmarks.py" --pointwise "$out/pointwise.json" \
   --label-rpc "$out/label_rpc.json" --eval "$out/eval.json" \
-  --train-ms "$(cat "$out/train_ms")" >"$root/docs/BENCHMARKS.md"
+  --train-ms "$(cat "$out/train_ms")" --load "$load" >"$root/docs/BENCHMARKS.md"
 echo "wrote docs/BENCHMARKS.md and docs/images/oakland_labeled.png" >&2
