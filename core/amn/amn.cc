@@ -242,7 +242,8 @@ absl::StatusOr<learn::AssociativeExample> Network(const TrainingCloud& cloud,
                                                   const Options& options,
                                                   const Standardization& standardization) {
   absl::StatusOr<Reduction> reduction =
-      ReduceKdTree(cloud.points, cloud.labels, options.reduction, options.d_max);
+      ReduceKdTree(cloud.points, cloud.labels, options.reduction, options.d_max,
+                   static_cast<size_t>(options.max_merge));
   if (!reduction.ok()) return reduction.status();
   const Eigen::MatrixXf raw = GroupMeans(cloud.features, *reduction);
   const Eigen::MatrixXf votes = GroupMeans(cloud.votes, *reduction);
@@ -377,6 +378,9 @@ absl::Status Options::Validate() const {
     return OutOfRange("loss_balance", loss_balance, 0, 1);
   }
   if (d_max < 1 || d_max > 64) return OutOfRange("d_max", d_max, 1, 64);
+  if (max_merge < 0 || max_merge > 1000000000) {
+    return OutOfRange("max_merge", max_merge, 0, 1e9);
+  }
   if (samples_per_class < 10 || samples_per_class > 1000000) {
     return OutOfRange("samples_per_class", samples_per_class, 10, 1e6);
   }
@@ -418,6 +422,8 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       } else {
         ok = false;
       }
+    } else if (key == "max_merge") {
+      ok = absl::SimpleAtoi(value, &o.max_merge);
     } else if (key == "d_max") {
       ok = absl::SimpleAtoi(value, &o.d_max);
     } else if (key == "trees") {
@@ -457,7 +463,7 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       return absl::InvalidArgumentError(absl::StrCat(
           "unknown parameter '", key,
           "' (known: c, epsilon, max_iterations, loss_balance, neighbours, radius, reduction, "
-          "d_max, trees, tree_depth, tree_min_samples, samples_per_class, fold_tile, "
+          "max_merge, d_max, trees, tree_depth, tree_min_samples, samples_per_class, fold_tile, "
           "raw_node_features, inference_voxel, max_cycles, threads, seed, radii, "
           "max_neighbours, ground_cell)"));
     }
@@ -482,6 +488,7 @@ std::map<std::string, std::string> Options::ToParameters() const {
           {"neighbours", std::to_string(graph.neighbours)},
           {"radius", FormatDouble(graph.radius)},
           {"reduction", ReductionName(reduction)},
+          {"max_merge", std::to_string(max_merge)},
           {"d_max", std::to_string(d_max)},
           {"trees", std::to_string(forest.trees)},
           {"tree_depth", std::to_string(forest.max_depth)},

@@ -17,14 +17,15 @@
 //   standardized (as the pointwise model sees them).
 // Edge features x_ij, all in [0, 1], De = 4:
 //   1 (the bias: plain Potts smoothing);
-//   1 - |v_i - v_j|, v = verticality (1 - |n_z|) at the finest feature
-//   scale: agreement of the local surface normals' tilt;
+//   1 - |v_i - v_j|, v = verticality (1 - |n_z|) at the first feature
+//   scale (radii[0]): agreement of the local surface normals' tilt;
 //   sum_k sqrt(p_i^k p_j^k), the Bhattacharyya coefficient of the two
 //   forest vote distributions (strong where the classifier sees the same
 //   kind of surface on both sides);
 //   exp(-|q_i - q_j| / s), q the positions and s the mean of the two
-//   nodes' spacing (mean distance to their k nearest): relative distance, so the feature means
-//   the same on full-resolution and on reduced clouds.
+//   nodes' spacing (mean distance to their k nearest): a relative
+//   distance, so the feature means the same on full-resolution and on
+//   reduced clouds.
 //
 // Learning (Train). Features on every training cloud; the forest is
 // cross-fitted: the labeled points are split into two folds by a
@@ -35,8 +36,8 @@
 // then reduced (adaptive kd-tree, section 2.2; merged points take the mean
 // node features) and form one network per cloud; w is learned by the
 // max-margin structural SVM of core/learn/max_margin.h (equations 4-5)
-// with a class-weighted Hamming loss. The model keeps the trees of both
-// fold forests.
+// with the Hamming loss (optionally class-weighted). The model keeps the
+// trees of both fold forests.
 //
 // Labeling (Label). Features, optional voxel reduction (inference_voxel),
 // forest votes, the kNN graph, alpha-expansion (exact for two classes),
@@ -83,15 +84,23 @@ struct Options {
   // structured hinge loss; learning stops when the risk is within epsilon
   // of optimal or after max_iterations cutting-plane iterations.
   double c = 1.0;
-  double epsilon = 0.01;
+  double epsilon = 0.001;
   int max_iterations = 300;
   // Weight of a node's Hamming loss: frequency of its class among the
   // training nodes ^ -loss_balance, normalized to mean 1; in [0, 1]
-  // (0: plain Hamming loss, 1: every class counts alike).
-  double loss_balance = 0.5;
-  // Training-set reduction (section 2.2): the parameter-free pure-subtree
-  // kd-tree by default; d_max is used by kFixedDepth.
+  // (0: the plain Hamming loss of the paper, 1: every class counts alike).
+  // The reduction already evens out the classes' node counts.
+  double loss_balance = 0;
+  // Training-set reduction (section 2.2): the pure-subtree kd-tree by
+  // default, merging pure subtrees of at most max_merge points (0: any
+  // size, the paper's parameter-free variant). Unlimited merging leaves
+  // Oakland's 430 k training points as 6 k nodes with about as many wire
+  // as ground nodes, a class mix far from the data's that biases learning
+  // toward the rare classes; 256 keeps 4% of the points, their class
+  // boundaries at full resolution and a more faithful mix (measured in
+  // docs/BENCHMARKS.md). d_max is used by kFixedDepth.
   ReductionMode reduction = ReductionMode::kPureSubtrees;
+  int max_merge = 256;
   int d_max = 14;
   // Node classifier: the forest of each fold and its training sample.
   ForestOptions forest;
@@ -108,7 +117,7 @@ struct Options {
   absl::Status Validate() const;  // Names the first bad field.
   // From TrainRequest.parameters. Keys: c, epsilon, max_iterations,
   // loss_balance, neighbours, radius, reduction (none | adaptive | depth),
-  // d_max, trees, tree_depth, tree_min_samples, samples_per_class,
+  // max_merge, d_max, trees, tree_depth, tree_min_samples, samples_per_class,
   // fold_tile, raw_node_features (true/false), inference_voxel, max_cycles,
   // threads, seed, radii (comma-separated metres), max_neighbours,
   // ground_cell. Missing keys keep their defaults; unknown keys and

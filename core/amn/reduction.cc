@@ -13,8 +13,13 @@ namespace {
 class KdReducer {
  public:
   KdReducer(const cloud::Points& points, const std::vector<int32_t>& labels, ReductionMode mode,
-            int d_max)
-      : points_(points), labels_(labels), mode_(mode), d_max_(d_max), order_(points.size()) {
+            int d_max, size_t max_group)
+      : points_(points),
+        labels_(labels),
+        mode_(mode),
+        d_max_(d_max),
+        max_group_(max_group == 0 ? points.size() : max_group),
+        order_(points.size()) {
     std::iota(order_.begin(), order_.end(), 0u);
     result_.group_of.resize(points.size());
   }
@@ -34,7 +39,8 @@ class KdReducer {
   }
 
   void Split(size_t begin, size_t end, int depth) {
-    if (end - begin == 1 || (mode_ == ReductionMode::kPureSubtrees && Pure(begin, end)) ||
+    const bool mergeable = mode_ == ReductionMode::kPureSubtrees && end - begin <= max_group_;
+    if (end - begin == 1 || (mergeable && Pure(begin, end)) ||
         (mode_ == ReductionMode::kFixedDepth && depth >= d_max_)) {
       Emit(begin, end);
       return;
@@ -81,6 +87,7 @@ class KdReducer {
   const std::vector<int32_t>& labels_;
   ReductionMode mode_;
   int d_max_;
+  size_t max_group_;
   std::vector<uint32_t> order_;
   Reduction result_;
 };
@@ -94,7 +101,7 @@ double Reduction::ratio() const {
 
 absl::StatusOr<Reduction> ReduceKdTree(const cloud::Points& points,
                                        const std::vector<int32_t>& labels, ReductionMode mode,
-                                       int d_max) {
+                                       int d_max, size_t max_group) {
   if (labels.size() != points.size()) {
     return absl::InvalidArgumentError(
         absl::StrCat("labels: ", labels.size(), " for ", points.size(), " points"));
@@ -111,7 +118,7 @@ absl::StatusOr<Reduction> ReduceKdTree(const cloud::Points& points,
     identity.labels = labels;
     return identity;
   }
-  return KdReducer(points, labels, mode, d_max).Run();
+  return KdReducer(points, labels, mode, d_max, max_group).Run();
 }
 
 absl::StatusOr<Reduction> ReduceVoxels(const cloud::Points& points, double leaf) {

@@ -8,7 +8,10 @@
 //  - kPureSubtrees, the paper's parameter-free variant: every subtree whose
 //    points all carry the same label is merged, so large homogeneous areas
 //    become a few points and class boundaries keep full resolution (the
-//    paper: 36,191 -> 3,944 points);
+//    paper: 36,191 -> 3,944 points). Optionally only subtrees of at most
+//    max_group points merge (0: no limit, the paper's variant): then large
+//    areas keep one point per max_group, and the reduced set's class mix
+//    stays closer to the data's;
 //  - kFixedDepth: every subtree at depth d_max is merged, whatever its
 //    labels (the merged point takes the majority label; shallower leaves
 //    stay as they are).
@@ -41,11 +44,11 @@ struct Reduction {
 };
 
 // Reduces labeled points (labels.size() == points.size(); any int labels).
-// d_max in [1, 64] is used by kFixedDepth only. INVALID_ARGUMENT on a size
-// mismatch or a bad d_max.
+// d_max in [1, 64] is used by kFixedDepth only, max_group >= 0 by
+// kPureSubtrees only. INVALID_ARGUMENT on a size mismatch or a bad d_max.
 absl::StatusOr<Reduction> ReduceKdTree(const cloud::Points& points,
                                        const std::vector<int32_t>& labels, ReductionMode mode,
-                                       int d_max = 12);
+                                       int d_max = 12, size_t max_group = 0);
 
 // Groups points by the cubic voxel of side `leaf` (metres, > 0) that holds
 // them; mean positions, no labels.

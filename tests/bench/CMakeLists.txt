@@ -14,3 +14,15 @@ target_link_libraries(percept_bench_label_rpc PRIVATE percept_server percept_war
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_label_rpc PRIVATE
                            PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+
+# amn: learning, labeling, inference scaling and dlib's graph labeling
+# trainer as a peer (percept_bench_amn); the amn vs pointwise table as JSON
+# (percept_amn_eval, for docs/BENCHMARKS.md).
+find_package(LAPACK REQUIRED)
+add_executable(percept_bench_amn amn_bench.cc)
+target_link_libraries(percept_bench_amn PRIVATE percept_core percept_warnings
+                      benchmark::benchmark LAPACK::LAPACK)
+target_compile_definitions(percept_bench_amn PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+add_executable(percept_amn_eval amn_eval.cc)
+target_link_libraries(percept_amn_eval PRIVATE percept_core percept_warnings)
+target_compile_definitions(percept_amn_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

@@ -1,7 +1,6 @@
 # tests of core/amn: reduction, node classifier, graph, the model kind
 percept_add_test(amn_test amn_test.cc forest_test.cc network_test.cc reduction_test.cc
                  LIBS opencv_ml)
+percept_add_test(amn_oakland_test oakland_test.cc)
+target_compile_definitions(amn_oakland_test PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
 
-add_executable(percept_amn_eval_dev ${PERCEPT_SOURCE_ROOT}/tests/bench/amn_eval.cc)
-target_link_libraries(percept_amn_eval_dev PRIVATE percept_core percept_warnings)
-target_compile_definitions(percept_amn_eval_dev PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

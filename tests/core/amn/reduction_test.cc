@@ -54,6 +54,22 @@ TEST(ReduceKdTree, PureSubtreesKeepLabelsPureAndMergeHomogeneousAreas) {
   EXPECT_GT(r->size(), 3u);
 }
 
+TEST(ReduceKdTree, MaxGroupLimitsMergedSubtreesAndStaysPure) {
+  const Scene scene = Patch();
+  absl::StatusOr<Reduction> unlimited =
+      ReduceKdTree(scene.points, scene.labels, ReductionMode::kPureSubtrees);
+  absl::StatusOr<Reduction> limited =
+      ReduceKdTree(scene.points, scene.labels, ReductionMode::kPureSubtrees, 12, 50);
+  ASSERT_TRUE(unlimited.ok() && limited.ok());
+  EXPECT_EQ(limited->impure_points, 0u);
+  EXPECT_GT(limited->size(), unlimited->size());
+  EXPECT_GE(limited->size(), scene.points.size() / 50);
+  for (uint32_t count : limited->count) EXPECT_LE(count, 50u);
+  for (size_t i = 0; i < scene.points.size(); ++i) {
+    EXPECT_EQ(limited->labels[limited->group_of[i]], scene.labels[i]);
+  }
+}
+
 TEST(ReduceKdTree, FixedDepthMergesBelowDmaxWithMajorityLabels) {
   const Scene scene = Patch();
   for (int d_max : {1, 3, 6}) {
