@@ -24,6 +24,7 @@
 #include "core/pointwise/pointwise.h"
 #include "percept/v1/perception.grpc.pb.h"
 #include "server/server.h"
+#include "tests/bench/bench_data.h"
 
 namespace percept {
 namespace {
@@ -45,22 +46,8 @@ struct Fixture {
   }
 };
 
-std::optional<fs::path> OaklandFile(const std::string& part) {
-  const char* shared = std::getenv("PERCEPT_SHARED_DATA");
-  if (!shared) return std::nullopt;
-  const fs::path path =
-      fs::path(shared) / "oakland" / ("oakland_part3_" + part + ".xyz_label_conf");
-  if (!fs::exists(path)) return std::nullopt;
-  return path;
-}
-
-std::string LabelMapPath() {
-  const char* root = std::getenv("PERCEPT_SOURCE_ROOT");
-  return (fs::path(root ? root : PERCEPT_SOURCE_DIR) / "data/label_maps/oakland5.txt").string();
-}
-
 absl::StatusOr<pointwise::Model> TrainSmallModel(const cloud::LabelMap& map) {
-  auto training = cloud::ReadOakland(OaklandFile("am")->string());
+  auto training = cloud::ReadOakland(bench::OaklandFile("am")->string());
   if (!training.ok()) return training.status();
   auto labeled = cloud::ApplyLabelMap(*std::move(training), map);
   if (!labeled.ok()) return labeled.status();
@@ -89,9 +76,9 @@ bool ImportModel(Fixture& f, const cloud::LabelMap& map) {
 
 const Fixture* GetFixture(std::string* error) {
   static const std::unique_ptr<Fixture> fixture = [&]() -> std::unique_ptr<Fixture> {
-    if (!OaklandFile("ao") || !OaklandFile("am")) return nullptr;
-    auto map = cloud::LabelMap::Load(LabelMapPath());
-    auto scan = cloud::ReadOakland(OaklandFile("ao")->string());
+    if (!bench::OaklandFile("ao") || !bench::OaklandFile("am")) return nullptr;
+    auto map = cloud::LabelMap::Load(bench::OaklandLabelMapPath());
+    auto scan = cloud::ReadOakland(bench::OaklandFile("ao")->string());
     if (!map.ok() || !scan.ok()) return nullptr;
     auto model = TrainSmallModel(*map);
     if (!model.ok()) return nullptr;

@@ -16,6 +16,7 @@
 #include "core/cloud/io.h"
 #include "core/cloud/label_map.h"
 #include "core/pointwise/pointwise.h"
+#include "tests/bench/bench_data.h"
 
 namespace percept {
 namespace {
@@ -28,27 +29,13 @@ struct Fixture {
   pointwise::Model model;
 };
 
-std::optional<fs::path> OaklandFile(const std::string& part) {
-  const char* shared = std::getenv("PERCEPT_SHARED_DATA");
-  if (!shared) return std::nullopt;
-  const fs::path path =
-      fs::path(shared) / "oakland" / ("oakland_part3_" + part + ".xyz_label_conf");
-  if (!fs::exists(path)) return std::nullopt;
-  return path;
-}
-
-std::string LabelMapPath() {
-  const char* root = std::getenv("PERCEPT_SOURCE_ROOT");
-  return (fs::path(root ? root : PERCEPT_SOURCE_DIR) / "data/label_maps/oakland5.txt").string();
-}
-
 // Loads the benchmarked scan and trains a small model on another one; null
 // (with `error` set) when the data is missing.
 const Fixture* GetFixture(std::string* error) {
   static const std::unique_ptr<Fixture> fixture = [&]() -> std::unique_ptr<Fixture> {
-    const auto scan = OaklandFile("ao"), training = OaklandFile("am");
+    const auto scan = bench::OaklandFile("ao"), training = bench::OaklandFile("am");
     if (!scan || !training) return nullptr;
-    auto map = cloud::LabelMap::Load(LabelMapPath());
+    auto map = cloud::LabelMap::Load(bench::OaklandLabelMapPath());
     auto cloud = cloud::ReadOakland(scan->string());
     auto train_cloud = cloud::ReadOakland(training->string());
     if (!map.ok() || !cloud.ok() || !train_cloud.ok()) return nullptr;
