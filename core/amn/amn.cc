@@ -59,8 +59,8 @@ RowMatrixXf NodeFeatures(const Eigen::MatrixXf& votes, const Eigen::MatrixXf& ra
 }
 
 // Edge features of layout version 1 (amn.h), all in [0, 1].
-RowMatrixXf EdgeFeatures(const Neighbourhood& graph, const cloud::Points& points,
-                         const Eigen::MatrixXf& votes, const Eigen::MatrixXf& raw) {
+RowMatrixXf EdgeFeatures(const Neighbourhood& graph, const Eigen::MatrixXf& votes,
+                         const Eigen::MatrixXf& raw) {
   const Eigen::MatrixXf root = votes.array().sqrt().matrix();
   RowMatrixXf x(static_cast<Eigen::Index>(graph.edges.size()), kEdgeFeatures);
   for (size_t e = 0; e < graph.edges.size(); ++e) {
@@ -252,7 +252,7 @@ absl::StatusOr<learn::AssociativeExample> Network(const TrainingCloud& cloud,
   learn::AssociativeExample example;
   example.node_features = NodeFeatures(votes, raw, options.raw_node_features, standardization.mean,
                                        standardization.scale);
-  example.edge_features = EdgeFeatures(*graph, reduction->points, votes, raw);
+  example.edge_features = EdgeFeatures(*graph, votes, raw);
   example.edges = std::move(graph->edges);
   example.labels = std::move(reduction->labels);
   return example;
@@ -348,7 +348,7 @@ class ModelBuilder {
     if (cancel.Cancelled()) return absl::CancelledError("labeling cancelled");
     const RowMatrixXf x =
         NodeFeatures(votes, features, model.raw_node_features_, model.mean_, model.scale_);
-    const RowMatrixXf edge_x = EdgeFeatures(*graph, points, votes, features);
+    const RowMatrixXf edge_x = EdgeFeatures(*graph, votes, features);
     const learn::AssociativeWeights weights{model.node_weights_, model.edge_weights_};
     const learn::AssociativeEnergy energy = weights.Energy(x, graph->edges, edge_x);
     learn::ExpansionOptions expansion;

@@ -13,11 +13,16 @@
 //                              on precomputed features, 10 k to 1 M points
 //                              (copies of the scans side by side for 1 M).
 //  BM_PeerFacadeVsRest         The two-class subproblem facade vs rest on the
-//                              same networks (reduced aj..an to learn, ao and
-//                              ap at full resolution to score), learned by
+//                              same networks (aj..an reduced as the amn does,
+//                              ao and ap at full resolution to score; node
+//                              features: bias + standardized point features,
+//                              edges: bias + relative proximity), learned by
 //                              core/learn's max-margin learner and by dlib's
 //                              structural_graph_labeling_trainer side by side:
-//                              accuracy of each and the training-time ratio.
+//                              accuracy and facade F1 of each and the
+//                              training-time ratio. The models differ a bit:
+//                              dlib has one Potts weight vector for both
+//                              labels, core/learn one per label.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -234,8 +239,10 @@ std::optional<Network> BuildNetwork(const cloud::LabeledCloud& scan, bool reduce
     rows.push_back(static_cast<Eigen::Index>(r));
   }
   const Eigen::MatrixXf labeled = (*features)(rows, Eigen::all);
-  auto reduction = amn::ReduceKdTree(
-      points, labels, reduce ? amn::ReductionMode::kPureSubtrees : amn::ReductionMode::kNone);
+  const amn::Options defaults;
+  auto reduction =
+      amn::ReduceKdTree(points, labels, reduce ? defaults.reduction : amn::ReductionMode::kNone,
+                        defaults.d_max, static_cast<size_t>(defaults.max_merge));
   if (!reduction.ok()) return std::nullopt;
   const Eigen::MatrixXf raw = amn::GroupMeans(labeled, *reduction);
   auto graph = amn::BuildGraph(reduction->points, amn::GraphOptions());
@@ -284,6 +291,17 @@ double Accuracy(const std::vector<int32_t>& truth, const std::vector<int32_t>& p
   size_t correct = 0;
   for (size_t i = 0; i < truth.size(); ++i) correct += truth[i] == predicted[i];
   return truth.empty() ? 0 : static_cast<double>(correct) / static_cast<double>(truth.size());
+}
+
+// F1 of label 1 (facade).
+double F1(const std::vector<int32_t>& truth, const std::vector<int32_t>& predicted) {
+  double tp = 0, fp = 0, fn = 0;
+  for (size_t i = 0; i < truth.size(); ++i) {
+    tp += truth[i] == 1 && predicted[i] == 1;
+    fp += truth[i] == 0 && predicted[i] == 1;
+    fn += truth[i] == 1 && predicted[i] == 0;
+  }
+  return tp > 0 ? 2 * tp / (2 * tp + fp + fn) : 0;
 }
 
 void BM_PeerFacadeVsRest(benchmark::State& state) {
@@ -335,7 +353,8 @@ void BM_PeerFacadeVsRest(benchmark::State& state) {
   peer.set_epsilon(1e-3 * static_cast<double>(train_nodes) / static_cast<double>(train.size()));
   peer.set_num_threads(std::max(1u, std::thread::hardware_concurrency()));
 
-  double ours_seconds = 0, dlib_seconds = 0, ours_accuracy = 0, dlib_accuracy = 0;
+  double ours_seconds = 0, dlib_seconds = 0, ours_accuracy = 0, dlib_accuracy = 0, ours_f1 = 0,
+         dlib_f1 = 0;
   for (auto _ : state) {
     auto start = Clock::now();
     auto learned = learn::LearnMaxMargin(train, 2, ours);
@@ -359,6 +378,8 @@ void BM_PeerFacadeVsRest(benchmark::State& state) {
     }
     ours_accuracy = Accuracy(truth, ours_labels);
     dlib_accuracy = Accuracy(truth, dlib_labels_out);
+    ours_f1 = F1(truth, ours_labels);
+    dlib_f1 = F1(truth, dlib_labels_out);
   }
   state.counters["train_nodes"] = static_cast<double>(train_nodes);
   state.counters["percept_seconds"] = ours_seconds;
@@ -366,6 +387,8 @@ void BM_PeerFacadeVsRest(benchmark::State& state) {
   state.counters["time_ratio_dlib_over_percept"] = dlib_seconds / std::max(ours_seconds, 1e-9);
   state.counters["percept_accuracy"] = ours_accuracy;
   state.counters["dlib_accuracy"] = dlib_accuracy;
+  state.counters["percept_facade_f1"] = ours_f1;
+  state.counters["dlib_facade_f1"] = dlib_f1;
 }
 BENCHMARK(BM_PeerFacadeVsRest)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
 
