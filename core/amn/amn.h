@@ -94,11 +94,12 @@ struct Options {
   // Training-set reduction (section 2.2): the pure-subtree kd-tree by
   // default, merging pure subtrees of at most max_merge points (0: any
   // size, the paper's parameter-free variant). Unlimited merging leaves
-  // Oakland's 430 k training points as 6 k nodes with about as many wire
-  // as ground nodes, a class mix far from the data's that biases learning
-  // toward the rare classes; 256 keeps 4% of the points, their class
-  // boundaries at full resolution and a more faithful mix (measured in
-  // docs/BENCHMARKS.md). d_max is used by kFixedDepth.
+  // five Oakland files' 430 k labeled points as 6 k nodes in which wire (1%
+  // of the points) has a third as many nodes as ground (70%): a class mix
+  // that biases learning toward the rare classes. 256 keeps about 2% of
+  // the points, class boundaries at full resolution and a more faithful
+  // mix; percept_amn_eval measures both (overall accuracy +0.2 points).
+  // d_max is used by kFixedDepth.
   ReductionMode reduction = ReductionMode::kPureSubtrees;
   int max_merge = 256;
   int d_max = 14;

@@ -14,8 +14,8 @@
 //   min_w  1/2 |w|^2 + C / W * sum_s max_y [ L_s(y) + S_s(y) - S_s(y_s) ]
 //   s.t.   w_e >= 0,
 //
-// where L_s(y) = sum_i weight_i [y_i != ŷ_i] is the (weighted) Hamming loss
-// of network s against its hand labeling ŷ and W the total node weight, so
+// where L_s(y) = sum_i weight_i [y_i != y^_i] is the (weighted) Hamming loss
+// of network s against its hand labeling y^ and W the total node weight, so
 // C multiplies the mean per-node structured hinge loss and its meaning does
 // not depend on the size or number of networks. This is the margin-rescaled
 // structural SVM whose compact dual Taskar et al. write as the QP (5); for

@@ -10,7 +10,11 @@
 //   percept_amn_eval [--data DIR] [--label-map FILE]
 //                    [--train aj,ak,al,am,an] [--validate ao,ap]
 //                    [--param KEY=VALUE]... [--pointwise-param KEY=VALUE]...
-//                    [--no-pointwise]
+//                    [--no-pointwise] [--cross-validate]
+//
+// --cross-validate runs three fixed splits of the seven files instead
+// (validating on ao+ap, ak+an, aj+am) and adds "pooled": the scores of the
+// three validation confusions summed.
 //
 // DIR defaults to $PERCEPT_SHARED_DATA/oakland; files are named by their
 // suffix (oakland_part3_<suffix>.xyz_label_conf) or by a path.
@@ -44,6 +48,7 @@ struct Args {
   std::vector<std::string> validate = {"ao", "ap"};
   std::map<std::string, std::string> amn, pointwise;
   bool with_pointwise = true;
+  bool cross_validate = false;
 };
 
 double Since(Clock::time_point start) {
@@ -85,6 +90,8 @@ Args Parse(int argc, char** argv) {
       AddParam(value(), &args.pointwise);
     } else if (flag == "--no-pointwise") {
       args.with_pointwise = false;
+    } else if (flag == "--cross-validate") {
+      args.cross_validate = true;
     } else {
       Fail("unknown flag " + flag);
     }
@@ -103,9 +110,11 @@ cloud::LabeledCloud Load(const Args& args, const std::string& name, const cloud:
   return *std::move(labeled);
 }
 
+// Scores `label` on the validation clouds; adds the confusion to *pooled.
 template <typename LabelFn>
 nlohmann::json Score(const std::vector<cloud::LabeledCloud>& validate,
-                     const std::vector<std::string>& names, LabelFn label) {
+                     const std::vector<std::string>& names, eval::ConfusionMatrix* pooled,
+                     LabelFn label) {
   eval::ConfusionMatrix total(names);
   double seconds = 0;
   nlohmann::json files = nlohmann::json::object();
@@ -122,33 +131,34 @@ nlohmann::json Score(const std::vector<cloud::LabeledCloud>& validate,
                           {"points", item.labels.size()},
                           {"seconds", elapsed}};
   }
+  pooled->Merge(total);
   nlohmann::json result = total.ToJson();
   result["files"] = files;
   result["seconds"]["infer"] = seconds / static_cast<double>(validate.size());
   return result;
 }
 
-}  // namespace
+struct Pooled {
+  eval::ConfusionMatrix amn, forest_only, pointwise;
+};
 
-int main(int argc, char** argv) {
-  const Args args = Parse(argc, argv);
-  const auto map = cloud::LabelMap::Load(args.label_map);
-  if (!map.ok()) Fail(std::string(map.status().message()));
+nlohmann::json RunSplit(const Args& args, const std::vector<std::string>& train_names,
+                        const std::vector<std::string>& validate_names, const cloud::LabelMap& map,
+                        Pooled* pooled) {
   std::vector<cloud::LabeledCloud> train, validate;
-  for (const auto& name : args.train) train.push_back(Load(args, name, *map));
-  for (const auto& name : args.validate) validate.push_back(Load(args, name, *map));
-  const std::vector<std::string>& names = map->class_names();
+  for (const auto& name : train_names) train.push_back(Load(args, name, map));
+  for (const auto& name : validate_names) validate.push_back(Load(args, name, map));
+  const std::vector<std::string>& names = map.class_names();
 
   nlohmann::json out;
-  out["split"] = {{"train", args.train}, {"validate", args.validate}};
-
+  out["split"] = {{"train", train_names}, {"validate", validate_names}};
   const auto amn_options = amn::Options::FromParameters(args.amn);
   if (!amn_options.ok()) Fail(std::string(amn_options.status().message()));
   auto start = Clock::now();
   const auto model = amn::Train(train, names, *amn_options);
   if (!model.ok()) Fail(std::string(model.status().message()));
   const double amn_train = Since(start);
-  out["amn"] = Score(validate, names, [&](const cloud::PointCloud& cloud) {
+  out["amn"] = Score(validate, names, &pooled->amn, [&](const cloud::PointCloud& cloud) {
     auto labeling = amn::Label(*model, cloud);
     if (!labeling.ok()) Fail(std::string(labeling.status().message()));
     return labeling->labels;
@@ -172,23 +182,24 @@ int main(int argc, char** argv) {
   }
   out["amn"]["edge_weights"] = edge_weights;
   // Ablation: the AMN's node classifier alone (argmax of its forest votes).
-  out["forest_only"] = Score(validate, names, [&](const cloud::PointCloud& cloud) {
-    auto points = cloud::ReadPoints(cloud);
-    if (!points.ok()) Fail(std::string(points.status().message()));
-    const std::vector<uint32_t> finite = cloud::FiniteIndices(*points);
-    cloud::Points kept;
-    for (uint32_t i : finite) kept.push_back((*points)[i]);
-    auto features = features::ComputeFeatures(kept, model->feature_options());
-    if (!features.ok()) Fail(std::string(features.status().message()));
-    const Eigen::MatrixXf votes = model->forest().Probabilities(*features);
-    std::vector<int32_t> labels(points->size(), -1);
-    for (size_t r = 0; r < finite.size(); ++r) {
-      Eigen::Index best = 0;
-      votes.row(static_cast<Eigen::Index>(r)).maxCoeff(&best);
-      labels[finite[r]] = static_cast<int32_t>(best);
-    }
-    return labels;
-  });
+  out["forest_only"] =
+      Score(validate, names, &pooled->forest_only, [&](const cloud::PointCloud& cloud) {
+        auto points = cloud::ReadPoints(cloud);
+        if (!points.ok()) Fail(std::string(points.status().message()));
+        const std::vector<uint32_t> finite = cloud::FiniteIndices(*points);
+        cloud::Points kept;
+        for (uint32_t i : finite) kept.push_back((*points)[i]);
+        auto features = features::ComputeFeatures(kept, model->feature_options());
+        if (!features.ok()) Fail(std::string(features.status().message()));
+        const Eigen::MatrixXf votes = model->forest().Probabilities(*features);
+        std::vector<int32_t> labels(points->size(), -1);
+        for (size_t r = 0; r < finite.size(); ++r) {
+          Eigen::Index best = 0;
+          votes.row(static_cast<Eigen::Index>(r)).maxCoeff(&best);
+          labels[finite[r]] = static_cast<int32_t>(best);
+        }
+        return labels;
+      });
 
   if (args.with_pointwise) {
     const auto options = pointwise::Options::FromParameters(args.pointwise);
@@ -197,13 +208,44 @@ int main(int argc, char** argv) {
     const auto baseline = pointwise::Train(train, names, *options);
     if (!baseline.ok()) Fail(std::string(baseline.status().message()));
     const double pointwise_train = Since(start);
-    out["pointwise"] = Score(validate, names, [&](const cloud::PointCloud& cloud) {
-      auto labeling = pointwise::Label(*baseline, cloud);
-      if (!labeling.ok()) Fail(std::string(labeling.status().message()));
-      return labeling->labels;
-    });
+    out["pointwise"] =
+        Score(validate, names, &pooled->pointwise, [&](const cloud::PointCloud& cloud) {
+          auto labeling = pointwise::Label(*baseline, cloud);
+          if (!labeling.ok()) Fail(std::string(labeling.status().message()));
+          return labeling->labels;
+        });
     out["pointwise"]["seconds"]["train"] = pointwise_train;
     out["pointwise"]["parameters"] = options->ToParameters();
+  }
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = Parse(argc, argv);
+  const auto map = cloud::LabelMap::Load(args.label_map);
+  if (!map.ok()) Fail(std::string(map.status().message()));
+  const std::vector<std::string>& names = map->class_names();
+  Pooled pooled{eval::ConfusionMatrix(names), eval::ConfusionMatrix(names),
+                eval::ConfusionMatrix(names)};
+  nlohmann::json out;
+  if (!args.cross_validate) {
+    out = RunSplit(args, args.train, args.validate, *map, &pooled);
+  } else {
+    // Three splits of the seven part-3 files, each validation pair with
+    // wire and pole points; the pooled confusion sums all three.
+    const std::vector<std::pair<std::vector<std::string>, std::vector<std::string>>> splits = {
+        {{"aj", "ak", "al", "am", "an"}, {"ao", "ap"}},
+        {{"ao", "ap", "aj", "al", "am"}, {"ak", "an"}},
+        {{"ak", "al", "an", "ao", "ap"}, {"aj", "am"}}};
+    out["splits"] = nlohmann::json::array();
+    for (const auto& [train, validate] : splits) {
+      out["splits"].push_back(RunSplit(args, train, validate, *map, &pooled));
+    }
+    out["pooled"]["amn"] = pooled.amn.ToJson();
+    out["pooled"]["forest_only"] = pooled.forest_only.ToJson();
+    if (args.with_pointwise) out["pooled"]["pointwise"] = pooled.pointwise.ToJson();
   }
   std::cout << out.dump(2) << "\n";
   return 0;
