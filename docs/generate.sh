@@ -18,7 +18,12 @@ load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "benchmarks (load average $load) ..." >&2
 "$build/tests/bench/percept_bench_pointwise" --benchmark_repetitions=3 \
   --benchmark_report_aggregates_only=true --benchmark_format=json >"$out/pointwise.json"
-"$build/tests/bench/percept_bench_label_rpc" --benchmark_repetitions=3 \
+# glibc trims the main thread's heap after every large free, so a caller on
+# the main thread page-faults its feature buffers back in on every Label
+# (about 100 ms per 100 k points here); perceptd's worker threads do not.
+# Keep the main heap for the comparison, as perceptd effectively does.
+MALLOC_TRIM_THRESHOLD_=4000000000 MALLOC_MMAP_THRESHOLD_=4000000000 \
+  "$build/tests/bench/percept_bench_label_rpc" --benchmark_repetitions=3 \
   --benchmark_report_aggregates_only=true --benchmark_format=json >"$out/label_rpc.json"
 
 echo "end-to-end pointwise on Oakland through perceptd ..." >&2

@@ -62,7 +62,10 @@ def main():
         "",
         "In-process against through perceptd, in one run "
         "(`tests/bench/label_rpc_bench.cc`: the server library on 127.0.0.1:0, a loopback "
-        "TCP channel, the whole cloud inline):",
+        "TCP channel, the whole cloud inline; run with glibc's heap trimming off, since "
+        "glibc otherwise returns the main thread's heap after every Label and a main-thread "
+        "caller pays about 100 ms of page faults per 100 k points that perceptd's worker "
+        "threads never pay — the pointwise table above shows that cost in `pointwise/label`):",
         "",
         head,
         *rate_rows(rpc),
