@@ -76,21 +76,6 @@ RowMatrixXf EdgeFeatures(const Neighbourhood& graph, const Eigen::MatrixXf& vote
   return x;
 }
 
-absl::Status CheckLabels(const std::vector<int32_t>& labels, size_t points, int classes,
-                         const std::string& source) {
-  if (labels.size() != points) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": ", labels.size(), " labels for ", points, " points"));
-  }
-  for (size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] < -1 || labels[i] >= classes) {
-      return absl::InvalidArgumentError(absl::StrCat(source, ": label ", labels[i], " of point ", i,
-                                                     " is outside [-1, ", classes, ")"));
-    }
-  }
-  return absl::OkStatus();
-}
-
 // One training cloud's labeled points.
 struct TrainingCloud {
   cloud::Points points;
@@ -109,7 +94,8 @@ uint8_t FoldOf(const Eigen::Vector3f& p, double tile) {
 absl::StatusOr<TrainingCloud> Prepare(const cloud::LabeledCloud& item, const std::string& source,
                                       int classes, const Options& options,
                                       const CancelToken& cancel) {
-  if (absl::Status status = CheckLabels(item.labels, item.cloud.size(), classes, source);
+  if (absl::Status status =
+          cloud::CheckClassLabels(item.labels, item.cloud.size(), classes, source);
       !status.ok()) {
     return status;
   }

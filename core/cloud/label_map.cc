@@ -187,4 +187,19 @@ absl::StatusOr<LabeledCloud> ApplyLabelMap(PointCloud cloud, const LabelMap& map
   return LabeledCloud{std::move(cloud), std::move(labels), std::move(source)};
 }
 
+absl::Status CheckClassLabels(const std::vector<int32_t>& labels, size_t points, int classes,
+                              const std::string& source) {
+  if (labels.size() != points) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(source, ": ", labels.size(), " labels for ", points, " points"));
+  }
+  for (size_t i = 0; i < labels.size(); ++i) {
+    if (labels[i] < -1 || labels[i] >= classes) {
+      return absl::InvalidArgumentError(absl::StrCat(source, ": label ", labels[i], " of point ", i,
+                                                     " is outside [-1, ", classes, ")"));
+    }
+  }
+  return absl::OkStatus();
+}
+
 }  // namespace percept::cloud

@@ -54,6 +54,11 @@ struct LabeledCloud {
   std::string source;  // File name or "inline #i", for messages.
 };
 
+// OK when `labels` has one entry per point (`points`) and each is -1 or a
+// class index below `classes`; INVALID_ARGUMENT naming `source` otherwise.
+absl::Status CheckClassLabels(const std::vector<int32_t>& labels, size_t points, int classes,
+                              const std::string& source);
+
 // Applies `map` to the cloud's raw `label` field.
 absl::StatusOr<LabeledCloud> ApplyLabelMap(PointCloud cloud, const LabelMap& map,
                                            std::string source = "");

@@ -182,21 +182,6 @@ class ReportingStop {
   bool* cancelled_;
 };
 
-absl::Status CheckLabels(const std::vector<int32_t>& labels, size_t rows, int classes,
-                         const std::string& source) {
-  if (labels.size() != rows) {
-    return absl::InvalidArgumentError(
-        absl::StrCat(source, ": ", labels.size(), " labels for ", rows, " points"));
-  }
-  for (size_t i = 0; i < labels.size(); ++i) {
-    if (labels[i] < -1 || labels[i] >= classes) {
-      return absl::InvalidArgumentError(absl::StrCat(source, ": label ", labels[i], " of point ", i,
-                                                     " is outside [-1, ", classes, ")"));
-    }
-  }
-  return absl::OkStatus();
-}
-
 absl::Status CheckClasses(const std::vector<std::string>& class_names) {
   if (class_names.empty()) return absl::InvalidArgumentError("class_names: no classes");
   return absl::OkStatus();
@@ -434,7 +419,7 @@ absl::StatusOr<Model> TrainOnFeatures(const Eigen::MatrixXf& features,
   }
   const int classes = static_cast<int>(class_names.size());
   if (absl::Status status =
-          CheckLabels(labels, static_cast<size_t>(features.rows()), classes, "labels");
+          cloud::CheckClassLabels(labels, static_cast<size_t>(features.rows()), classes, "labels");
       !status.ok()) {
     return status;
   }
@@ -467,7 +452,8 @@ absl::StatusOr<Model> Train(const std::vector<cloud::LabeledCloud>& data,
   for (size_t c = 0; c < data.size(); ++c) {
     const auto& item = data[c];
     const std::string source = item.source.empty() ? absl::StrCat("cloud #", c) : item.source;
-    if (absl::Status status = CheckLabels(item.labels, item.cloud.size(), classes, source);
+    if (absl::Status status =
+            cloud::CheckClassLabels(item.labels, item.cloud.size(), classes, source);
         !status.ok()) {
       return status;
     }

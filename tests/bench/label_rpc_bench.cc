@@ -24,7 +24,7 @@
 #include "core/pointwise/pointwise.h"
 #include "percept/v1/perception.grpc.pb.h"
 #include "server/server.h"
-#include "tests/bench/bench_data.h"
+#include "tests/oakland_data.h"
 
 namespace percept {
 namespace {
@@ -47,7 +47,7 @@ struct Fixture {
 };
 
 absl::StatusOr<pointwise::Model> TrainSmallModel(const cloud::LabelMap& map) {
-  auto training = cloud::ReadOakland(bench::OaklandFile("am")->string());
+  auto training = cloud::ReadOakland(testdata::OaklandFile("am")->string());
   if (!training.ok()) return training.status();
   auto labeled = cloud::ApplyLabelMap(*std::move(training), map);
   if (!labeled.ok()) return labeled.status();
@@ -76,9 +76,9 @@ bool ImportModel(Fixture& f, const cloud::LabelMap& map) {
 
 const Fixture* GetFixture(std::string* error) {
   static const std::unique_ptr<Fixture> fixture = [&]() -> std::unique_ptr<Fixture> {
-    if (!bench::OaklandFile("ao") || !bench::OaklandFile("am")) return nullptr;
-    auto map = cloud::LabelMap::Load(bench::OaklandLabelMapPath());
-    auto scan = cloud::ReadOakland(bench::OaklandFile("ao")->string());
+    if (!testdata::OaklandFile("ao") || !testdata::OaklandFile("am")) return nullptr;
+    auto map = cloud::LabelMap::Load(testdata::OaklandLabelMapPath());
+    auto scan = cloud::ReadOakland(testdata::OaklandFile("ao")->string());
     if (!map.ok() || !scan.ok()) return nullptr;
     auto model = TrainSmallModel(*map);
     if (!model.ok()) return nullptr;

@@ -16,7 +16,7 @@
 #include "core/cloud/io.h"
 #include "core/cloud/label_map.h"
 #include "core/pointwise/pointwise.h"
-#include "tests/bench/bench_data.h"
+#include "tests/oakland_data.h"
 
 namespace percept {
 namespace {
@@ -33,9 +33,9 @@ struct Fixture {
 // (with `error` set) when the data is missing.
 const Fixture* GetFixture(std::string* error) {
   static const std::unique_ptr<Fixture> fixture = [&]() -> std::unique_ptr<Fixture> {
-    const auto scan = bench::OaklandFile("ao"), training = bench::OaklandFile("am");
+    const auto scan = testdata::OaklandFile("ao"), training = testdata::OaklandFile("am");
     if (!scan || !training) return nullptr;
-    auto map = cloud::LabelMap::Load(bench::OaklandLabelMapPath());
+    auto map = cloud::LabelMap::Load(testdata::OaklandLabelMapPath());
     auto cloud = cloud::ReadOakland(scan->string());
     auto train_cloud = cloud::ReadOakland(training->string());
     if (!map.ok() || !cloud.ok() || !train_cloud.ok()) return nullptr;

@@ -11,16 +11,12 @@
 #include "core/cloud/label_map.h"
 #include "core/eval/confusion.h"
 #include "core/pointwise/pointwise.h"
+#include "tests/oakland_data.h"
 
 namespace percept::pointwise {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string LabelMapPath() {
-  const char* root = std::getenv("PERCEPT_SOURCE_ROOT");
-  return (fs::path(root ? root : PERCEPT_SOURCE_DIR) / "data/label_maps/oakland5.txt").string();
-}
 
 cloud::LabeledCloud Load(const fs::path& dir, const std::string& part, const cloud::LabelMap& map) {
   const std::string path = (dir / ("oakland_part3_" + part + ".xyz_label_conf")).string();
@@ -38,7 +34,7 @@ TEST(OaklandTest, GeneralizesToAnUnseenScan) {
   if (!shared || !fs::is_directory(dir)) {
     GTEST_SKIP() << "PERCEPT_SHARED_DATA is unset or has no oakland/; skipping";
   }
-  const auto map = cloud::LabelMap::Load(LabelMapPath());
+  const auto map = cloud::LabelMap::Load(testdata::OaklandLabelMapPath());
   ASSERT_TRUE(map.ok()) << map.status();
 
   std::vector<cloud::LabeledCloud> train;

@@ -1,4 +1,4 @@
-// Where benchmarks find their real data: Oakland scans under
+// Where tests and benchmarks find the real Oakland data: Oakland scans under
 // $PERCEPT_SHARED_DATA/oakland and the 5-class label map of this source tree
 // ($PERCEPT_SOURCE_ROOT, else the tree the benchmark was built from).
 #pragma once
@@ -8,7 +8,7 @@
 #include <optional>
 #include <string>
 
-namespace percept::bench {
+namespace percept::testdata {
 
 // oakland_part3_<part>.xyz_label_conf, or nullopt when it is absent.
 inline std::optional<std::filesystem::path> OaklandFile(const std::string& part) {
@@ -26,4 +26,4 @@ inline std::string OaklandLabelMapPath() {
       .string();
 }
 
-}  // namespace percept::bench
+}  // namespace percept::testdata
