@@ -81,7 +81,7 @@ def main():
         "`percept eval` on `oakland_part3_{ao,ap}`, which the model never saw:",
         "",
         f"overall accuracy **{ev['overall_accuracy']:.3f}**, macro F1 **{ev['macro_f1']:.3f}**, "
-        f"{sum(f['points'] for f in ev['files'])} points in {ev['seconds']:.1f} s.",
+        f"{sum(f['points'] for f in ev['files'])} points in {ev['seconds']['total']:.1f} s.",
         "",
         "| class | precision | recall | F1 | support |",
         "|---|---|---|---|---|",

@@ -193,6 +193,7 @@ int Eval(const Globals& globals, const EvalOptions& o) {
   std::optional<eval::ConfusionMatrix> matrix;
   v1::ModelInfo model;
   nlohmann::json files = nlohmann::json::array();
+  double infer_seconds = 0;
   for (const auto& path : o.data) {
     auto cloud = cloud::ReadCloud(path);
     if (!cloud.ok()) return Fail(cloud.status());
@@ -201,6 +202,10 @@ int Eval(const Globals& globals, const EvalOptions& o) {
     const grpc::Status status = LabelCloud(*stub, *ref, *cloud, &response);
     if (!status.ok()) return Fail(status);
     const double label_seconds = SecondsSince(label_start);
+    const auto& server_seconds = response.timing().seconds();
+    if (const auto it = server_seconds.find("label"); it != server_seconds.end()) {
+      infer_seconds += it->second;
+    }
     const std::vector<std::string> names(response.class_names().begin(),
                                          response.class_names().end());
     if (!matrix) {
@@ -228,7 +233,14 @@ int Eval(const Globals& globals, const EvalOptions& o) {
   report["label_map"] = map.name();
   report["points"] = matrix->total();
   report["files"] = std::move(files);
-  report["seconds"] = SecondsSince(start);
+  report["seconds"] = {{"total", SecondsSince(start)}, {"infer", infer_seconds}};
+  const auto& stats = model.training_stats();
+  if (const auto it = stats.find("seconds"); it != stats.end()) {
+    report["seconds"]["train"] = it->second;
+  }
+  if (const auto it = stats.find("reduction_ratio"); it != stats.end()) {
+    report["reduction_ratio"] = it->second;
+  }
   if (o.json) {
     std::cout << report.dump(2) << std::endl;
     return kOk;
@@ -236,7 +248,7 @@ int Eval(const Globals& globals, const EvalOptions& o) {
   std::printf("model %s:%llu (%s), %zu files, %lld points scored, %.2f s\n\n", model.name().c_str(),
               static_cast<unsigned long long>(model.version()), KindName(model.kind()).c_str(),
               o.data.size(), static_cast<long long>(matrix->total()),
-              report["seconds"].get<double>());
+              report["seconds"]["total"].get<double>());
   std::cout << matrix->ToTable() << "\n";
   for (const auto& f : report["files"]) {
     std::printf("%s: %lld of %lld points scored, accuracy %.3f, %.2f s\n",
@@ -272,8 +284,10 @@ void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
       "classes by --label-map or else the label map the model was trained with. Prints per-class "
       "precision, recall, F1 and support, overall accuracy, macro F1, the confusion matrix (rows "
       "= truth) and per-file counts; with --json exactly one JSON object on stdout with keys "
-      "overall_accuracy, macro_f1, per_class, confusion, class_names, seconds, model, label_map, "
-      "points, files.");
+      "overall_accuracy, macro_f1, per_class, confusion, class_names, model, label_map, points, "
+      "files, seconds {total: this command's wall time, infer: the server's labeling time summed "
+      "over the files, train: the model's training time} and, for models trained with a data "
+      "reduction (amn), reduction_ratio (training network nodes / labeled training points).");
   eval->add_option("--model", o->model, "NAME or NAME:VERSION (default the latest)")->required();
   eval->add_option("--data", o->data, "Labeled cloud files")->required()->expected(1, -1);
   eval->add_option("--label-map", o->label_map, "Label-map file (default: the model's)");

@@ -84,6 +84,7 @@ std::string ModelDetails(const v1::ModelInfo& info) {
       {"job:", info.job_id()},
       {"hyper-parameters:", FormatMap(info.hyper_parameters())},
       {"validation:", FormatMap(info.validation_metrics())},
+      {"training:", FormatMap(info.training_stats())},
   };
   if (!info.error().empty()) rows.push_back({"error:", info.error()});
   return Table(rows);

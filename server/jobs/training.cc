@@ -1,6 +1,7 @@
 #include "server/jobs/training.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <random>
 #include <set>
@@ -219,8 +220,11 @@ absl::StatusOr<JobManager::Outcome> RunTraining(const TrainingPlan& plan, ModelS
   JobContext training{job.cancel, [&](std::string_view stage, double f, std::string_view message) {
                         job.Report(stage, kReadingEnd + (kTrainingEnd - kReadingEnd) * f, message);
                       }};
+  const auto train_start = std::chrono::steady_clock::now();
   auto model = plan.kind->Train(split.train, map->class_names(), plan.parameters, training);
   if (!model.ok()) return model.status();
+  (*model->mutable_info()->mutable_training_stats())["seconds"] =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - train_start).count();
 
   auto runtime = plan.kind->Load(*model);
   if (!runtime.ok()) return Annotate(runtime.status(), "the trained model does not load");

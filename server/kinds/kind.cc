@@ -25,6 +25,8 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
   switch (kind) {
     case v1::POINTWISE:
       return &PointwiseKind();
+    case v1::AMN:
+      return &AmnKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

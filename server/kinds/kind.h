@@ -46,7 +46,8 @@ class Kind {
   // Checks TrainRequest.parameters; the message names the bad key.
   virtual absl::Status ValidateParameters(const Parameters& parameters) const = 0;
   // Learns from labeled clouds (labels index `class_names`, -1 ignored) and
-  // returns a Model with its params and info.hyper_parameters set.
+  // returns a Model with its params, info.hyper_parameters and any
+  // kind-specific info.training_stats set (the job adds "seconds").
   virtual absl::StatusOr<v1::Model> Train(const std::vector<cloud::LabeledCloud>& data,
                                           const std::vector<std::string>& class_names,
                                           const Parameters& parameters,
@@ -69,5 +70,7 @@ absl::StatusOr<std::shared_ptr<const Runtime>> LoadRuntime(const v1::Model& mode
 
 // The adapter of POINTWISE (pointwise_kind.cc).
 const Kind& PointwiseKind();
+// The adapter of AMN (amn_kind.cc).
+const Kind& AmnKind();
 
 }  // namespace percept::server::kinds

@@ -9,6 +9,16 @@
 #include "server/kinds/kind.h"
 
 namespace percept::server {
+namespace {
+
+void AppendMetrics(absl::string_view title,
+                   const google::protobuf::Map<std::string, double>& values, std::string* text) {
+  const std::map<std::string, double> sorted(values.begin(), values.end());
+  absl::StrAppend(text, title, ":\n");
+  for (const auto& [key, value] : sorted) absl::StrAppend(text, "  ", key, " = ", value, "\n");
+}
+
+}  // namespace
 
 std::string FormatManifest(const v1::Model& model) {
   const auto& info = model.info();
@@ -24,10 +34,8 @@ std::string FormatManifest(const v1::Model& model) {
                                                   info.hyper_parameters().end());
   absl::StrAppend(&text, "hyper_parameters:\n");
   for (const auto& [key, value] : params) absl::StrAppend(&text, "  ", key, " = ", value, "\n");
-  const std::map<std::string, double> metrics(info.validation_metrics().begin(),
-                                              info.validation_metrics().end());
-  absl::StrAppend(&text, "validation_metrics:\n");
-  for (const auto& [key, value] : metrics) absl::StrAppend(&text, "  ", key, " = ", value, "\n");
+  AppendMetrics("validation_metrics", info.validation_metrics(), &text);
+  AppendMetrics("training_stats", info.training_stats(), &text);
   absl::StrAppend(&text, "label_map: ", model.label_map().name(), "\n");
   for (const auto& c : model.label_map().classes()) {
     absl::StrAppend(&text, "  ", c.name(), ": ", absl::StrJoin(c.source_ids(), " "), "\n");

@@ -98,18 +98,12 @@ class CliServerTest : public ::testing::Test {
     return path;
   }
 
-  RunResult Train(const std::string& name, const std::string& data, bool wait = true) {
-    std::vector<std::string> args = {"train",
-                                     "--kind",
-                                     "pointwise",
-                                     "--name",
-                                     name,
-                                     "--data",
-                                     data,
-                                     "--label-map",
-                                     LabelMapPath(),
-                                     "--param",
-                                     "max_iterations=100"};
+  RunResult Train(const std::string& name, const std::string& data, bool wait = true,
+                  const std::string& kind = "pointwise",
+                  const std::vector<std::string>& params = {"max_iterations=100"}) {
+    std::vector<std::string> args = {"train",  "--kind", kind,          "--name",      name,
+                                     "--data", data,     "--label-map", LabelMapPath()};
+    for (const auto& param : params) args.insert(args.end(), {"--param", param});
     if (wait) args.push_back("--wait");
     return Cli(args, 50);
   }
@@ -277,7 +271,11 @@ TEST_F(CliServerTest, EvalJsonIsExactlyOneObjectWithTheScores) {
   }
   EXPECT_GT(report["overall_accuracy"].get<double>(), 0.85);
   EXPECT_GT(report["macro_f1"].get<double>(), 0.5);
-  EXPECT_GT(report["seconds"].get<double>(), 0);
+  EXPECT_GT(report["seconds"]["total"].get<double>(), 0);
+  EXPECT_GT(report["seconds"]["infer"].get<double>(), 0);
+  EXPECT_LE(report["seconds"]["infer"].get<double>(), report["seconds"]["total"].get<double>());
+  EXPECT_GT(report["seconds"]["train"].get<double>(), 0);
+  EXPECT_FALSE(report.contains("reduction_ratio"));  // pointwise trains on every point.
   EXPECT_EQ(report["model"]["name"], "demo");
   EXPECT_EQ(report["model"]["version"], 1);
   const auto names = report["class_names"].get<std::vector<std::string>>();
@@ -360,6 +358,41 @@ TEST_F(CliServerTest, PythonReaderMatchesEveryPcdEncoding) {
                      20, dir_, {"PERCEPT_PY_STUBS=" + BinaryRoot() + "/python"});
     ASSERT_EQ(r.exit_code, 0) << name << ": " << Describe(r);
     EXPECT_EQ(r.out, expected) << name;
+  }
+}
+
+TEST_F(CliServerTest, AmnTrainsLabelsAndEvalReportsItsReductionAndTimes) {
+  const std::string train = DemoScene(1);
+  const RunResult trained =
+      Train("street", train, /*wait=*/true, "amn", {"samples_per_class=500", "trees=20"});
+  ASSERT_EQ(trained.exit_code, 0) << Describe(trained) << server_->Log();
+  EXPECT_THAT(trained.out, HasSubstr("SUCCEEDED: model street version 1"));
+
+  const RunResult show = Cli({"models", "show", "street", "--json"});
+  ASSERT_EQ(show.exit_code, 0) << Describe(show);
+  const auto info = nlohmann::json::parse(show.out);
+  EXPECT_EQ(info["kind"], "AMN");
+  EXPECT_EQ(info["hyper_parameters"]["samples_per_class"], "500");
+  const double nodes = info["training_stats"]["network_nodes"].get<double>();
+  const double points = info["training_stats"]["input_points"].get<double>();
+  EXPECT_GT(nodes, 0);
+  EXPECT_LT(nodes, points);
+
+  const RunResult r = Cli({"eval", "--model", "street", "--data", DemoScene(2), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r);
+  const auto report = nlohmann::json::parse(r.out);
+  EXPECT_EQ(report["model"]["kind"], "amn");
+  EXPECT_GT(report["overall_accuracy"].get<double>(), 0.85);
+  EXPECT_DOUBLE_EQ(report["reduction_ratio"].get<double>(), nodes / points);
+  EXPECT_GT(report["seconds"]["train"].get<double>(), 0);
+  EXPECT_GT(report["seconds"]["infer"].get<double>(), 0);
+
+  for (const char* bad : {"c=0", "neighbours=0", "reduction=sometimes"}) {
+    const RunResult rejected = Train("bad", train, /*wait=*/true, "amn", {bad});
+    EXPECT_EQ(rejected.exit_code, 2) << bad << ": " << Describe(rejected);
+    EXPECT_THAT(rejected.err, HasSubstr("INVALID_ARGUMENT"));
+    const std::string key(bad, std::string(bad).find('='));
+    EXPECT_THAT(rejected.err, HasSubstr(key)) << bad;
   }
 }
 
