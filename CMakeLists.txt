@@ -31,6 +31,8 @@ find_package(spdlog CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json CONFIG REQUIRED)
 find_library(DLIB_LIBRARY dlib REQUIRED)
+# Ray casting of core/sim (Debian 12 ships Embree 3; target `embree`).
+find_package(embree 3 CONFIG REQUIRED)
 
 # Warnings for our own targets only (third-party headers come in as SYSTEM).
 add_library(percept_warnings INTERFACE)

@@ -1,4 +1,4 @@
-// percept render, percept sim demo: local tools, no server.
+// percept render: a local tool, no server (percept sim: sim_command.cc).
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -7,7 +7,6 @@
 #include "clients/cli/commands.h"
 #include "clients/cli/render.h"
 #include "core/cloud/io.h"
-#include "core/sim/demo_scene.h"
 
 namespace percept::cli {
 namespace {
@@ -38,21 +37,6 @@ int Render(const RenderOptions& o) {
   return kOk;
 }
 
-struct SimOptions {
-  uint64_t seed = 1;
-  std::string out;
-};
-
-int SimDemo(const SimOptions& o) {
-  sim::DemoSceneOptions options;
-  options.seed = o.seed;
-  const cloud::PointCloud scene = sim::MakeDemoStreet(options);
-  if (absl::Status s = cloud::WritePcd(scene, o.out); !s.ok()) return Fail(s);
-  std::printf("wrote the synthetic demo street (seed %llu, %zu points) to %s\n",
-              static_cast<unsigned long long>(o.seed), scene.size(), o.out.c_str());
-  return kOk;
-}
-
 }  // namespace
 
 void AddRenderCommand(CLI::App& app, Action& action) {
@@ -67,21 +51,6 @@ void AddRenderCommand(CLI::App& app, Action& action) {
   render->add_option("--out", o->out, "PNG file to write")->required();
   render->add_option("--label-map", o->label_map, "Label-map file naming (or mapping) the labels");
   render->callback([o, &action] { action = [o] { return Render(*o); }; });
-}
-
-void AddSimCommand(CLI::App& app, Action& action) {
-  CLI::App* sim = app.add_subcommand("sim", "Synthetic labeled scenes (no server)");
-  sim->require_subcommand(1);
-  auto o = std::make_shared<SimOptions>();
-  CLI::App* demo = sim->add_subcommand("demo", "Write the synthetic demo street as PCD");
-  demo->footer(
-      "A road, a building facade, poles carrying wires and trees, with raw Oakland label ids "
-      "(so data/label_maps/oakland5.txt applies) in 'label' and ground-truth 'confidence'. "
-      "Synthetic: the quick start's stand-in where the real Oakland scans are absent.");
-  demo->add_option("--seed", o->seed, "Random seed; the same seed gives the same scene")
-      ->required();
-  demo->add_option("--out", o->out, "PCD file to write")->required();
-  demo->callback([o, &action] { action = [o] { return SimDemo(*o); }; });
 }
 
 }  // namespace percept::cli
