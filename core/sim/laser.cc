@@ -27,25 +27,25 @@ int Count(double span, double step) { return static_cast<int>(std::floor(span / 
 Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const LaserOptions& o,
                internal::RayRandom& random) {
   Return r;
-  for (int layer = 0; hit.hit() && layer < 4; ++layer) {
-    const Surface& s = caster.scene().surface(hit.geometry);
-    if (s.material.transparent && !random.Chance(o.glass_return_probability)) {
-      hit = internal::CastBeyond(caster, ray, hit.t);
-      continue;
-    }
-    const float cosine = std::abs(hit.normal.dot(ray.direction));
-    if (s.material.specular && random.Chance(o.specular_dropout_probability)) return r;
-    const double reach = std::min(
-        o.max_range, o.range_at_10_percent * std::sqrt(s.material.reflectance * cosine / 0.1));
-    if (hit.t > reach || hit.t < o.min_range) return r;
-    r.range = hit.t;
-    r.intensity = std::clamp(static_cast<float>(s.material.reflectance * cosine *
-                                                (1 + o.reflectance_noise * random.Normal())),
-                             0.0f, 1.0f);
-    if (s.material.transparent) r.artifact = Artifact::kGlassSurface;
-    internal::SetTruth(s, &r);
-    return r;
+  if (!hit.hit()) return r;
+  bool glass = caster.scene().surface(hit.geometry).material.transparent;
+  if (glass && !random.Chance(o.glass_return_probability)) {
+    hit = internal::CastOpaque(caster, ray, hit);  // One outcome per beam: it passes all panes.
+    glass = false;
+    if (!hit.hit()) return r;
   }
+  const Surface& s = caster.scene().surface(hit.geometry);
+  const float cosine = std::abs(hit.normal.dot(ray.direction));
+  if (s.material.specular && random.Chance(o.specular_dropout_probability)) return r;
+  const double reach = std::min(
+      o.max_range, o.range_at_10_percent * std::sqrt(s.material.reflectance * cosine / 0.1));
+  if (hit.t > reach || hit.t < o.min_range) return r;
+  r.range = hit.t;
+  r.intensity = std::clamp(static_cast<float>(s.material.reflectance * cosine *
+                                              (1 + o.reflectance_noise * random.Normal())),
+                           0.0f, 1.0f);
+  if (glass) r.artifact = Artifact::kGlassSurface;
+  internal::SetTruth(s, &r);
   return r;
 }
 

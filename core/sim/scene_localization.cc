@@ -37,7 +37,7 @@ void AddChair(Builder& b, const Eigen::Isometry3d& pose) {
 }
 
 void AddKurt(Builder& b, const Eigen::Isometry3d& pose) {
-  const int32_t id = b.Object(kKurt, pose, {0, 0, 0.235}, {0.47, 0.43, 0.47});
+  const int32_t id = b.Object(kKurt, pose, {0, 0, 0.235}, {0.53, 0.43, 0.47});
   const Material body = internal::Matte({0.7f, 0.1f, 0.1f}, 0.5f),
                  tyre = internal::Matte({0.08f, 0.08f, 0.08f}, 0.06f);
   b.Part(MakeBox({0.45, 0.33, 0.2}), pose * Pose({0, 0, 0.16}), body, kKurt, id);
@@ -52,8 +52,7 @@ void AddKurt(Builder& b, const Eigen::Isometry3d& pose) {
 
 void AddVolksbot(Builder& b, const Eigen::Isometry3d& pose) {
   const Eigen::Vector3d size(0.58, 0.46, 0.5);
-  const int32_t id = b.Object(kVolksbot, pose, {0, 0, size.z() / 2 + 0.02},
-                              size + Eigen::Vector3d(0.02, 0.1, 0.06));
+  const int32_t id = b.Object(kVolksbot, pose, {0, 0, 0.3}, {0.6, 0.58, 0.62});
   const Material alu = internal::Matte({0.75f, 0.75f, 0.78f}, 0.7f);
   const double z0 = 0.06, bar = 0.03;
   for (int axis = 0; axis < 3; ++axis) {

@@ -70,8 +70,9 @@ Material Warmed(Material m, float contents, double share) {
 void AddVessel(Builder& b, const TabletopOptions& o, int32_t label, const Eigen::Isometry3d& pose,
                double radius, double height, int32_t table) {
   const auto [temperature, kind] = Contents(b, o);
+  const double reach = label == kMug ? radius + 0.055 : radius + 0.005;  // Mugs: the handle.
   const int32_t id = b.Object(label, pose, {0, 0, height / 2},
-                              {2 * radius + 0.05, 2 * radius + 0.02, height + 0.01}, kind, table);
+                              {2 * reach, 2 * radius + 0.02, height + 0.01}, kind, table);
   b.scene().objects.back().temperature = temperature;
   const bool glass = label == kGlass || (label == kBottle && b.Chance(0.7));
   Material body = glass ? internal::Glass() : internal::Matte(b.Color(0.2f, 0.9f), 0.6f);

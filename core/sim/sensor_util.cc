@@ -141,6 +141,14 @@ Hit CastBeyond(const RayCaster& caster, Ray ray, float t) {
   return caster.Cast(ray);
 }
 
+Hit CastOpaque(const RayCaster& caster, const Ray& ray, Hit hit) {
+  for (int layer = 0; hit.hit() && layer < 16; ++layer) {
+    if (!caster.scene().surface(hit.geometry).material.transparent) return hit;
+    hit = CastBeyond(caster, ray, hit.t);
+  }
+  return hit.hit() ? Hit{} : hit;
+}
+
 void SetTruth(const Surface& surface, Return* r) {
   r->label = surface.label;
   r->instance = surface.instance;

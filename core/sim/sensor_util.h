@@ -79,6 +79,9 @@ void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, boo
 // Casts again beyond a transparent hit: the next hit along `ray` after `t`.
 Hit CastBeyond(const RayCaster& caster, Ray ray, float t);
 
+// The first opaque surface at or beyond `hit` along `ray` (glass skipped).
+Hit CastOpaque(const RayCaster& caster, const Ray& ray, Hit hit);
+
 // Ground truth of the hit surface into r (label, instance).
 void SetTruth(const Surface& surface, Return* r);
 

@@ -21,51 +21,8 @@ double Amplitude(const TofOptions& o, const Material& m, float cosine, float ran
   return o.amplitude_at_1m * m.reflectance * cosine / (static_cast<double>(range) * range);
 }
 
-// The pixel's return before flying pixels and range noise.
-Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const TofOptions& o,
-               internal::RayRandom& random) {
-  Return r;
-  double factor = 1, confidence = 1;
-  for (int layer = 0; hit.hit() && layer < 4; ++layer) {
-    const Surface& s = caster.scene().surface(hit.geometry);
-    if (s.material.transparent) {
-      const double u = random.Uniform();
-      if (u < o.glass_displaced_probability) {
-        const Hit behind = internal::CastBeyond(caster, ray, hit.t);
-        if (!behind.hit()) return r;
-        const Material& support = caster.scene().surface(behind.geometry).material;
-        const float cosine = std::abs(behind.normal.dot(ray.direction));
-        r.range = behind.t + static_cast<float>(random.Uniform(o.glass_min_displacement,
-                                                               o.glass_max_displacement));
-        r.intensity =
-            static_cast<float>(o.glass_amplitude_factor * Amplitude(o, support, cosine, behind.t));
-        r.artifact = Artifact::kGlassDisplaced;
-        internal::SetTruth(s, &r);
-        confidence = 0.3;
-        break;
-      }
-      if (u >= o.glass_displaced_probability + o.glass_surface_probability) {
-        hit = internal::CastBeyond(caster, ray, hit.t);
-        continue;
-      }
-      factor = o.glass_amplitude_factor;
-      r.artifact = Artifact::kGlassSurface;
-      confidence = 0.3;
-    }
-    const float cosine = std::abs(hit.normal.dot(ray.direction));
-    r.range = hit.t;
-    r.intensity = static_cast<float>(factor * Amplitude(o, s.material, cosine, hit.t));
-    internal::SetTruth(s, &r);
-    if (s.material.specular) {
-      confidence *= o.specular_confidence_factor;
-      if (random.Chance(o.specular_stray_probability)) {
-        r.range +=
-            static_cast<float>(random.Uniform(-o.specular_stray_range, o.specular_stray_range));
-        r.artifact = Artifact::kSpecularStray;
-      }
-    }
-    break;
-  }
+// Amplitude noise, the amplitude and range limits, confidence.
+Return Finish(const TofOptions& o, Return r, double confidence, internal::RayRandom& random) {
   if (!r.valid()) return r;
   r.intensity *= static_cast<float>(std::max(0.0, 1 + o.amplitude_noise * random.Normal()));
   if (r.intensity < o.min_amplitude || r.range < o.min_range || r.range > o.max_range) {
@@ -76,6 +33,59 @@ Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const TofOption
   r.confidence =
       static_cast<float>(confidence * r.intensity / (r.intensity + o.confidence_half_amplitude));
   return r;
+}
+
+// A glass pixel whose light came back from the support behind the glass,
+// displaced farther by 2-20 cm (below a table seen from above).
+Return Displaced(const RayCaster& caster, const Ray& ray, const Hit& glass, const Surface& s,
+                 const TofOptions& o, internal::RayRandom& random) {
+  Return r;
+  const Hit behind = internal::CastOpaque(caster, ray, glass);
+  if (!behind.hit()) return r;
+  const Material& support = caster.scene().surface(behind.geometry).material;
+  const float cosine = std::abs(behind.normal.dot(ray.direction));
+  r.range = behind.t +
+            static_cast<float>(random.Uniform(o.glass_min_displacement, o.glass_max_displacement));
+  r.intensity =
+      static_cast<float>(o.glass_amplitude_factor * Amplitude(o, support, cosine, behind.t));
+  r.artifact = Artifact::kGlassDisplaced;
+  internal::SetTruth(s, &r);
+  return Finish(o, r, 0.3, random);
+}
+
+// The pixel's return before flying pixels and range noise.
+Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const TofOptions& o,
+               internal::RayRandom& random) {
+  Return r;
+  double factor = 1, confidence = 1;
+  const Surface* s = hit.hit() ? &caster.scene().surface(hit.geometry) : nullptr;
+  if (s && s->material.transparent) {
+    // One outcome per pixel at the first glass surface it meets.
+    const double u = random.Uniform();
+    if (u < o.glass_displaced_probability) return Displaced(caster, ray, hit, *s, o, random);
+    if (u < o.glass_displaced_probability + o.glass_surface_probability) {
+      factor = o.glass_amplitude_factor;
+      r.artifact = Artifact::kGlassSurface;
+      confidence = 0.3;
+    } else {
+      hit = internal::CastOpaque(caster, ray, hit);
+      s = hit.hit() ? &caster.scene().surface(hit.geometry) : nullptr;
+    }
+  }
+  if (!s) return r;
+  const float cosine = std::abs(hit.normal.dot(ray.direction));
+  r.range = hit.t;
+  r.intensity = static_cast<float>(factor * Amplitude(o, s->material, cosine, hit.t));
+  internal::SetTruth(*s, &r);
+  if (s->material.specular) {
+    confidence *= o.specular_confidence_factor;
+    if (random.Chance(o.specular_stray_probability)) {
+      r.range +=
+          static_cast<float>(random.Uniform(-o.specular_stray_range, o.specular_stray_range));
+      r.artifact = Artifact::kSpecularStray;
+    }
+  }
+  return Finish(o, r, confidence, random);
 }
 
 void AddRangeNoise(const TofOptions& o, std::vector<Return>* returns) {

@@ -1,3 +1,3 @@
-foreach(dir cloud features pointwise eval learn amn)
+foreach(dir cloud features pointwise eval learn amn sim)
   add_subdirectory(${dir})
 endforeach()
