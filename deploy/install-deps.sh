@@ -8,7 +8,7 @@ packages=(
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libpcl-dev libeigen3-dev libboost-graph-dev
   libopencv-dev libdlib-dev libembree-dev
-  libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libssl-dev
+  libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libssl-dev libcpp-httplib-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-numpy
 )

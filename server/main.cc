@@ -49,7 +49,15 @@ int main(int argc, char** argv) {
   app.add_option("--max-queued-requests", config.max_queued_requests,
                  "Perception requests waiting for a worker before RESOURCE_EXHAUSTED")
       ->capture_default_str();
-  app.add_option("--max-message-mb", config.max_message_mb, "Largest gRPC message, MiB")
+  app.add_option("--max-message-mb", config.max_message_mb,
+                 "Largest unary request message, MiB (larger clouds: UploadCloud)")
+      ->capture_default_str();
+  app.add_option("--max-points", config.max_points, "Most points in one cloud, any source")
+      ->capture_default_str();
+  app.add_option("--upload-memory-mb", config.upload_memory_mb,
+                 "Memory for clouds uploaded by streaming, MiB")
+      ->capture_default_str();
+  app.add_option("--upload-ttl-s", config.upload_ttl_s, "Seconds an uploaded cloud stays usable")
       ->capture_default_str();
   app.add_option("--max-model-mb", config.max_model_mb, "Largest imported model, MiB")
       ->capture_default_str();
@@ -61,6 +69,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--shutdown-grace-s", config.shutdown_grace_s,
                  "Seconds in-flight calls get at shutdown")
+      ->capture_default_str();
+  app.add_option("--metrics-listen", config.metrics_listen,
+                 "host:port of the HTTP port with /metrics, /healthz, /readyz (empty: none)")
       ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->capture_default_str()
@@ -77,6 +88,9 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::cout << "perceptd listening on " << (*server)->address() << std::endl;
+  if ((*server)->metrics_port() > 0) {
+    std::cout << "perceptd metrics on port " << (*server)->metrics_port() << std::endl;
+  }
   const int signal = WaitForShutdownSignal(signals);
   spdlog::info("perceptd: received {}", signal == SIGTERM ? "SIGTERM" : "SIGINT");
   (*server)->Shutdown();

@@ -35,13 +35,16 @@ absl::Status ServerConfig::Validate() const {
   for (const auto& [value, name] : {std::pair{workers, "workers"},
                                     {max_message_mb, "max_message_mb"},
                                     {max_model_mb, "max_model_mb"},
-                                    {max_concurrent_jobs, "max_concurrent_jobs"}}) {
+                                    {max_concurrent_jobs, "max_concurrent_jobs"},
+                                    {upload_memory_mb, "upload_memory_mb"},
+                                    {upload_ttl_s, "upload_ttl_s"}}) {
     if (auto status = positive(value, name); !status.ok()) return status;
   }
   if (max_message_mb > 2047) return absl::InvalidArgumentError("max_message_mb: must be < 2048");
   if (max_queued_requests < 0 || max_queued_jobs < 0) {
     return absl::InvalidArgumentError("max_queued_requests, max_queued_jobs: must be >= 0");
   }
+  if (max_points < 1) return absl::InvalidArgumentError("max_points: must be >= 1");
   if (!(shutdown_grace_s >= 0)) return absl::InvalidArgumentError("shutdown_grace_s: must be >= 0");
   return absl::OkStatus();
 }
@@ -66,6 +69,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
   server->compute_ =
       std::make_unique<WorkerPool>("compute", config.workers, config.max_queued_requests);
   server->io_ = std::make_unique<WorkerPool>("io", kIoThreads, kIoQueue);
+  server->uploads_ = std::make_unique<UploadStore>(
+      UploadStore::Options{.memory_bytes = static_cast<size_t>(config.upload_memory_mb) << 20,
+                           .ttl = std::chrono::seconds(config.upload_ttl_s)});
   server->service_ = std::make_unique<PerceptionService>(Services{
       .store = server->store_.get(),
       .jobs = server->jobs_.get(),
@@ -73,6 +79,8 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
       .compute = server->compute_.get(),
       .io = server->io_.get(),
       .max_model_bytes = static_cast<size_t>(config.max_model_mb) << 20,
+      .uploads = server->uploads_.get(),
+      .max_points = static_cast<size_t>(config.max_points),
   });
 
   grpc::EnableDefaultHealthCheckService(true);
@@ -80,7 +88,9 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
   grpc::ServerBuilder builder;
   builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &server->port_);
   builder.SetMaxReceiveMessageSize(config.max_message_mb << 20);
-  builder.SetMaxSendMessageSize(config.max_message_mb << 20);
+  // Responses are the server's own (a Label response grows with the cloud,
+  // which may have come by UploadCloud); only requests are limited.
+  builder.SetMaxSendMessageSize(-1);
   builder.RegisterService(server->service_.get());
   server->grpc_ = builder.BuildAndStart();
   if (!server->grpc_ || server->port_ == 0) {
@@ -91,7 +101,71 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
   health->SetServingStatus("", false);
   health->SetServingStatus(v1::Perception::service_full_name(), false);
   server->loader_ = std::thread([s = server.get()] { s->LoadModels(); });
+  server->maintainer_ = std::thread([s = server.get()] { s->Maintain(); });
+  server->collector_ = Metrics::Global().AddCollector([s = server.get()] { return s->Gauges(); });
+  if (!config.metrics_listen.empty()) {
+    auto http =
+        HttpEndpoint::Start(config.metrics_listen, [s = server.get()] { return s->ready(); });
+    if (!http.ok()) return http.status();
+    server->http_ = *std::move(http);
+  }
   return server;
+}
+
+bool Server::ready() const {
+  std::lock_guard lock(mu_);
+  return serving_ && !shut_down_;
+}
+
+std::vector<Metrics::Gauge> Server::Gauges() const {
+  using Gauge = Metrics::Gauge;
+  Gauge queued{"percept_queue_depth", "Requests waiting for a worker, by pool.", {}};
+  Gauge busy{"percept_pool_busy_threads", "Workers running a request, by pool.", {}};
+  for (const WorkerPool* pool : {compute_.get(), io_.get()}) {
+    if (pool == nullptr) continue;
+    queued.samples.push_back({{{"pool", pool->name()}}, static_cast<double>(pool->queued())});
+    busy.samples.push_back({{{"pool", pool->name()}}, static_cast<double>(pool->busy())});
+  }
+  Gauge jobs{"percept_jobs", "Training jobs known to the server, by state.", {}};
+  std::map<std::string, int> by_state;
+  for (int state = v1::Job::QUEUED; state <= v1::Job::CANCELLED; ++state) {
+    by_state[v1::Job::State_Name(static_cast<v1::Job::State>(state))] = 0;
+  }
+  if (jobs_) {
+    for (const v1::Job& job : jobs_->List()) ++by_state[v1::Job::State_Name(job.state())];
+  }
+  for (const auto& [state, n] : by_state) jobs.samples.push_back({{{"state", state}}, double(n)});
+  Gauge models{"percept_model_versions", "Stored model versions, by state (READY: loaded).", {}};
+  std::map<std::string, int> versions;
+  for (int state = v1::ModelInfo::READY; state <= v1::ModelInfo::FAILED; ++state) {
+    versions[v1::ModelInfo::State_Name(static_cast<v1::ModelInfo::State>(state))] = 0;
+  }
+  for (const VersionPtr& v : store_->List(true))
+    ++versions[v1::ModelInfo::State_Name(v->info.state())];
+  for (const auto& [state, n] : versions) models.samples.push_back({{{"state", state}}, double(n)});
+  return {
+      queued,
+      busy,
+      jobs,
+      models,
+      {"percept_uploads", "Clouds held from UploadCloud.", {{{}, double(uploads_->count())}}},
+      {"percept_upload_bytes",
+       "Bytes held or reserved by uploads.",
+       {{{}, double(uploads_->bytes_used())}}},
+      {"percept_ready", "1 when the server is ready (readiness).", {{{}, ready() ? 1.0 : 0.0}}}};
+}
+
+void Server::Maintain() {
+  std::unique_lock lock(mu_);
+  while (!shut_down_) {
+    serving_cv_.wait_for(lock, std::chrono::seconds(1));
+    if (shut_down_) break;
+    lock.unlock();
+    if (const int dropped = uploads_->Sweep(); dropped > 0) {
+      spdlog::info("perceptd: {} uploads expired", dropped);
+    }
+    lock.lock();
+  }
 }
 
 void Server::LoadModels() {
@@ -119,6 +193,7 @@ void Server::Shutdown() {
     serving_cv_.notify_all();
   }
   spdlog::info("perceptd: shutting down (grace {} s)", config_.shutdown_grace_s);
+  Metrics::Global().RemoveCollector(collector_);
   grpc_->GetHealthCheckService()->Shutdown();
   stop_loading_.Cancel();
   jobs_->Shutdown("server shutting down");
@@ -126,6 +201,8 @@ void Server::Shutdown() {
       std::chrono::duration<double>(config_.shutdown_grace_s));
   grpc_->Shutdown(std::chrono::system_clock::now() + grace);
   if (loader_.joinable()) loader_.join();
+  if (maintainer_.joinable()) maintainer_.join();
+  http_.reset();
   jobs_.reset();
   compute_.reset();
   io_.reset();

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <condition_variable>
+#include <cstdint>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -30,7 +31,10 @@
 #include "server/base/worker_pool.h"
 #include "server/handlers/service.h"
 #include "server/jobs/job_manager.h"
+#include "server/metrics/http_endpoint.h"
+#include "server/metrics/metrics.h"
 #include "server/store/model_store.h"
+#include "server/uploads/upload_store.h"
 
 namespace percept::server {
 
@@ -45,6 +49,12 @@ struct ServerConfig {
   int max_concurrent_jobs = 1;          // Training jobs running at once.
   int max_queued_jobs = 16;             // Training jobs waiting.
   double shutdown_grace_s = 10;         // In-flight calls get this long at shutdown.
+  int upload_memory_mb = 1024;          // Cap on clouds held by UploadCloud, MiB.
+  int upload_ttl_s = 600;               // Seconds an uploaded cloud stays usable.
+  int64_t max_points = 50'000'000;      // Points per cloud, any source; beyond: INVALID_ARGUMENT.
+  // host:port of the HTTP side port with /metrics (Prometheus), /healthz and
+  // /readyz (http_endpoint.h); empty: none. Port 0 picks a free one.
+  std::string metrics_listen;
 
   absl::Status Validate() const;  // Names the first bad field.
 };
@@ -57,6 +67,10 @@ class Server {
   // The address actually bound, "host:port".
   const std::string& address() const { return address_; }
   int port() const { return port_; }
+  // The HTTP side port actually bound; 0 without metrics_listen.
+  int metrics_port() const { return http_ ? http_->port() : 0; }
+  // True from the end of the initial model load until shutdown begins.
+  bool ready() const;
 
   // Blocks until every stored version has been loaded (READY or FAILED) and
   // health reports SERVING.
@@ -67,6 +81,10 @@ class Server {
  private:
   Server() = default;
   void LoadModels();
+  // The gauges of /metrics read from this server's parts.
+  std::vector<Metrics::Gauge> Gauges() const;
+  // Once a second until shutdown: drops expired uploads.
+  void Maintain();
 
   ServerConfig config_;
   std::string address_;
@@ -76,12 +94,16 @@ class Server {
   std::unique_ptr<JobManager> jobs_;
   std::unique_ptr<WorkerPool> compute_;
   std::unique_ptr<WorkerPool> io_;
+  std::unique_ptr<UploadStore> uploads_;
   std::unique_ptr<PerceptionService> service_;
   std::unique_ptr<grpc::Server> grpc_;
+  std::unique_ptr<HttpEndpoint> http_;
+  int collector_ = 0;
   std::thread loader_;
+  std::thread maintainer_;
   CancelToken stop_loading_;
 
-  std::mutex mu_;
+  mutable std::mutex mu_;
   std::condition_variable serving_cv_;
   bool serving_ = false;
   bool shut_down_ = false;

@@ -4,8 +4,16 @@
 add_library(percept_render STATIC render.cc classes.cc)
 target_link_libraries(percept_render PUBLIC percept_core ${OpenCV_LIBS} PRIVATE percept_warnings)
 
-add_executable(percept main.cc rpc.cc output.cc progress.cc models_command.cc train_command.cc
+# Channels, deadlines, uploads and errors of perceptd's clients, a library
+# so that tests and benchmarks talk to perceptd as the CLI does.
+find_package(OpenSSL REQUIRED COMPONENTS Crypto)
+add_library(percept_rpc STATIC rpc.cc)
+target_link_libraries(percept_rpc PUBLIC percept_grpc gRPC::grpc++ absl::status absl::statusor
+                      PRIVATE OpenSSL::Crypto percept_warnings)
+target_include_directories(percept_rpc PUBLIC ${PERCEPT_SOURCE_ROOT})
+
+add_executable(percept main.cc output.cc progress.cc models_command.cc train_command.cc
                label_command.cc local_command.cc sim_command.cc)
-target_link_libraries(percept PRIVATE percept_render percept_core percept_grpc CLI11::CLI11
-                      absl::time absl::str_format percept_warnings)
+target_link_libraries(percept PRIVATE percept_rpc percept_render percept_core percept_grpc
+                      CLI11::CLI11 absl::time absl::str_format percept_warnings)
 set_target_properties(percept PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

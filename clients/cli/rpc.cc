@@ -1,5 +1,8 @@
 #include "clients/cli/rpc.h"
 
+#include <openssl/sha.h>
+
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <future>
@@ -8,6 +11,7 @@
 #include <grpcpp/generic/generic_stub.h>
 
 #include "absl/strings/ascii.h"
+#include "absl/strings/escaping.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_replace.h"
@@ -66,6 +70,41 @@ grpc::Status CheckHealth(const std::shared_ptr<grpc::Channel>& channel, const st
   grpc::Status status = done.get_future().get();
   if (status.ok()) *serving_status = ServingStatusName(response.value());
   return status;
+}
+
+namespace {
+
+std::string Sha256Hex(const std::string& bytes) {
+  unsigned char digest[SHA256_DIGEST_LENGTH];
+  SHA256(reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size(), digest);
+  return absl::BytesToHexString(
+      absl::string_view(reinterpret_cast<const char*>(digest), sizeof(digest)));
+}
+
+}  // namespace
+
+grpc::Status UploadCloud(v1::Perception::Stub& stub, const v1::PointCloud& cloud,
+                         v1::Upload* upload, size_t chunk_bytes) {
+  grpc::ClientContext context;
+  SetDeadline(context, kWorkDeadline);
+  auto writer = stub.UploadCloud(&context, upload);
+  v1::CloudChunk chunk;
+  v1::CloudHeader& header = *chunk.mutable_header();
+  *header.mutable_layout() = cloud;
+  header.mutable_layout()->clear_data();
+  header.set_size_bytes(cloud.data().size());
+  header.set_sha256(Sha256Hex(cloud.data()));
+  const std::string& data = cloud.data();
+  size_t offset = 0;
+  do {
+    const size_t size = std::min(chunk_bytes, data.size() - offset);
+    chunk.set_data(data.substr(offset, size));
+    offset += size;
+    if (!writer->Write(chunk)) break;  // The server ended the call; Finish says why.
+    chunk.clear_header();
+  } while (offset < data.size());
+  writer->WritesDone();
+  return writer->Finish();
 }
 
 grpc::Status DownloadModel(v1::Perception::Stub& stub, const v1::ModelRef& ref,

@@ -4,6 +4,7 @@
 // error, so that scripts can tell "the server said no" from "my file is bad".
 #pragma once
 
+#include <cstddef>
 #include <memory>
 #include <string>
 
@@ -39,6 +40,14 @@ void SetDeadline(grpc::ClientContext& context, double seconds);
 // success `serving_status` is the ServingStatus name, e.g. "SERVING".
 grpc::Status CheckHealth(const std::shared_ptr<grpc::Channel>& channel, const std::string& service,
                          std::string* serving_status);
+
+// Streams `cloud` to the server by UploadCloud (a header with its layout,
+// size and SHA-256, then its data in `chunk_bytes` pieces) and returns the
+// server's Upload, whose upload_id a CloudSource can name until it expires.
+// For clouds over the server's unary limit (--max-message-mb, 64 MiB).
+inline constexpr size_t kUploadChunkBytes = size_t{2} << 20;
+grpc::Status UploadCloud(v1::Perception::Stub& stub, const v1::PointCloud& cloud,
+                         v1::Upload* upload, size_t chunk_bytes = kUploadChunkBytes);
 
 // Downloads a stored model (ExportModel) as serialized v1::Model bytes.
 grpc::Status DownloadModel(v1::Perception::Stub& stub, const v1::ModelRef& ref, std::string* bytes);

@@ -9,6 +9,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_replace.h"
 #include "server/base/status.h"
+#include "server/metrics/metrics.h"
 
 namespace percept::server {
 namespace {
@@ -46,6 +47,7 @@ CallScope::CallScope(grpc::CallbackServerContext* context, absl::string_view rpc
       start_(std::chrono::steady_clock::now()),
       cancel_(TokenFor(deadline_)) {
   context->AddInitialMetadata(kRequestIdKey, id_);
+  Metrics::Global().Started(rpc_);
 }
 
 absl::Status CallScope::CancelledStatus() const {
@@ -59,6 +61,7 @@ grpc::Status CallScope::Finish(absl::Status status) {
   if (absl::IsCancelled(status) && cancel_.Cancelled()) status = CancelledStatus();
   const double ms =
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start_).count();
+  Metrics::Global().Finished(rpc_, status.code(), ms / 1000);
   const auto code = absl::StatusCodeToString(status.code());
   const bool server_fault =
       absl::IsInternal(status) || absl::IsUnknown(status) || absl::IsDataLoss(status);

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include "absl/strings/string_view.h"
 
 #include <grpcpp/grpcpp.h>
@@ -19,6 +20,7 @@
 #include "server/handlers/call.h"
 #include "server/jobs/job_manager.h"
 #include "server/store/model_store.h"
+#include "server/uploads/upload_store.h"
 
 namespace percept::server {
 
@@ -27,9 +29,11 @@ struct Services {
   ModelStore* store = nullptr;
   JobManager* jobs = nullptr;
   const DataRoots* data_roots = nullptr;
-  WorkerPool* compute = nullptr;  // Perception work: decoding clouds, labeling.
-  WorkerPool* io = nullptr;       // Store writes, job submission.
-  size_t max_model_bytes = 0;     // ImportModel's limit.
+  WorkerPool* compute = nullptr;   // Perception work: decoding clouds, labeling.
+  WorkerPool* io = nullptr;        // Store writes, job submission.
+  size_t max_model_bytes = 0;      // ImportModel's limit.
+  UploadStore* uploads = nullptr;  // Clouds streamed by UploadCloud; null: none accepted.
+  size_t max_points = 0;           // Points per cloud (any source); 0: no limit.
 };
 
 namespace handlers {
@@ -72,12 +76,35 @@ absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsR
 absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call);
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call);
 
+// Streams a cloud into s.uploads: the header first (layout with empty
+// data, size_bytes = height * row_step, sha256 of the data), then the data
+// in chunks. INVALID_ARGUMENT for a bad header, too many or too few bytes, a
+// digest mismatch, more than s.max_points points or no finite point;
+// RESOURCE_EXHAUSTED when the upload memory is full.
+grpc::ServerReadReactor<v1::CloudChunk>* UploadCloud(const Services& s,
+                                                     grpc::CallbackServerContext* context,
+                                                     v1::Upload* response);
+absl::Status DeleteUpload(const Services& s, const v1::DeleteUploadRequest& request);
+
 // The cloud a perception request names, decoded and checked: inline (layout
-// validated), server_path (confined to the data roots), upload_id
-// (UNIMPLEMENTED for now). INVALID_ARGUMENT for an empty cloud or one
-// without a single finite point. Messages start with `field`.
+// validated), server_path (confined to the data roots) or upload_id (a
+// cloud held by s.uploads, shared, not copied; NOT_FOUND once expired).
+// INVALID_ARGUMENT for an empty cloud, one without a single finite point or
+// one of more than s.max_points points. Messages start with `field`.
+absl::StatusOr<std::shared_ptr<const cloud::PointCloud>> ResolveCloud(const Services& s,
+                                                                      const v1::CloudSource& source,
+                                                                      absl::string_view field);
+// The same as a copy, for handlers that change the cloud.
+absl::StatusOr<cloud::PointCloud> ReadCloudSource(const Services& s, const v1::CloudSource& source,
+                                                  absl::string_view field);
+// Without Services: inline and server_path only (upload_id is
+// FAILED_PRECONDITION), no point limit. Kept for handlers written against
+// it; prefer the overload above.
 absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
                                                   const DataRoots& roots, absl::string_view field);
+
+// Non-empty and at least one finite point; messages start with `field`.
+absl::Status CheckCloud(const cloud::PointCloud& cloud, absl::string_view field);
 
 }  // namespace handlers
 }  // namespace percept::server

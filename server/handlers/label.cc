@@ -1,4 +1,5 @@
 #include <chrono>
+#include <memory>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -26,48 +27,89 @@ absl::Status Prefixed(const absl::Status& status, absl::string_view field) {
   return Annotate(status, field);
 }
 
-absl::StatusOr<cloud::PointCloud> Decode(const v1::CloudSource& source, const DataRoots& roots,
-                                         absl::string_view field) {
-  switch (source.source_case()) {
-    case v1::CloudSource::kCloud: {
-      auto cloud = cloud::FromProto(source.cloud());
-      if (!cloud.ok()) return Prefixed(cloud.status(), field);
-      return cloud;
-    }
-    case v1::CloudSource::kServerPath: {
-      const std::string path_field = absl::StrCat(field, ".server_path");
-      auto path = roots.Resolve(source.server_path(), path_field);
-      if (!path.ok()) return path.status();
-      auto cloud = cloud::ReadCloud(path->string());
-      if (!cloud.ok()) return Annotate(cloud.status(), path_field);
-      return cloud;
-    }
-    case v1::CloudSource::kUploadId:
-      return absl::UnimplementedError(absl::StrCat(
-          field,
-          ".upload_id: streamed uploads are not implemented yet; send the cloud inline or "
-          "name a server_path"));
-    default:
-      return absl::InvalidArgumentError(
-          absl::StrCat(field, ": no cloud given (set cloud, server_path or upload_id)"));
-  }
+absl::StatusOr<cloud::PointCloud> FromInline(const v1::PointCloud& message,
+                                             absl::string_view field) {
+  auto cloud = cloud::FromProto(message);
+  if (!cloud.ok()) return Prefixed(cloud.status(), field);
+  return cloud;
+}
+
+absl::StatusOr<cloud::PointCloud> FromPath(const std::string& path, const DataRoots& roots,
+                                           absl::string_view field) {
+  const std::string path_field = absl::StrCat(field, ".server_path");
+  auto resolved = roots.Resolve(path, path_field);
+  if (!resolved.ok()) return resolved.status();
+  auto cloud = cloud::ReadCloud(resolved->string());
+  if (!cloud.ok()) return Annotate(cloud.status(), path_field);
+  return cloud;
+}
+
+absl::Status NoCloud(absl::string_view field) {
+  return absl::InvalidArgumentError(
+      absl::StrCat(field, ": no cloud given (set cloud, server_path or upload_id)"));
+}
+
+absl::Status CheckPointCount(size_t points, size_t max_points, absl::string_view field) {
+  if (max_points == 0 || points <= max_points) return absl::OkStatus();
+  return absl::InvalidArgumentError(absl::StrCat(
+      field, ": ", points, " points exceed the server's limit of ", max_points, " (--max-points)"));
+}
+
+// Decodes and checks an inline or server_path cloud.
+absl::StatusOr<std::shared_ptr<const cloud::PointCloud>> Decoded(
+    absl::StatusOr<cloud::PointCloud> cloud, size_t max_points, absl::string_view field) {
+  if (!cloud.ok()) return cloud.status();
+  if (auto status = CheckPointCount(cloud->size(), max_points, field); !status.ok()) return status;
+  if (auto status = CheckCloud(*cloud, field); !status.ok()) return status;
+  return std::make_shared<const cloud::PointCloud>(*std::move(cloud));
 }
 
 }  // namespace
 
-absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
-                                                  const DataRoots& roots, absl::string_view field) {
-  auto cloud = Decode(source, roots, field);
-  if (!cloud.ok()) return cloud.status();
-  if (cloud->empty())
+absl::Status CheckCloud(const cloud::PointCloud& cloud, absl::string_view field) {
+  if (cloud.empty())
     return absl::InvalidArgumentError(absl::StrCat(field, ": the cloud has no points"));
-  auto points = cloud::ReadPoints(*cloud);
+  auto points = cloud::ReadPoints(cloud);
   if (!points.ok()) return Prefixed(points.status(), field);
   if (cloud::FiniteIndices(*points).empty()) {
     return absl::InvalidArgumentError(
-        absl::StrCat(field, ": none of the ", cloud->size(), " points has finite x, y and z"));
+        absl::StrCat(field, ": none of the ", cloud.size(), " points has finite x, y and z"));
   }
-  return cloud;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::shared_ptr<const cloud::PointCloud>> ResolveCloud(const Services& s,
+                                                                      const v1::CloudSource& source,
+                                                                      absl::string_view field) {
+  switch (source.source_case()) {
+    case v1::CloudSource::kCloud:
+      return Decoded(FromInline(source.cloud(), field), s.max_points, field);
+    case v1::CloudSource::kServerPath:
+      return Decoded(FromPath(source.server_path(), *s.data_roots, field), s.max_points, field);
+    case v1::CloudSource::kUploadId: {
+      if (s.uploads == nullptr) {
+        return absl::FailedPreconditionError(
+            absl::StrCat(field, ".upload_id: this server holds no uploads"));
+      }
+      auto cloud = s.uploads->Get(source.upload_id());
+      if (!cloud.ok()) return Annotate(cloud.status(), field);
+      return cloud;
+    }
+    default:
+      return NoCloud(field);
+  }
+}
+
+absl::StatusOr<cloud::PointCloud> ReadCloudSource(const Services& s, const v1::CloudSource& source,
+                                                  absl::string_view field) {
+  auto cloud = ResolveCloud(s, source, field);
+  if (!cloud.ok()) return cloud.status();
+  return **cloud;
+}
+
+absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
+                                                  const DataRoots& roots, absl::string_view field) {
+  return ReadCloudSource(Services{.data_roots = &roots}, source, field);
 }
 
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
@@ -96,17 +138,18 @@ absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::Label
   }
 
   const Stopwatch decode;
-  auto cloud = ReadCloudSource(request.cloud(), *s.data_roots, "cloud");
+  auto cloud = ResolveCloud(s, request.cloud(), "cloud");
   if (!cloud.ok()) return cloud.status();
   const double decode_s = decode.Seconds();
 
   const Stopwatch label;
-  auto labeling = (*version)->runtime->Label(*cloud, call.cancel());
+  auto labeling = (*version)->runtime->Label(**cloud, call.cancel());
   if (!labeling.ok()) return labeling.status();
-  if (labeling->labels.size() != cloud->size() || labeling->confidence.size() != cloud->size()) {
+  if (labeling->labels.size() != (*cloud)->size() ||
+      labeling->confidence.size() != (*cloud)->size()) {
     return absl::InternalError(absl::StrCat("model kind ", kinds::KindName(info.kind()),
                                             " returned ", labeling->labels.size(), " labels for ",
-                                            cloud->size(), " points"));
+                                            (*cloud)->size(), " points"));
   }
   const double label_s = label.Seconds();
 

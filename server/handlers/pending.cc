@@ -30,7 +30,7 @@ absl::Status NotYet(const Services& s, absl::string_view rpc, v1::ModelKind need
       }
     }
   }
-  absl::StatusOr<cloud::PointCloud> decoded = ReadCloudSource(source, *s.data_roots, "cloud");
+  absl::StatusOr<cloud::PointCloud> decoded = ReadCloudSource(s, source, "cloud");
   if (!decoded.ok()) return decoded.status();
   if (cloud != nullptr) *cloud = std::move(decoded);
   return absl::UnimplementedError(

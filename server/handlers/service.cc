@@ -108,4 +108,17 @@ grpc::ServerUnaryReactor* PerceptionService::Localize(CallbackServerContext* c,
   });
 }
 
+grpc::ServerReadReactor<v1::CloudChunk>* PerceptionService::UploadCloud(CallbackServerContext* c,
+                                                                        v1::Upload* response) {
+  return handlers::UploadCloud(s_, c, response);
+}
+
+grpc::ServerUnaryReactor* PerceptionService::DeleteUpload(CallbackServerContext* c,
+                                                          const v1::DeleteUploadRequest* request,
+                                                          v1::DeleteUploadResponse*) {
+  return UnaryCall::Start(c, "DeleteUpload", nullptr, [this, request](CallScope&) {
+    return handlers::DeleteUpload(s_, *request);
+  });
+}
+
 }  // namespace percept::server

@@ -53,6 +53,12 @@ class PerceptionService final : public v1::Perception::CallbackService {
                                      const v1::LocalizeRequest* request,
                                      v1::LocalizeResponse* response) override;
 
+  grpc::ServerReadReactor<v1::CloudChunk>* UploadCloud(grpc::CallbackServerContext* context,
+                                                       v1::Upload* response) override;
+  grpc::ServerUnaryReactor* DeleteUpload(grpc::CallbackServerContext* context,
+                                         const v1::DeleteUploadRequest* request,
+                                         v1::DeleteUploadResponse* response) override;
+
  private:
   const Services s_;
 };

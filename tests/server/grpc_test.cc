@@ -24,15 +24,10 @@ namespace percept::server {
 namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
+using testing::Message;
 using testing::TempDir;
 using testing::TinyPointwiseModel;
 using testing::TwoPlanes;
-
-v1::PointCloud Message(const cloud::PointCloud& cloud) {
-  v1::PointCloud message;
-  cloud::ToProto(cloud, &message);
-  return message;
-}
 
 class GrpcTest : public ::testing::Test {
  protected:
@@ -403,7 +398,7 @@ TEST_F(GrpcTest, LabelRejectsBadInputWithExactCodes) {
   EXPECT_EQ(Label(no_source).error_code(), grpc::INVALID_ARGUMENT);
   v1::LabelRequest upload = no_source;
   upload.mutable_cloud()->set_upload_id("u1");
-  EXPECT_EQ(Label(upload).error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(Label(upload).error_code(), grpc::NOT_FOUND) << "an unknown upload";
   v1::LabelRequest option = LabelInline(good);
   (*option.mutable_options())["iterations"] = "3";
   EXPECT_EQ(Label(option).error_code(), grpc::INVALID_ARGUMENT);
@@ -438,7 +433,7 @@ TEST_F(GrpcTest, TrainRejectsBadInputWithExactCodes) {
     return TrainCode(request);
   };
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::MODEL_KIND_UNSPECIFIED); }), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::AMN); }), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::RGBD_MRF); }), grpc::UNIMPLEMENTED);
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::CASCADE); }), grpc::UNIMPLEMENTED);
   EXPECT_EQ(with([](auto& r) { r.set_model_name("a/b"); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { r.set_model_name(std::string(65, 'a')); }), grpc::INVALID_ARGUMENT);
@@ -607,15 +602,18 @@ TEST_F(GrpcTest, ExportImportRoundTripInChunks) {
   ASSERT_TRUE(import("copy", bytes, &imported).ok());
   EXPECT_EQ(imported.version(), 2u);
 
-  v1::Model amn = TinyPointwiseModel();
+  v1::Model amn = TinyPointwiseModel();  // An amn model carrying pointwise parameters.
   amn.mutable_info()->set_kind(v1::AMN);
+  v1::Model mrf = TinyPointwiseModel();
+  mrf.mutable_info()->set_kind(v1::RGBD_MRF);
   v1::Model no_params = TinyPointwiseModel();
   no_params.clear_pointwise();
   EXPECT_EQ(import("x", "not a model", &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("x", "", &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("../x", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(import("x", amn.SerializeAsString(), &imported).error_code(), grpc::UNIMPLEMENTED);
+  EXPECT_EQ(import("x", amn.SerializeAsString(), &imported).error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_EQ(import("x", mrf.SerializeAsString(), &imported).error_code(), grpc::UNIMPLEMENTED);
   EXPECT_EQ(import("x", no_params.SerializeAsString(), &imported).error_code(),
             grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("x", std::string(5 << 20, 'x'), &imported).error_code(),

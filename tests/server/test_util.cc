@@ -1,5 +1,7 @@
 #include "tests/server/test_util.h"
 
+#include "core/cloud/proto_convert.h"
+
 #include <cmath>
 #include <cstring>
 #include <fstream>
@@ -60,6 +62,12 @@ cloud::PointCloud TwoPlanes(uint64_t seed, double spacing, int32_t floor_label,
   }
   cloud.is_dense = true;
   return cloud;
+}
+
+v1::PointCloud Message(const cloud::PointCloud& cloud) {
+  v1::PointCloud message;
+  cloud::ToProto(cloud, &message);
+  return message;
 }
 
 void MakeAllNaN(cloud::PointCloud& cloud) {

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/cloud/point_cloud.h"
+#include "percept/v1/cloud.pb.h"
 #include "percept/v1/model.pb.h"
 
 namespace percept::server::testing {
@@ -31,6 +32,9 @@ class TempDir {
 // (float32) and label (int32).
 cloud::PointCloud TwoPlanes(uint64_t seed = 1, double spacing = 0.1, int32_t floor_label = 1,
                             int32_t wall_label = 2);
+
+// The wire form of `cloud` (cloud::ToProto).
+v1::PointCloud Message(const cloud::PointCloud& cloud);
 
 // Sets x, y and z of every point to NaN.
 void MakeAllNaN(cloud::PointCloud& cloud);
