@@ -1,1 +1,1 @@
-target_sources(percept_core PRIVATE confusion.cc)
+target_sources(percept_core PRIVATE confusion.cc surface_distance.cc)

@@ -1,3 +1,3 @@
-foreach(dir cloud features pointwise eval learn amn sim)
+foreach(dir cloud features pointwise eval learn amn completion sim)
   add_subdirectory(${dir})
 endforeach()

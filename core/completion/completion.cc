@@ -1,0 +1,357 @@
+#include "core/completion/completion.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <variant>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
+#include "core/completion/entities.h"
+
+namespace percept::completion {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+// Inlier shares closer than this are a tie between two sub-classes.
+constexpr double kTie = 0.02;
+
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+cloud::Points Gather(const cloud::Points& points, const std::vector<uint32_t>& indices) {
+  cloud::Points out;
+  out.reserve(indices.size());
+  for (uint32_t i : indices) out.push_back(points[i]);
+  return out;
+}
+
+int Find(std::vector<int>& parent, int i) {
+  while (parent[i] != i) i = parent[i] = parent[parent[i]];
+  return i;
+}
+
+// Single-linkage clusters of the entities `members` by feature distance.
+std::vector<std::vector<int>> FeatureClusters(const std::vector<std::array<double, 3>>& features,
+                                              const std::vector<int>& members, double threshold) {
+  std::vector<int> parent(members.size());
+  std::iota(parent.begin(), parent.end(), 0);
+  for (size_t a = 0; a < members.size(); ++a) {
+    for (size_t b = a + 1; b < members.size(); ++b) {
+      double d2 = 0;
+      for (int k = 0; k < 3; ++k) {
+        const double d = features[members[a]][k] - features[members[b]][k];
+        d2 += d * d;
+      }
+      if (d2 < threshold * threshold)
+        parent[Find(parent, static_cast<int>(a))] = Find(parent, static_cast<int>(b));
+    }
+  }
+  std::map<int, std::vector<int>> groups;
+  for (size_t a = 0; a < members.size(); ++a)
+    groups[Find(parent, static_cast<int>(a))].push_back(members[a]);
+  std::vector<std::vector<int>> out;
+  for (auto& [root, group] : groups) out.push_back(std::move(group));
+  return out;
+}
+
+cloud::Points VoxelAverage(const cloud::Points& points, double voxel) {
+  std::map<std::array<int64_t, 3>, std::pair<Eigen::Vector3d, int>> cells;
+  for (const auto& p : points) {
+    const std::array<int64_t, 3> key = {static_cast<int64_t>(std::floor(p.x() / voxel)),
+                                        static_cast<int64_t>(std::floor(p.y() / voxel)),
+                                        static_cast<int64_t>(std::floor(p.z() / voxel))};
+    auto& cell = cells.try_emplace(key, Eigen::Vector3d::Zero(), 0).first->second;
+    cell.first += p.cast<double>();
+    ++cell.second;
+  }
+  cloud::Points out;
+  out.reserve(cells.size());
+  for (const auto& [key, cell] : cells) out.push_back((cell.first / cell.second).cast<float>());
+  return out;
+}
+
+// What Complete works on: the entities and their points.
+struct Work {
+  const cloud::Points& points;
+  const Options& options;
+  std::vector<Entity> entities;
+  std::vector<cloud::Points> entity_points;
+  std::vector<Prototype> prototypes;
+
+  void AddEntity(int32_t label, std::vector<uint32_t> indices) {
+    Entity e;
+    e.id = static_cast<int>(entities.size());
+    e.label = label;
+    e.indices = std::move(indices);
+    entity_points.push_back(Gather(points, e.indices));
+    e.box = FitBox(entity_points.back());
+    entities.push_back(std::move(e));
+  }
+
+  // The references of one class: the medoid (in feature space) of every
+  // feature cluster with two members or more; occluded members are
+  // outliers of their cluster, so the medoid is a complete one.
+  std::vector<int> References(const std::vector<std::vector<int>>& clusters,
+                              const std::vector<std::array<double, 3>>& features) const {
+    std::vector<int> refs;
+    for (const auto& cluster : clusters) {
+      if (cluster.size() < 2) continue;
+      const auto spread = [&](int a) {
+        double sum = 0;
+        for (int b : cluster) {
+          for (int k = 0; k < 3; ++k) sum += std::abs(features[a][k] - features[b][k]);
+        }
+        return sum;
+      };
+      refs.push_back(*std::min_element(cluster.begin(), cluster.end(),
+                                       [&](int a, int b) { return spread(a) < spread(b); }));
+    }
+    return refs;
+  }
+
+  // Assigns every member of `members` to a reference (by matching) or to a
+  // prototype of its own; returns the members per sub-class, reference first.
+  std::vector<std::vector<int>> Assign(const std::vector<int>& members,
+                                       const std::vector<int>& refs,
+                                       const std::vector<std::vector<int>>& clusters) {
+    std::map<int, int> cluster_of;
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      for (int e : clusters[c]) cluster_of[e] = static_cast<int>(c);
+    }
+    std::vector<MatchTarget> targets;
+    for (int r : refs) targets.emplace_back(entity_points[r], entities[r].box, options.match);
+    std::vector<std::vector<int>> groups(refs.size());
+    for (size_t s = 0; s < refs.size(); ++s) groups[s].push_back(refs[s]);
+    std::vector<std::vector<int>> singles;
+    for (int e : members) {
+      if (std::find(refs.begin(), refs.end(), e) != refs.end()) continue;
+      int best = -1;
+      Match match;
+      for (size_t s = 0; s < refs.size(); ++s) {
+        const Match m = targets[s].Align(entity_points[e], entities[e].box);
+        const bool own = cluster_of[refs[s]] == cluster_of[e];
+        const double margin = own ? -kTie : kTie;  // Near-ties go to the entity's own cluster.
+        if (best < 0 || m.inlier_share > match.inlier_share + margin) {
+          best = static_cast<int>(s), match = m;
+        }
+      }
+      if (best >= 0 && match.inlier_share >= options.min_inlier_share) {
+        entities[e].prototype_to_entity = match.entity_to_reference.inverse();
+        entities[e].match_error = match.rms;
+        entities[e].inlier_share = match.inlier_share;
+        groups[best].push_back(e);
+      } else {
+        singles.push_back({e});
+      }
+    }
+    groups.insert(groups.end(), singles.begin(), singles.end());
+    return groups;
+  }
+
+  void BuildPrototype(int32_t label, int subclass, const std::vector<int>& group) {
+    Prototype proto;
+    proto.label = label;
+    proto.subclass = subclass;
+    proto.reference = group.front();
+    cloud::Points merged;
+    for (int e : group) {
+      entities[e].subclass = subclass;
+      proto.entities.push_back(e);
+      const Eigen::Isometry3f to_reference = entities[e].prototype_to_entity.inverse();
+      for (const auto& p : entity_points[e]) merged.push_back(to_reference * p);
+    }
+    proto.points = VoxelAverage(merged, options.prototype_voxel);
+    prototypes.push_back(std::move(proto));
+  }
+};
+
+// Pieces of one object split by an occluder: members of a group whose
+// reference-box centres land within a quarter of the reference's shorter
+// long edge of each other. Returns groups with such pieces merged.
+std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
+  if (group.size() < 2) return group;
+  const OrientedBox& ref = w.entities[group.front()].box;
+  const float near = 0.25f * ref.size[1];
+  std::vector<int> kept;
+  for (int e : group) {
+    const Eigen::Vector3f at = w.entities[e].prototype_to_entity * ref.frame.translation();
+    auto same = std::find_if(kept.begin(), kept.end(), [&](int k) {
+      return (w.entities[k].prototype_to_entity * ref.frame.translation() - at).norm() < near;
+    });
+    if (same == kept.end()) {
+      kept.push_back(e);
+      continue;
+    }
+    Entity& into = w.entities[*same];
+    Entity& piece = w.entities[e];
+    into.indices.insert(into.indices.end(), piece.indices.begin(), piece.indices.end());
+    std::sort(into.indices.begin(), into.indices.end());
+    w.entity_points[*same] = Gather(w.points, into.indices);
+    into.box = FitBox(w.entity_points[*same]);
+    piece.indices.clear();
+  }
+  return kept;
+}
+
+}  // namespace
+
+absl::Status Options::Validate() const {
+  if (!(tolerance > 0)) return absl::InvalidArgumentError("tolerance must be > 0 metres");
+  if (min_points < 1) return absl::InvalidArgumentError("min_points must be >= 1");
+  if (!(subclass_threshold >= 0))
+    return absl::InvalidArgumentError("subclass_threshold must be >= 0");
+  if (!(match.voxel > 0)) return absl::InvalidArgumentError("match_voxel must be > 0 metres");
+  if (!(match.max_distance > 0))
+    return absl::InvalidArgumentError("icp_distance must be > 0 metres");
+  if (match.iterations < 1) return absl::InvalidArgumentError("icp_iterations must be >= 1");
+  if (!(match.inlier_distance > 0))
+    return absl::InvalidArgumentError("inlier_distance must be > 0");
+  if (match.refined_starts < 1) return absl::InvalidArgumentError("refined_starts must be >= 1");
+  if (!(min_inlier_share > 0 && min_inlier_share <= 1)) {
+    return absl::InvalidArgumentError("min_inlier_share must be in (0, 1]");
+  }
+  if (!(prototype_voxel > 0))
+    return absl::InvalidArgumentError("prototype_voxel must be > 0 metres");
+  if (!(mesh.cell > 0)) return absl::InvalidArgumentError("mesh_cell must be > 0 metres");
+  if (!(mesh.sigma > 0)) return absl::InvalidArgumentError("mesh_sigma must be > 0 metres");
+  if (!(mesh.iso_fraction > 0 && mesh.iso_fraction < 1)) {
+    return absl::InvalidArgumentError("iso_fraction must be in (0, 1)");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std::string>& params) {
+  Options o;
+  const std::map<std::string, std::variant<double*, int*>> fields = {
+      {"tolerance", &o.tolerance},
+      {"min_points", &o.min_points},
+      {"subclass_threshold", &o.subclass_threshold},
+      {"match_voxel", &o.match.voxel},
+      {"icp_distance", &o.match.max_distance},
+      {"icp_iterations", &o.match.iterations},
+      {"inlier_distance", &o.match.inlier_distance},
+      {"refined_starts", &o.match.refined_starts},
+      {"min_inlier_share", &o.min_inlier_share},
+      {"prototype_voxel", &o.prototype_voxel},
+      {"mesh_cell", &o.mesh.cell},
+      {"mesh_sigma", &o.mesh.sigma},
+      {"iso_fraction", &o.mesh.iso_fraction}};
+  for (const auto& [key, raw] : params) {
+    const auto field = fields.find(key);
+    if (field == fields.end())
+      return absl::InvalidArgumentError(absl::StrCat("unknown option '", key, "'"));
+    const absl::string_view value = absl::StripAsciiWhitespace(raw);
+    const bool ok = std::visit(
+        [&](auto* target) {
+          if constexpr (std::is_same_v<decltype(target), double*>) {
+            return absl::SimpleAtod(value, target) && std::isfinite(*target);
+          } else {
+            return absl::SimpleAtoi(value, target);
+          }
+        },
+        field->second);
+    if (!ok) return absl::InvalidArgumentError(absl::StrCat(key, ": '", raw, "' is not a number"));
+  }
+  if (auto status = o.Validate(); !status.ok()) return status;
+  return o;
+}
+
+absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<int32_t>& labels,
+                                const std::vector<int32_t>& classes, const Options& options,
+                                const CancelToken& cancel) {
+  if (auto status = options.Validate(); !status.ok()) return status;
+  if (classes.empty()) return absl::InvalidArgumentError("classes: no class to complete");
+  Result result;
+  auto start = Clock::now();
+  auto regions =
+      FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
+  if (!regions.ok()) return regions.status();
+  Work w{points, options, {}, {}, {}};
+  for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
+  result.seconds["entities"] = Since(start);
+
+  start = Clock::now();
+  std::vector<std::array<double, 3>> features;
+  for (size_t e = 0; e < w.entities.size(); ++e) {
+    features.push_back(EntityFeatures(w.entity_points[e], w.entities[e].box));
+  }
+  double matching = 0;
+  for (int32_t label : classes) {
+    std::vector<int> members;
+    for (const auto& e : w.entities) {
+      if (e.label == label) members.push_back(e.id);
+    }
+    if (members.empty()) continue;
+    const auto clusters = FeatureClusters(features, members, options.subclass_threshold);
+    const auto match_start = Clock::now();
+    std::vector<std::vector<int>> groups =
+        w.Assign(members, w.References(clusters, features), clusters);
+    matching += Since(match_start);
+    int subclass = 0;
+    for (const auto& group : groups) {
+      if (cancel.Cancelled()) return absl::CancelledError("cancelled while matching entities");
+      w.BuildPrototype(label, subclass++, MergePieces(w, group));
+    }
+  }
+  result.seconds["matching"] = matching;
+  result.seconds["subclasses"] = Since(start) - matching;
+
+  start = Clock::now();
+  for (auto& proto : w.prototypes) {
+    if (cancel.Cancelled()) return absl::CancelledError("cancelled while meshing");
+    auto mesh = MeshPoints(proto.points, options.mesh);
+    if (!mesh.ok()) return mesh.status();
+    proto.mesh = *std::move(mesh);
+  }
+  result.seconds["meshes"] = Since(start);
+
+  std::vector<bool> completed(points.size(), false);
+  std::vector<Entity> kept;
+  std::vector<int> renumber(w.entities.size(), -1);
+  for (auto& e : w.entities) {
+    if (e.indices.empty()) continue;  // Merged into another piece.
+    for (uint32_t i : e.indices) completed[i] = true;
+    renumber[e.id] = static_cast<int>(kept.size());
+    e.id = renumber[e.id];
+    kept.push_back(std::move(e));
+  }
+  for (auto& proto : w.prototypes) {
+    proto.reference = renumber[proto.reference];
+    std::vector<int> ids;
+    for (int e : proto.entities) {
+      if (renumber[e] >= 0) ids.push_back(renumber[e]);
+    }
+    proto.entities = std::move(ids);
+  }
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (completed[i] || !points[i].allFinite()) continue;
+    result.points.push_back(points[i]);
+    result.labels.push_back(labels[i]);
+    result.entity.push_back(-1);
+  }
+  for (const auto& proto : w.prototypes) {
+    for (int e : proto.entities) {
+      const Entity& entity = kept[e];
+      for (const auto& p : proto.points) {
+        result.points.push_back(entity.prototype_to_entity * p);
+        result.labels.push_back(entity.label);
+        result.entity.push_back(entity.id);
+      }
+    }
+  }
+  result.meshes.resize(kept.size());
+  for (const auto& proto : w.prototypes) {
+    for (int e : proto.entities)
+      result.meshes[e] = proto.mesh.Transformed(kept[e].prototype_to_entity);
+  }
+  result.entities = std::move(kept);
+  result.prototypes = std::move(w.prototypes);
+  return result;
+}
+
+}  // namespace percept::completion

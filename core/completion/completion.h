@@ -1,0 +1,92 @@
+// Occlusion completion (amn paper, section 3): the points of each class to
+// complete are split into entities (contiguous regions, 3.1), the entities
+// of a class into sub-classes by their box features (3.1), the entities of
+// a sub-class are matched onto one reference by ICP (3.2) and merged into
+// the sub-class prototype, whose mesh (3.3) replaces every entity at its
+// pose. A class with a single entity (a wall) keeps its own mesh.
+//
+// Beyond the paper: an occluded entity has a smaller box than the others
+// of its kind, so its features may put it in a sub-class of its own or in
+// a smaller kind's. Every entity is therefore matched against the
+// reference of each sub-class that has two entities or more and joins the
+// one it fits best when at least min_inlier_share of its points lie on
+// that reference after ICP; pieces of one object cut apart by an occluder
+// land on the same place of the reference and are merged into one entity.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "core/base/job_context.h"
+#include "core/cloud/point_cloud.h"
+#include "core/completion/matching.h"
+#include "core/completion/mesh.h"
+#include "core/completion/shape.h"
+
+namespace percept::completion {
+
+struct Options {
+  // Entities: region growing distance (metres) and the smallest entity.
+  double tolerance = 0.1;
+  int min_points = 30;
+  // Sub-classes: single-linkage growth in the feature space of shape.h
+  // (distance below subclass_threshold joins two entities).
+  double subclass_threshold = 0.15;
+  MatchOptions match;
+  double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
+  double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
+  MeshOptions mesh;
+
+  absl::Status Validate() const;  // Names the first bad field.
+  // Keys: tolerance, min_points, subclass_threshold, match_voxel,
+  // icp_distance, icp_iterations, inlier_distance, refined_starts,
+  // min_inlier_share, prototype_voxel, mesh_cell, mesh_sigma, iso_fraction.
+  // Unknown keys and bad values are INVALID_ARGUMENT naming the key.
+  static absl::StatusOr<Options> FromParameters(const std::map<std::string, std::string>& params);
+};
+
+struct Entity {
+  int id = 0;
+  int32_t label = -1;  // Class index.
+  int subclass = 0;    // Index into the class's sub-classes (Prototype.subclass).
+  std::vector<uint32_t> indices;
+  OrientedBox box;
+  Eigen::Isometry3f prototype_to_entity = Eigen::Isometry3f::Identity();
+  double match_error = 0;   // Rms of the matched points' distances, metres.
+  double inlier_share = 1;  // Of its points on the prototype's reference.
+};
+
+struct Prototype {
+  int32_t label = -1;
+  int subclass = 0;
+  int reference = 0;  // Entity id whose frame the prototype is in.
+  std::vector<int> entities;
+  cloud::Points points;  // Merged and voxel-averaged, in the reference's place.
+  TriangleMesh mesh;
+};
+
+struct Result {
+  std::vector<Entity> entities;
+  std::vector<Prototype> prototypes;
+  // The scene completed: every point not in a completed class, then each
+  // entity's prototype points at the entity's pose.
+  cloud::Points points;
+  std::vector<int32_t> labels;            // Class index per completed point.
+  std::vector<int32_t> entity;            // Entity id per point; -1 for kept points.
+  std::vector<TriangleMesh> meshes;       // Per entity (same order): the placed prototype mesh.
+  std::map<std::string, double> seconds;  // Stage -> wall seconds.
+};
+
+// `labels`: a class index per point (-1: none); `classes`: the class
+// indices to complete. INVALID_ARGUMENT for a label count that differs from
+// the points, bad options or no class; CANCELLED when `cancel` fires.
+absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<int32_t>& labels,
+                                const std::vector<int32_t>& classes, const Options& options,
+                                const CancelToken& cancel = {});
+
+}  // namespace percept::completion

@@ -1,0 +1,174 @@
+#include "core/completion/matching.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+#include <pcl/filters/voxel_grid.h>
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_types.h>
+// GCC 12 flags PCL's own SVD step (transformation_estimation_svd.hpp) with a
+// false -Warray-bounds when the ICP template is instantiated here.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Warray-bounds"
+#include <pcl/registration/icp.h>
+#pragma GCC diagnostic pop
+#include <pcl/search/kdtree.h>
+
+namespace percept::completion {
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+Cloud::Ptr Voxelized(const cloud::Points& points, double voxel) {
+  auto raw = std::make_shared<Cloud>();
+  for (const auto& p : points) raw->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  auto out = std::make_shared<Cloud>();
+  pcl::VoxelGrid<pcl::PointXYZ> grid;
+  grid.setInputCloud(raw);
+  const float leaf = static_cast<float>(voxel);
+  grid.setLeafSize(leaf, leaf, leaf);
+  grid.filter(*out);
+  return out->empty() ? raw : out;
+}
+
+// Rotations of a box frame that keep its plane of the two longest axes.
+std::array<Eigen::Matrix3f, 8> BoxSymmetries() {
+  std::array<Eigen::Matrix3f, 8> out;
+  const Eigen::Matrix3f swap = (Eigen::Matrix3f() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
+  const std::array<Eigen::Vector3f, 4> flips = {
+      Eigen::Vector3f(1, 1, 1), Eigen::Vector3f(1, -1, -1), Eigen::Vector3f(-1, 1, -1),
+      Eigen::Vector3f(-1, -1, 1)};
+  for (int i = 0; i < 4; ++i) {
+    out[i] = flips[i].asDiagonal();
+    out[i + 4] = swap * flips[i].asDiagonal();
+  }
+  return out;
+}
+
+}  // namespace
+
+struct MatchTarget::Impl {
+  MatchOptions options;
+  OrientedBox box;
+  Cloud::Ptr cloud, fine;  // Voxelized at voxel and at voxel / 3.
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr search, fine_search;
+
+  // Inlier share and rms of `source` moved by `t`.
+  std::pair<double, double> Score(const Cloud& source, const Eigen::Isometry3f& t) const {
+    pcl::Indices index(1);
+    std::vector<float> distance(1);
+    const double limit = options.inlier_distance * options.inlier_distance;
+    size_t inliers = 0;
+    double sum = 0;
+    for (const auto& p : source) {
+      const Eigen::Vector3f q = t * p.getVector3fMap();
+      if (tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) < 1) continue;
+      if (distance[0] <= limit) {
+        ++inliers;
+        sum += distance[0];
+      }
+    }
+    const double share = source.empty() ? 0 : static_cast<double>(inliers) / source.size();
+    return {share, inliers ? std::sqrt(sum / inliers) : 0};
+  }
+
+  std::vector<Eigen::Isometry3f> Starts(const OrientedBox& entity) const {
+    std::vector<Eigen::Isometry3f> starts;
+    const Eigen::Vector3f half_ref = box.size / 2;
+    for (const Eigen::Matrix3f& s : BoxSymmetries()) {
+      const Eigen::Vector3f half = (s * entity.size).cwiseAbs() / 2;  // Entity extents, ref axes.
+      for (int a0 = -1; a0 <= 1; ++a0) {
+        for (int a1 = -1; a1 <= 1; ++a1) {
+          const Eigen::Vector3f shift(a0 * (half_ref[0] - half[0]), a1 * (half_ref[1] - half[1]),
+                                      0);
+          Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
+          t.linear() = box.frame.linear() * s * entity.frame.linear().transpose();
+          t.translation() = box.frame * shift - t.linear() * entity.frame.translation();
+          starts.push_back(t);
+        }
+      }
+    }
+    return starts;
+  }
+};
+
+namespace {
+
+// The best coarse match refined by ICP at a third of the voxel, with
+// correspondences no farther than the inlier distance; kept when it does
+// not lose inliers.
+Match Refine(const MatchTarget::Impl& m, const cloud::Points& entity, const Match& coarse) {
+  const Cloud::Ptr source = Voxelized(entity, m.options.voxel / 3);
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputTarget(m.fine);
+  icp.setSearchMethodTarget(m.fine_search, true);
+  icp.setMaxCorrespondenceDistance(m.options.inlier_distance);
+  icp.setMaximumIterations(m.options.iterations);
+  icp.setTransformationEpsilon(1e-9);
+  icp.setInputSource(source);
+  Cloud aligned;
+  icp.align(aligned, coarse.entity_to_reference.matrix());
+  const Eigen::Isometry3f t(icp.getFinalTransformation());
+  const Cloud::Ptr coarse_source = Voxelized(entity, m.options.voxel);
+  const auto [share, rms] = m.Score(*coarse_source, t);
+  if (share + 1e-9 < coarse.inlier_share) return coarse;
+  return {t, share, rms};
+}
+
+}  // namespace
+
+MatchTarget::MatchTarget(const cloud::Points& reference, const OrientedBox& box,
+                         const MatchOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  impl_->box = box;
+  impl_->cloud = Voxelized(reference, options.voxel);
+  impl_->tree.setInputCloud(impl_->cloud);
+  impl_->search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  impl_->search->setInputCloud(impl_->cloud);
+  impl_->fine = Voxelized(reference, options.voxel / 3);
+  impl_->fine_search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  impl_->fine_search->setInputCloud(impl_->fine);
+}
+
+MatchTarget::~MatchTarget() = default;
+MatchTarget::MatchTarget(MatchTarget&&) noexcept = default;
+
+Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) const {
+  const Impl& m = *impl_;
+  const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  std::vector<std::pair<double, Eigen::Isometry3f>> scored;
+  for (const auto& start : m.Starts(box)) scored.emplace_back(m.Score(*source, start).first, start);
+  std::stable_sort(scored.begin(), scored.end(),
+                   [](const auto& a, const auto& b) { return a.first > b.first; });
+  scored.resize(std::min<size_t>(scored.size(), std::max(1, m.options.refined_starts)));
+
+  Match best;
+  best.inlier_share = -1;
+  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
+  icp.setInputTarget(m.cloud);
+  icp.setSearchMethodTarget(m.search, true);
+  icp.setMaxCorrespondenceDistance(m.options.max_distance);
+  icp.setMaximumIterations(m.options.iterations);
+  icp.setTransformationEpsilon(1e-8);
+  icp.setInputSource(source);
+  Cloud aligned;
+  for (const auto& [share, start] : scored) {
+    icp.align(aligned, start.matrix());
+    Eigen::Isometry3f t(icp.getFinalTransformation());
+    auto [refined_share, rms] = m.Score(*source, t);
+    if (refined_share < share) {
+      t = start;
+      std::tie(refined_share, rms) = m.Score(*source, t);
+    }
+    if (refined_share > best.inlier_share + 1e-9 ||
+        (std::abs(refined_share - best.inlier_share) <= 1e-9 && rms < best.rms)) {
+      best = {t, refined_share, rms};
+    }
+  }
+  return Refine(m, entity, best);
+}
+
+}  // namespace percept::completion

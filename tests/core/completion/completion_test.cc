@@ -1,0 +1,207 @@
+// core/completion on synthetic window niches: two kinds of open boxes in a
+// wall, some cut away as an occluder would, completed by their prototypes.
+#include "core/completion/completion.h"
+
+#include <random>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/completion/entities.h"
+#include "core/completion/mesh.h"
+#include "core/eval/surface_distance.h"
+
+namespace percept::completion {
+namespace {
+
+constexpr int32_t kWall = 0, kWindow = 1;
+
+struct Niche {
+  float x, z, width;  // Opening centre on the wall (y = 0) and width; 1.4 m high, 0.5 m deep.
+  float cut = 0;      // Share of the width removed on the right (an occluder).
+};
+
+// Points every `step` metres on the back and the four reveals of a niche;
+// a double niche (width > 1.5) has a mullion bar in the middle.
+cloud::Points NichePoints(const Niche& n, float step, bool full) {
+  const float h = 1.4f, depth = 0.5f, w = n.width;
+  cloud::Points out;
+  const auto keep = [&](const Eigen::Vector3f& p) {
+    if (full || n.cut == 0 || p.x() < n.x + w / 2 - n.cut * w) out.push_back(p);
+  };
+  for (float u = -w / 2; u <= w / 2; u += step) {
+    for (float v = -h / 2; v <= h / 2; v += step) keep({n.x + u, depth, n.z + v});
+    for (float d = 0; d < depth; d += step) {
+      keep({n.x + u, d, n.z - h / 2});
+      keep({n.x + u, d, n.z + h / 2});
+    }
+  }
+  for (float v = -h / 2; v <= h / 2; v += step) {
+    for (float d = 0; d < depth; d += step) {
+      keep({n.x - w / 2, d, n.z + v});
+      keep({n.x + w / 2, d, n.z + v});
+    }
+  }
+  if (w > 1.5f) {
+    for (float v = -h / 2; v <= h / 2; v += step) {
+      for (float d = 0.25f; d < depth; d += step) keep({n.x, d, n.z + v});
+    }
+  }
+  return out;
+}
+
+struct Scene {
+  cloud::Points points;
+  std::vector<int32_t> labels;
+  std::vector<Niche> niches;
+  std::vector<int> kind;  // Per niche: 0 single, 1 double.
+};
+
+Scene MakeScene() {
+  Scene s;
+  s.niches = {{-6, 1.5, 1.0}, {-3.5, 1.5, 1.0, 0.4},  {-1, 1.5, 1.0}, {1.5, 1.5, 1.0},
+              {-5, 4.5, 1.8}, {-1.5, 4.5, 1.8, 0.3}, {2.0, 4.5, 1.8}};
+  std::mt19937 random(3);
+  std::normal_distribution<float> noise(0, 0.003f);
+  for (const Niche& n : s.niches) {
+    s.kind.push_back(n.width > 1.5f ? 1 : 0);
+    for (auto p : NichePoints(n, 0.02f, false)) {
+      s.points.push_back(p + Eigen::Vector3f(noise(random), noise(random), noise(random)));
+      s.labels.push_back(kWindow);
+    }
+  }
+  for (float x = -8; x <= 4; x += 0.05f) {
+    for (float z = 0; z <= 6; z += 0.05f) {
+      const bool in_hole = std::any_of(s.niches.begin(), s.niches.end(), [&](const Niche& n) {
+        return std::abs(x - n.x) < n.width / 2 + 0.03f && std::abs(z - n.z) < 0.73f;
+      });
+      if (in_hole) continue;
+      s.points.emplace_back(x, -0.01f, z);
+      s.labels.push_back(kWall);
+    }
+  }
+  return s;
+}
+
+// The niche an entity belongs to: the one whose opening holds its centroid.
+int NicheOf(const Scene& s, const Entity& e) {
+  Eigen::Vector3f c = Eigen::Vector3f::Zero();
+  for (uint32_t i : e.indices) c += s.points[i];
+  c /= static_cast<float>(e.indices.size());
+  for (size_t k = 0; k < s.niches.size(); ++k) {
+    if (std::abs(c.x() - s.niches[k].x) < s.niches[k].width / 2 &&
+        std::abs(c.z() - s.niches[k].z) < 0.7f) {
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
+
+TEST(Complete, CutNichesAreCompletedByTheirKindsPrototype) {
+  const Scene s = MakeScene();
+  auto result = Complete(s.points, s.labels, {kWall, kWindow}, Options());
+  ASSERT_TRUE(result.ok()) << result.status();
+
+  std::vector<const Entity*> windows;
+  for (const auto& e : result->entities) {
+    if (e.label == kWindow) windows.push_back(&e);
+  }
+  ASSERT_EQ(windows.size(), s.niches.size());
+  std::map<int, int> subclass_of_kind;
+  for (const Entity* e : windows) {
+    const int niche = NicheOf(s, *e);
+    ASSERT_GE(niche, 0);
+    const auto [it, added] = subclass_of_kind.emplace(s.kind[niche], e->subclass);
+    EXPECT_EQ(it->second, e->subclass) << "niche " << niche << " left its kind's sub-class";
+  }
+  EXPECT_EQ(subclass_of_kind.size(), 2u);
+  EXPECT_NE(subclass_of_kind[0], subclass_of_kind[1]);
+
+  for (const Entity* e : windows) {
+    const Niche& n = s.niches[NicheOf(s, *e)];
+    const cloud::Points truth = NichePoints(n, 0.01f, true);  // The true surface, densely.
+    const cloud::Points mesh = result->meshes[e->id].Sample(10000);
+    ASSERT_FALSE(mesh.empty());
+    EXPECT_GE(eval::ShareWithin(truth, mesh, 0.03f), 0.95)
+        << "niche at x " << n.x << " cut " << n.cut;
+    EXPECT_GE(eval::ShareWithin(mesh, truth, 0.03f), 0.95)
+        << "niche at x " << n.x << " cut " << n.cut;
+    if (n.cut > 0) {
+      EXPECT_LT(eval::ShareWithin(truth, NichePoints(n, 0.01f, false), 0.03f),
+                0.8);  // Was incomplete.
+    }
+  }
+}
+
+TEST(Complete, AClassOfOneEntityKeepsItsOwnShape) {
+  const Scene s = MakeScene();
+  auto result = Complete(s.points, s.labels, {kWall}, Options());
+  ASSERT_TRUE(result.ok()) << result.status();
+  ASSERT_EQ(result->entities.size(), 1u);
+  const Entity& wall = result->entities[0];
+  EXPECT_TRUE(wall.prototype_to_entity.isApprox(Eigen::Isometry3f::Identity()));
+  ASSERT_EQ(result->prototypes.size(), 1u);
+  EXPECT_EQ(result->prototypes[0].entities, std::vector<int>{0});
+  const size_t wall_points = std::count(s.labels.begin(), s.labels.end(), kWall);
+  EXPECT_EQ(wall.indices.size(), wall_points);
+  EXPECT_EQ(result->prototypes[0].points.size(), wall_points);  // 5 cm spacing, 1 cm voxels.
+  // The window points are kept as they were.
+  EXPECT_EQ(std::count(result->entity.begin(), result->entity.end(), -1),
+            static_cast<long>(s.points.size() - wall_points));
+}
+
+TEST(Complete, RejectsBadInputWithClearErrors) {
+  const Scene s = MakeScene();
+  auto mismatched = Complete(s.points, {kWall, kWall}, {kWall}, Options());
+  EXPECT_EQ(mismatched.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(mismatched.status().message(), ::testing::HasSubstr("labels"));
+  auto none = Complete(s.points, s.labels, {}, Options());
+  EXPECT_THAT(none.status().message(), ::testing::HasSubstr("classes"));
+  auto empty = Complete({}, {}, {kWindow}, Options());
+  ASSERT_TRUE(empty.ok()) << empty.status();
+  EXPECT_TRUE(empty->entities.empty());
+
+  EXPECT_THAT(Options::FromParameters({{"tolerance", "0"}}).status().message(),
+              ::testing::HasSubstr("tolerance"));
+  EXPECT_THAT(Options::FromParameters({{"iso_fraction", "x"}}).status().message(),
+              ::testing::HasSubstr("iso_fraction"));
+  EXPECT_THAT(Options::FromParameters({{"nosuch", "1"}}).status().message(),
+              ::testing::HasSubstr("nosuch"));
+  auto parsed = Options::FromParameters({{"min_points", "12"}, {"mesh_cell", "0.03"}});
+  ASSERT_TRUE(parsed.ok()) << parsed.status();
+  EXPECT_EQ(parsed->min_points, 12);
+  EXPECT_DOUBLE_EQ(parsed->mesh.cell, 0.03);
+}
+
+TEST(MeshPoints, APlaneBecomesAThinShellAroundIt) {
+  cloud::Points plane;
+  for (float x = 0; x <= 1; x += 0.02f) {
+    for (float y = 0; y <= 1; y += 0.02f) plane.emplace_back(x, y, 0);
+  }
+  auto mesh = MeshPoints(plane, MeshOptions());
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+  ASSERT_FALSE(mesh->triangles.empty());
+  double max_offset = 0;
+  for (const auto& v : mesh->vertices) max_offset = std::max(max_offset, double(std::abs(v.z())));
+  EXPECT_LT(max_offset, 0.03);
+  EXPECT_GT(max_offset, 0.01);
+  EXPECT_NEAR(mesh->Area(), 2.0, 0.25);  // Both sides of the unit square.
+  EXPECT_FALSE(MeshPoints({}, MeshOptions()).ok());
+}
+
+TEST(FindEntities, SplitsByGapsAndDropsSmallRegions) {
+  cloud::Points points;
+  std::vector<int32_t> labels;
+  for (int i = 0; i < 50; ++i) points.emplace_back(i * 0.05f, 0, 0), labels.push_back(1);
+  for (int i = 0; i < 50; ++i) points.emplace_back(10 + i * 0.05f, 0, 0), labels.push_back(1);
+  for (int i = 0; i < 5; ++i) points.emplace_back(20 + i * 0.05f, 0, 0), labels.push_back(1);
+  points.emplace_back(NAN, 0, 0), labels.push_back(1);
+  auto regions = FindEntities(points, labels, {1}, 0.1, 10);
+  ASSERT_TRUE(regions.ok()) << regions.status();
+  ASSERT_EQ(regions->size(), 2u);
+  EXPECT_EQ((*regions)[0].indices.size(), 50u);
+  EXPECT_EQ((*regions)[1].indices.front(), 50u);
+}
+
+}  // namespace
+}  // namespace percept::completion
