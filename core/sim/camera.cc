@@ -27,14 +27,6 @@ Eigen::Vector3f Shade(const RayCaster& caster, const Ray& ray, Hit hit, int dept
   return c;
 }
 
-template <typename Fn>
-void ForEachPixel(const CameraModel& camera, int threads, Fn fn) {
-  ParallelFor(static_cast<size_t>(camera.width) * camera.height, threads,
-              [&](size_t begin, size_t end) {
-                for (size_t i = begin; i < end; ++i) fn(i);
-              });
-}
-
 bool PixelOf(const CameraModel& camera, const Eigen::Vector3d& world, int* u, int* v) {
   Eigen::Vector2d pixel;
   double depth;
@@ -74,38 +66,37 @@ CameraModel MountCamera(const std::string& name, const CameraOptions& o,
 
 cv::Mat RenderColor(const RayCaster& caster, const CameraModel& camera, double noise, uint64_t seed,
                     int threads, uint64_t* rays) {
-  const std::vector<Ray> pixel_rays = internal::CameraRays(camera);
-  std::vector<Hit> hits;
-  caster.CastAll(pixel_rays, &hits, threads);
-  *rays += pixel_rays.size();
   cv::Mat image(camera.height, camera.width, CV_8UC3);
-  ForEachPixel(camera, threads, [&](size_t i) {
-    internal::RayRandom random(seed, i, 7);
-    const Eigen::Vector3f c =
-        Shade(caster, pixel_rays[i], hits[i]) +
-        Eigen::Vector3f::Constant(static_cast<float>(noise * random.Normal()));
-    const uint32_t rgba = internal::PackColor(c);
-    image.at<cv::Vec3b>(static_cast<int>(i / camera.width), static_cast<int>(i % camera.width)) =
-        cv::Vec3b(rgba & 0xFF, (rgba >> 8) & 0xFF, (rgba >> 16) & 0xFF);
-  });
+  const size_t n = static_cast<size_t>(camera.width) * camera.height;
+  *rays += n;
+  caster.CastEach(n, threads, internal::CameraRays(camera),
+                  [&](size_t i, const Ray& ray, const Hit& hit) {
+                    internal::RayRandom random(seed, i, 7);
+                    const Eigen::Vector3f c =
+                        Shade(caster, ray, hit) +
+                        Eigen::Vector3f::Constant(static_cast<float>(noise * random.Normal()));
+                    const uint32_t rgba = internal::PackColor(c);
+                    image.at<cv::Vec3b>(static_cast<int>(i / camera.width),
+                                        static_cast<int>(i % camera.width)) =
+                        cv::Vec3b(rgba & 0xFF, (rgba >> 8) & 0xFF, (rgba >> 16) & 0xFF);
+                  });
   return image;
 }
 
 cv::Mat RenderThermal(const RayCaster& caster, const CameraModel& camera, double noise,
                       uint64_t seed, int threads, uint64_t* rays) {
-  const std::vector<Ray> pixel_rays = internal::CameraRays(camera);
-  std::vector<Hit> hits;
-  caster.CastAll(pixel_rays, &hits, threads);
-  *rays += pixel_rays.size();
   cv::Mat image(camera.height, camera.width, CV_32FC1);
   const float ambient = caster.scene().ambient_temperature;
-  ForEachPixel(camera, threads, [&](size_t i) {
-    internal::RayRandom random(seed, i, 8);
-    const float t =
-        hits[i].hit() ? caster.scene().surface(hits[i].geometry).material.temperature : ambient;
-    image.at<float>(static_cast<int>(i / camera.width), static_cast<int>(i % camera.width)) =
-        t + static_cast<float>(noise * random.Normal());
-  });
+  const size_t n = static_cast<size_t>(camera.width) * camera.height;
+  *rays += n;
+  caster.CastEach(
+      n, threads, internal::CameraRays(camera), [&](size_t i, const Ray&, const Hit& hit) {
+        internal::RayRandom random(seed, i, 8);
+        const float t =
+            hit.hit() ? caster.scene().surface(hit.geometry).material.temperature : ambient;
+        image.at<float>(static_cast<int>(i / camera.width), static_cast<int>(i % camera.width)) =
+            t + static_cast<float>(noise * random.Normal());
+      });
   return image;
 }
 

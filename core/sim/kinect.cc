@@ -117,16 +117,12 @@ absl::StatusOr<SensorOutput> CaptureKinect(const RayCaster& caster, const Eigen:
   const Rig rig{caster, o, CameraModel::FromFov("kinect", o.width, o.height, o.hfov_deg, pose),
                 (pose * Eigen::Vector3d(o.baseline, 0, 0)).cast<float>(),
                 pose.linear().col(2).cast<float>()};
-  const std::vector<Ray> rays = internal::CameraRays(rig.camera);
-  std::vector<Hit> hits;
-  caster.CastAll(rays, &hits, o.threads);
-  out.rays = rays.size() * (o.shadows ? 2 : 1);
-  std::vector<Return> returns(rays.size());
-  ParallelFor(rays.size(), o.threads, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      internal::RayRandom random(o.seed, i);
-      returns[i] = Measure(rig, rays[i], hits[i], random);
-    }
+  const internal::RayFn rays = internal::CameraRays(rig.camera);
+  std::vector<Return> returns(static_cast<size_t>(o.width) * o.height);
+  out.rays = returns.size() * (o.shadows ? 2 : 1);
+  caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
+    internal::RayRandom random(o.seed, i);
+    returns[i] = Measure(rig, ray, hit, random);
   });
   const cv::Mat color =
       RenderColor(caster, rig.camera, o.color_noise, o.seed, o.threads, &out.rays);
@@ -139,7 +135,7 @@ absl::StatusOr<SensorOutput> CaptureKinect(const RayCaster& caster, const Eigen:
   out.images.push_back({"depth", internal::DepthImage(rig.camera, rays, returns), "kinect"});
   out.images.push_back({"rgb", color, "kinect"});
   out.cloud = internal::BuildCloud(rays, returns, o.width, o.height, /*organized=*/true,
-                                   {"", false, true, false});
+                                   {"", false, true, false}, o.threads);
   out.cloud.frame_id = "world";
   out.cloud.sensor_origin = pose;
   return out;

@@ -46,6 +46,7 @@ Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const LaserOpti
                            0.0f, 1.0f);
   if (glass) r.artifact = Artifact::kGlassSurface;
   internal::SetTruth(s, &r);
+  r.noise = static_cast<float>(random.Normal());
   return r;
 }
 
@@ -104,41 +105,42 @@ absl::StatusOr<SensorOutput> ScanLaser(const RayCaster& caster, const Eigen::Iso
   if (absl::Status s = o.Validate(); !s.ok()) return s;
   const int beams = Count(o.fov_deg, o.angular_step_deg);
   const int lines = Count(o.pitch_max_deg - o.pitch_min_deg, o.pitch_step_deg);
-  std::vector<Ray> rays(static_cast<size_t>(beams) * lines);
+  std::vector<Eigen::Vector3f> yaw(beams), pitch(lines);  // Per beam and line factors.
+  for (int b = 0; b < beams; ++b) {
+    const double a = (-o.fov_deg / 2 + b * o.angular_step_deg) * kDeg;
+    yaw[b] = Eigen::Vector3f(std::cos(a), std::sin(a), std::cos(a));
+  }
+  for (int l = 0; l < lines; ++l) {
+    const double a = (o.pitch_min_deg + l * o.pitch_step_deg) * kDeg;
+    pitch[l] = Eigen::Vector3f(std::cos(a), 1, std::sin(a));
+  }
   const Eigen::Matrix3f rotation = pose.linear().cast<float>();
   const Eigen::Vector3f origin = pose.translation().cast<float>();
-  for (int l = 0; l < lines; ++l) {
-    const double pitch = (o.pitch_min_deg + l * o.pitch_step_deg) * kDeg;
-    for (int b = 0; b < beams; ++b) {
-      const double yaw = (-o.fov_deg / 2 + b * o.angular_step_deg) * kDeg;
-      const Eigen::Vector3d d(std::cos(yaw) * std::cos(pitch), std::sin(yaw),
-                              std::cos(yaw) * std::sin(pitch));
-      Ray& ray = rays[static_cast<size_t>(l) * beams + b];
-      ray.origin = origin;
-      ray.direction = rotation * d.cast<float>();
-    }
-  }
-  std::vector<Hit> hits;
-  caster.CastAll(rays, &hits, o.threads);
-  std::vector<Return> returns(rays.size());
-  ParallelFor(rays.size(), o.threads, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      internal::RayRandom random(o.seed, i);
-      returns[i] = Measure(caster, rays[i], hits[i], o, random);
-    }
+  const internal::RayFn rays = [&](size_t i) {
+    Ray ray;
+    ray.origin = origin;
+    ray.direction = rotation * yaw[i % beams].cwiseProduct(pitch[i / beams]);
+    return ray;
+  };
+  std::vector<Return> returns(static_cast<size_t>(beams) * lines);
+  caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
+    internal::RayRandom random(o.seed, i);
+    returns[i] = Measure(caster, ray, hit, o, random);
   });
   internal::MixEdges(&returns, beams, lines, /*rows_only=*/true, o.mixed_pixel_min_gap,
-                     o.mixed_pixel_probability, o.seed, 1);
-  for (size_t i = 0; i < returns.size(); ++i) {
-    if (!returns[i].valid()) continue;
-    internal::RayRandom random(o.seed, i, 2);
-    returns[i].range += static_cast<float>(o.range_sigma * random.Normal());
-  }
+                     o.mixed_pixel_probability, o.seed, 1, o.threads);
+  ParallelFor(returns.size(), o.threads, [&](size_t begin, size_t end) {
+    for (size_t i = begin; i < end; ++i) {
+      if (returns[i].valid())
+        returns[i].range += static_cast<float>(o.range_sigma) * returns[i].noise;
+    }
+  });
   SensorOutput out;
   out.sensor = "laser";
   out.pose = pose;
-  out.rays = rays.size();
-  out.cloud = internal::BuildCloud(rays, returns, beams, lines, o.organized, {"reflectance"});
+  out.rays = returns.size();
+  out.cloud =
+      internal::BuildCloud(rays, returns, beams, lines, o.organized, {"reflectance"}, o.threads);
   out.cloud.frame_id = "world";
   out.cloud.sensor_origin = pose;
   return out;

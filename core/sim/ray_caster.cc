@@ -141,9 +141,30 @@ void RayCaster::CastAll(const std::vector<Ray>& rays, std::vector<Hit>* hits, in
   });
 }
 
+void RayCaster::CastEach(size_t n, int threads, const std::function<Ray(size_t)>& make,
+                         const std::function<void(size_t, const Ray&, const Hit&)>& visit) const {
+  ParallelFor(n, threads, [&](size_t begin, size_t end) {
+    RTCIntersectContext context;
+    rtcInitIntersectContext(&context);
+    context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+    std::vector<RTCRayHit> stream(kStream);
+    std::vector<Ray> rays(kStream);
+    for (size_t i = begin; i < end; i += kStream) {
+      const size_t m = std::min(kStream, end - i);
+      for (size_t k = 0; k < m; ++k) {
+        rays[k] = make(i + k);
+        ToEmbree(rays[k], &stream[k]);
+      }
+      rtcIntersect1M(impl_->scene, &context, stream.data(), static_cast<unsigned>(m),
+                     sizeof(RTCRayHit));
+      for (size_t k = 0; k < m; ++k) visit(i + k, rays[k], FromEmbree(stream[k]));
+    }
+  });
+}
+
 void ParallelFor(size_t n, int threads, const std::function<void(size_t, size_t)>& fn) {
   size_t workers = threads > 0 ? threads : std::max(1u, std::thread::hardware_concurrency());
-  workers = std::min(workers, std::max<size_t>(1, n / 1024));
+  workers = std::min(workers, std::max<size_t>(1, n));
   if (workers <= 1) {
     fn(0, n);
     return;

@@ -50,6 +50,11 @@ class RayCaster {
   // Casts rays[i] into (*hits)[i] (resized) on `threads` threads (0: one
   // per core), in coherent streams.
   void CastAll(const std::vector<Ray>& rays, std::vector<Hit>* hits, int threads = 0) const;
+  // Casts the rays make(0..n-1) on `threads` threads in coherent streams and
+  // calls visit(i, ray, hit) for each, from the thread that cast it; no ray
+  // or hit arrays are kept (what the sensors use).
+  void CastEach(size_t n, int threads, const std::function<Ray(size_t)>& make,
+                const std::function<void(size_t, const Ray&, const Hit&)>& visit) const;
 
  private:
   struct Impl;

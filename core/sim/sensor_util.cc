@@ -83,9 +83,9 @@ void WritePoint(const Layout& l, const cloud::PointCloud& cloud, const Ray& ray,
 
 }  // namespace
 
-cloud::PointCloud BuildCloud(const std::vector<Ray>& rays, const std::vector<Return>& returns,
-                             uint32_t width, uint32_t height, bool organized,
-                             const Channels& channels) {
+cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& returns, uint32_t width,
+                             uint32_t height, bool organized, const Channels& channels,
+                             int threads) {
   const Layout layout = MakeLayout(channels);
   std::vector<uint32_t> keep;
   if (!organized) {
@@ -96,44 +96,48 @@ cloud::PointCloud BuildCloud(const std::vector<Ray>& rays, const std::vector<Ret
     height = 1;
   }
   cloud::PointCloud cloud = cloud::MakeCloud(width, height, layout.fields);
-  for (size_t k = 0, n = cloud.size(); k < n; ++k) {
-    const size_t i = organized ? k : keep[k];
-    WritePoint(layout, cloud, rays[i], returns[i], cloud.PointData(k));
-  }
+  ParallelFor(cloud.size(), threads, [&](size_t begin, size_t end) {
+    for (size_t k = begin; k < end; ++k) {
+      const size_t i = organized ? k : keep[k];
+      WritePoint(layout, cloud, rays(i), returns[i], cloud.PointData(k));
+    }
+  });
   cloud.is_dense = !organized;
   return cloud;
 }
 
 void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, bool rows_only,
-              double min_gap, double probability, uint64_t seed, uint64_t stream) {
+              double min_gap, double probability, uint64_t seed, uint64_t stream, int threads) {
   if (probability <= 0) return;
   std::vector<float> range(returns->size());
   for (size_t i = 0; i < range.size(); ++i) range[i] = (*returns)[i].range;
   const int dx[] = {1, -1, 0, 0}, dy[] = {0, 0, 1, -1};
   const int directions = rows_only ? 2 : 4;
-  for (uint32_t y = 0; y < height; ++y) {
-    for (uint32_t x = 0; x < width; ++x) {
-      const size_t i = static_cast<size_t>(y) * width + x;
-      if (!std::isfinite(range[i])) continue;
-      float best = 0;
-      for (int d = 0; d < directions; ++d) {
-        const int nx = static_cast<int>(x) + dx[d], ny = static_cast<int>(y) + dy[d];
-        if (nx < 0 || ny < 0 || nx >= static_cast<int>(width) || ny >= static_cast<int>(height)) {
-          continue;
+  ParallelFor(height, threads, [&](size_t row_begin, size_t row_end) {
+    for (uint32_t y = row_begin; y < row_end; ++y) {
+      for (uint32_t x = 0; x < width; ++x) {
+        const size_t i = static_cast<size_t>(y) * width + x;
+        if (!std::isfinite(range[i])) continue;
+        float best = 0;
+        for (int d = 0; d < directions; ++d) {
+          const int nx = static_cast<int>(x) + dx[d], ny = static_cast<int>(y) + dy[d];
+          if (nx < 0 || ny < 0 || nx >= static_cast<int>(width) || ny >= static_cast<int>(height)) {
+            continue;
+          }
+          const float other = range[static_cast<size_t>(ny) * width + nx];
+          if (std::isfinite(other) && std::abs(other - range[i]) > std::abs(best)) {
+            best = other - range[i];
+          }
         }
-        const float other = range[static_cast<size_t>(ny) * width + nx];
-        if (std::isfinite(other) && std::abs(other - range[i]) > std::abs(best)) {
-          best = other - range[i];
-        }
+        if (std::abs(best) <= min_gap) continue;
+        RayRandom random(seed, i, stream);
+        if (!random.Chance(probability)) continue;
+        Return& r = (*returns)[i];
+        r.range = range[i] + static_cast<float>(random.Uniform(0.1, 0.9)) * best;
+        r.artifact = Artifact::kMixedPixel;
       }
-      if (std::abs(best) <= min_gap) continue;
-      RayRandom random(seed, i, stream);
-      if (!random.Chance(probability)) continue;
-      Return& r = (*returns)[i];
-      r.range = range[i] + static_cast<float>(random.Uniform(0.1, 0.9)) * best;
-      r.artifact = Artifact::kMixedPixel;
     }
-  }
+  });
 }
 
 Hit CastBeyond(const RayCaster& caster, Ray ray, float t) {
@@ -154,26 +158,24 @@ void SetTruth(const Surface& surface, Return* r) {
   r->instance = surface.instance;
 }
 
-std::vector<Ray> CameraRays(const CameraModel& camera) {
-  std::vector<Ray> rays(static_cast<size_t>(camera.width) * camera.height);
+RayFn CameraRays(const CameraModel& camera) {
   const Eigen::Vector3f origin = camera.pose.translation().cast<float>();
-  for (int v = 0; v < camera.height; ++v) {
-    for (int u = 0; u < camera.width; ++u) {
-      Ray& r = rays[static_cast<size_t>(v) * camera.width + u];
-      r.origin = origin;
-      r.direction = camera.PixelRay(u, v);
-    }
-  }
-  return rays;
+  return [camera, origin](size_t i) {
+    Ray r;
+    r.origin = origin;
+    r.direction = camera.PixelRay(static_cast<double>(i % camera.width),
+                                  static_cast<double>(i / camera.width));
+    return r;
+  };
 }
 
-cv::Mat DepthImage(const CameraModel& camera, const std::vector<Ray>& rays,
+cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays,
                    const std::vector<Return>& returns) {
   cv::Mat depth(camera.height, camera.width, CV_16UC1, cv::Scalar(0));
   const Eigen::Vector3f axis = camera.pose.linear().col(2).cast<float>();
   for (size_t i = 0; i < returns.size(); ++i) {
     if (!returns[i].valid()) continue;
-    const double mm = 1000.0 * returns[i].range * rays[i].direction.dot(axis);
+    const double mm = 1000.0 * returns[i].range * rays(i).direction.dot(axis);
     depth.at<uint16_t>(static_cast<int>(i / camera.width), static_cast<int>(i % camera.width)) =
         static_cast<uint16_t>(std::clamp(std::lround(mm), 0L, 65535L));
   }

@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <string>
 #include <vector>
@@ -34,13 +35,28 @@ class RayRandom {
   double Uniform() { return static_cast<double>(Next() >> 11) * 0x1.0p-53; }
   double Uniform(double lo, double hi) { return lo + (hi - lo) * Uniform(); }
   bool Chance(double p) { return Uniform() < p; }
+  // Standard normal (Marsaglia's polar method; every second call is free).
   double Normal() {
-    const double u = std::max(Uniform(), 1e-300), v = Uniform();
-    return std::sqrt(-2 * std::log(u)) * std::cos(2 * M_PI * v);
+    if (has_spare_) {
+      has_spare_ = false;
+      return spare_;
+    }
+    double u, v, s;
+    do {
+      u = 2 * Uniform() - 1;
+      v = 2 * Uniform() - 1;
+      s = u * u + v * v;
+    } while (s >= 1 || s == 0);
+    const double f = std::sqrt(-2 * std::log(s) / s);
+    spare_ = v * f;
+    has_spare_ = true;
+    return u * f;
   }
 
  private:
   uint64_t state_;
+  double spare_ = 0;
+  bool has_spare_ = false;
 };
 
 // One measurement (a beam or a pixel) before it becomes a cloud point.
@@ -52,6 +68,7 @@ struct Return {
   float temperature = 0;  // Celsius.
   int32_t label = 0, instance = 0;
   Artifact artifact = Artifact::kNone;
+  float noise = 0;  // A standard normal drawn with the return, for its range noise.
   bool valid() const { return std::isfinite(range); }
 };
 
@@ -63,9 +80,11 @@ struct Channels {
 
 // The cloud of returns[i] along rays[i] (world frame): organized
 // width x height with NaN for invalid returns, or unorganized without them.
-cloud::PointCloud BuildCloud(const std::vector<Ray>& rays, const std::vector<Return>& returns,
-                             uint32_t width, uint32_t height, bool organized,
-                             const Channels& channels);
+using RayFn = std::function<Ray(size_t)>;
+
+cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& returns, uint32_t width,
+                             uint32_t height, bool organized, const Channels& channels,
+                             int threads = 0);
 
 // Blends ranges across depth edges of an organized range image (row-major
 // width x height, NaN = none): every return with a 4-neighbour (or, with
@@ -74,7 +93,7 @@ cloud::PointCloud BuildCloud(const std::vector<Ray>& rays, const std::vector<Ret
 // its range and that neighbour's and marked kMixedPixel. Uses the ranges
 // from before the call; stream `stream` of RayRandom(seed, index).
 void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, bool rows_only,
-              double min_gap, double probability, uint64_t seed, uint64_t stream);
+              double min_gap, double probability, uint64_t seed, uint64_t stream, int threads = 0);
 
 // Casts again beyond a transparent hit: the next hit along `ray` after `t`.
 Hit CastBeyond(const RayCaster& caster, Ray ray, float t);
@@ -85,11 +104,11 @@ Hit CastOpaque(const RayCaster& caster, const Ray& ray, Hit hit);
 // Ground truth of the hit surface into r (label, instance).
 void SetTruth(const Surface& surface, Return* r);
 
-// The rays through the pixel centres of `camera`, row-major.
-std::vector<Ray> CameraRays(const CameraModel& camera);
+// The ray through pixel i (row-major) of `camera`.
+RayFn CameraRays(const CameraModel& camera);
 
 // CV_16UC1 depth (optical-frame z) in millimetres of camera returns; 0 = none.
-cv::Mat DepthImage(const CameraModel& camera, const std::vector<Ray>& rays,
+cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays,
                    const std::vector<Return>& returns);
 
 // 0xAARRGGBB of a linear RGB colour in [0, 1] (sRGB gamma applied).

@@ -32,6 +32,7 @@ Return Finish(const TofOptions& o, Return r, double confidence, internal::RayRan
   }
   r.confidence =
       static_cast<float>(confidence * r.intensity / (r.intensity + o.confidence_half_amplitude));
+  r.noise = static_cast<float>(random.Normal());
   return r;
 }
 
@@ -93,15 +94,14 @@ void AddRangeNoise(const TofOptions& o, std::vector<Return>* returns) {
     Return& r = (*returns)[i];
     if (!r.valid()) continue;
     if (r.artifact == Artifact::kMixedPixel) r.confidence *= 0.3f;
-    internal::RayRandom random(o.seed, i, 3);
     const double sigma = std::min(
         o.max_sigma, o.sigma_reference * o.reference_amplitude / std::max(1.0f, r.intensity));
-    r.range += static_cast<float>(sigma * random.Normal());
+    r.range += static_cast<float>(sigma) * r.noise;
   }
 }
 
 // Colour and temperature per point from the registered cameras, and their images.
-void Register(const RayCaster& caster, const std::vector<Ray>& rays, const TofOptions& o,
+void Register(const RayCaster& caster, const internal::RayFn& rays, const TofOptions& o,
               std::vector<Return>* returns, SensorOutput* out) {
   const CameraModel rgb = MountCamera("rgb", o.rgb, out->pose);
   const CameraModel thermal = MountCamera("thermal", o.thermal, out->pose);
@@ -111,7 +111,8 @@ void Register(const RayCaster& caster, const std::vector<Ray>& rays, const TofOp
   for (size_t i = 0; i < returns->size(); ++i) {
     Return& r = (*returns)[i];
     if (!r.valid()) continue;
-    const Eigen::Vector3d p = (rays[i].origin + r.range * rays[i].direction).cast<double>();
+    const Ray ray = rays(i);
+    const Eigen::Vector3d p = (ray.origin + r.range * ray.direction).cast<double>();
     if (!SampleColor(color, rgb, p, &r.rgba)) r.rgba = 0;
     if (!SampleFloat(heat, thermal, p, &r.temperature)) {
       r.temperature = std::numeric_limits<float>::quiet_NaN();
@@ -212,19 +213,15 @@ absl::StatusOr<SensorOutput> CaptureTof(const RayCaster& caster, const Eigen::Is
   out.sensor = "tof";
   out.pose = pose;
   const CameraModel camera = CameraModel::FromFov("tof", o.width, o.height, o.hfov_deg, pose);
-  const std::vector<Ray> rays = internal::CameraRays(camera);
-  std::vector<Hit> hits;
-  caster.CastAll(rays, &hits, o.threads);
-  out.rays = rays.size();
-  std::vector<Return> returns(rays.size());
-  ParallelFor(rays.size(), o.threads, [&](size_t begin, size_t end) {
-    for (size_t i = begin; i < end; ++i) {
-      internal::RayRandom random(o.seed, i);
-      returns[i] = Measure(caster, rays[i], hits[i], o, random);
-    }
+  const internal::RayFn rays = internal::CameraRays(camera);
+  std::vector<Return> returns(static_cast<size_t>(o.width) * o.height);
+  out.rays = returns.size();
+  caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
+    internal::RayRandom random(o.seed, i);
+    returns[i] = Measure(caster, ray, hit, o, random);
   });
   internal::MixEdges(&returns, o.width, o.height, /*rows_only=*/false, o.flying_pixel_min_gap,
-                     o.flying_pixel_probability, o.seed, 1);
+                     o.flying_pixel_probability, o.seed, 1, o.threads);
   AddRangeNoise(o, &returns);
   if (o.registered_cameras) Register(caster, rays, o, &returns, &out);
   out.cameras.insert(out.cameras.begin(), camera);
@@ -233,7 +230,8 @@ absl::StatusOr<SensorOutput> CaptureTof(const RayCaster& caster, const Eigen::Is
                      {"amplitude", ChannelImage(camera, returns, false), "tof"},
                      {"confidence", ChannelImage(camera, returns, true), "tof"}});
   out.cloud = internal::BuildCloud(rays, returns, o.width, o.height, /*organized=*/true,
-                                   {"amplitude", true, o.registered_cameras, o.registered_cameras});
+                                   {"amplitude", true, o.registered_cameras, o.registered_cameras},
+                                   o.threads);
   out.cloud.frame_id = "world";
   out.cloud.sensor_origin = pose;
   return out;

@@ -26,3 +26,7 @@ target_compile_definitions(percept_bench_amn PRIVATE PERCEPT_SOURCE_DIR="${PERCE
 add_executable(percept_amn_eval amn_eval.cc)
 target_link_libraries(percept_amn_eval PRIVATE percept_core percept_warnings)
 target_compile_definitions(percept_amn_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+
+# core/sim: ray casting, the 1 M-ray laser scan, TOF and Kinect frames, scene builds.
+add_executable(percept_bench_sim sim_bench.cc)
+target_link_libraries(percept_bench_sim PRIVATE percept_core percept_warnings benchmark::benchmark)
