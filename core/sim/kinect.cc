@@ -72,11 +72,12 @@ Return Measure(const Rig& rig, const Ray& ray, const Hit& hit, internal::RayRand
 }  // namespace
 
 absl::Status KinectOptions::Validate() const {
-  if (width < 2 || height < 2 || width > 4096 || height > 4096) {
-    return Bad("width/height", "must be in [2, 4096]");
+  if (absl::Status s =
+          internal::ValidateFrame("kinect", width, height, hfov_deg, min_range, max_range);
+      !s.ok()) {
+    return s;
   }
-  if (!(hfov_deg > 0 && hfov_deg < 170)) return Bad("hfov_deg", "must be in (0, 170)");
-  if (!(min_range > 0 && max_range > min_range)) return Bad("max_range", "must be > min_range > 0");
+  if (!(min_range > 0)) return Bad("min_range", "must be > 0");
   if (!(baseline > 0)) return Bad("baseline", "must be > 0");
   if (!(sigma_coefficient >= 0)) return Bad("sigma_coefficient", "must be >= 0");
   if (disparity_subpixel < 0) return Bad("disparity_subpixel", "must be >= 0");
@@ -118,7 +119,7 @@ absl::StatusOr<SensorOutput> CaptureKinect(const RayCaster& caster, const Eigen:
                 (pose * Eigen::Vector3d(o.baseline, 0, 0)).cast<float>(),
                 pose.linear().col(2).cast<float>()};
   const internal::RayFn rays = internal::CameraRays(rig.camera);
-  std::vector<Return> returns(static_cast<size_t>(o.width) * o.height);
+  internal::Returns returns(static_cast<size_t>(o.width) * o.height);
   out.rays = returns.size() * (o.shadows ? 2 : 1);
   caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
     internal::RayRandom random(o.seed, i);

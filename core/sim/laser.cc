@@ -122,7 +122,7 @@ absl::StatusOr<SensorOutput> ScanLaser(const RayCaster& caster, const Eigen::Iso
     ray.direction = rotation * yaw[i % beams].cwiseProduct(pitch[i / beams]);
     return ray;
   };
-  std::vector<Return> returns(static_cast<size_t>(beams) * lines);
+  internal::Returns returns(static_cast<size_t>(beams) * lines);
   caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
     internal::RayRandom random(o.seed, i);
     returns[i] = Measure(caster, ray, hit, o, random);

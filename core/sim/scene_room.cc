@@ -94,7 +94,7 @@ absl::StatusOr<Scene> MakeRoom(const RoomOptions& o, uint64_t seed) {
   Builder b("room", seed);
   b.scene().classes = {
       {kWall, "wall"}, {kGround, "ground"}, {kObject, "object"}, {kFurniture, "furniture"}};
-  const double w = b.Uniform(4, 6), d = b.Uniform(4, 6), h = 2.6;
+  const double w = b.Uniform(3.5, 5), d = b.Uniform(3.5, 4.5), h = 2.6;
   const int ground = o.ground >= 0 ? o.ground : b.Int(0, 2);
   b.Part(MakePlane({w, d}), Pose({0, 0, 0}), Ground(b, ground), kGround);
   for (int side = 0; side < 4; ++side) {

@@ -5,6 +5,8 @@
 #include <numbers>
 #include <utility>
 
+#include "absl/strings/str_cat.h"
+
 namespace percept::sim {
 
 CameraModel CameraModel::FromFov(std::string name, int width, int height, double hfov_deg,
@@ -83,7 +85,7 @@ void WritePoint(const Layout& l, const cloud::PointCloud& cloud, const Ray& ray,
 
 }  // namespace
 
-cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& returns, uint32_t width,
+cloud::PointCloud BuildCloud(const RayFn& rays, const Returns& returns, uint32_t width,
                              uint32_t height, bool organized, const Channels& channels,
                              int threads) {
   const Layout layout = MakeLayout(channels);
@@ -106,8 +108,8 @@ cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& retur
   return cloud;
 }
 
-void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, bool rows_only,
-              double min_gap, double probability, uint64_t seed, uint64_t stream, int threads) {
+void MixEdges(Returns* returns, uint32_t width, uint32_t height, bool rows_only, double min_gap,
+              double probability, uint64_t seed, uint64_t stream, int threads) {
   if (probability <= 0) return;
   std::vector<float> range(returns->size());
   for (size_t i = 0; i < range.size(); ++i) range[i] = (*returns)[i].range;
@@ -140,6 +142,19 @@ void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, boo
   });
 }
 
+absl::Status ValidateFrame(const char* sensor, int width, int height, double hfov_deg,
+                           double min_range, double max_range) {
+  const auto bad = [sensor](const char* what) {
+    return absl::InvalidArgumentError(absl::StrCat(sensor, " option ", what));
+  };
+  if (width < 2 || height < 2 || width > 4096 || height > 4096) {
+    return bad("width/height must be in [2, 4096]");
+  }
+  if (!(hfov_deg > 0 && hfov_deg < 170)) return bad("hfov_deg must be in (0, 170)");
+  if (!(min_range >= 0 && max_range > min_range)) return bad("max_range must be > min_range >= 0");
+  return absl::OkStatus();
+}
+
 Hit CastBeyond(const RayCaster& caster, Ray ray, float t) {
   ray.tnear = t + 1e-4f;
   return caster.Cast(ray);
@@ -169,8 +184,7 @@ RayFn CameraRays(const CameraModel& camera) {
   };
 }
 
-cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays,
-                   const std::vector<Return>& returns) {
+cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays, const Returns& returns) {
   cv::Mat depth(camera.height, camera.width, CV_16UC1, cv::Scalar(0));
   const Eigen::Vector3f axis = camera.pose.linear().col(2).cast<float>();
   for (size_t i = 0; i < returns.size(); ++i) {

@@ -7,12 +7,15 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include "absl/status/status.h"
 #include "core/cloud/point_cloud.h"
 #include "core/sim/ray_caster.h"
 #include "core/sim/sensor.h"
@@ -72,6 +75,27 @@ struct Return {
   bool valid() const { return std::isfinite(range); }
 };
 
+// Leaves value-less constructed elements uninitialized: a sensor's array of
+// returns is then first touched, page by page, by the threads that fill it
+// (every element is assigned before it is read) instead of by one thread
+// constructing it. Return is an aggregate, so its objects begin with the
+// allocation.
+template <typename T>
+struct UninitializedAllocator : std::allocator<T> {
+  template <typename U>
+  struct rebind {
+    using other = UninitializedAllocator<U>;
+  };
+  UninitializedAllocator() = default;
+  template <typename U>
+  UninitializedAllocator(const UninitializedAllocator<U>&) {}
+  template <typename U, typename... Args>
+  void construct(U* p, Args&&... args) {
+    if constexpr (sizeof...(Args) > 0) ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+};
+using Returns = std::vector<Return, UninitializedAllocator<Return>>;
+
 // Which optional channels a sensor writes.
 struct Channels {
   std::string intensity;  // "reflectance" or "amplitude"; empty: none.
@@ -82,7 +106,7 @@ struct Channels {
 // width x height with NaN for invalid returns, or unorganized without them.
 using RayFn = std::function<Ray(size_t)>;
 
-cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& returns, uint32_t width,
+cloud::PointCloud BuildCloud(const RayFn& rays, const Returns& returns, uint32_t width,
                              uint32_t height, bool organized, const Channels& channels,
                              int threads = 0);
 
@@ -92,8 +116,14 @@ cloud::PointCloud BuildCloud(const RayFn& rays, const std::vector<Return>& retur
 // `min_gap` metres is, with `probability`, moved to a uniform blend between
 // its range and that neighbour's and marked kMixedPixel. Uses the ranges
 // from before the call; stream `stream` of RayRandom(seed, index).
-void MixEdges(std::vector<Return>* returns, uint32_t width, uint32_t height, bool rows_only,
-              double min_gap, double probability, uint64_t seed, uint64_t stream, int threads = 0);
+void MixEdges(Returns* returns, uint32_t width, uint32_t height, bool rows_only, double min_gap,
+              double probability, uint64_t seed, uint64_t stream, int threads = 0);
+
+// Checks the frame options every camera-type sensor has: width and height
+// in [2, 4096], hfov_deg in (0, 170), max_range > min_range >= 0. The
+// message starts with "<sensor> option <field>".
+absl::Status ValidateFrame(const char* sensor, int width, int height, double hfov_deg,
+                           double min_range, double max_range);
 
 // Casts again beyond a transparent hit: the next hit along `ray` after `t`.
 Hit CastBeyond(const RayCaster& caster, Ray ray, float t);
@@ -108,8 +138,7 @@ void SetTruth(const Surface& surface, Return* r);
 RayFn CameraRays(const CameraModel& camera);
 
 // CV_16UC1 depth (optical-frame z) in millimetres of camera returns; 0 = none.
-cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays,
-                   const std::vector<Return>& returns);
+cv::Mat DepthImage(const CameraModel& camera, const RayFn& rays, const Returns& returns);
 
 // 0xAARRGGBB of a linear RGB colour in [0, 1] (sRGB gamma applied).
 uint32_t PackColor(const Eigen::Vector3f& linear);

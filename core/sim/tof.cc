@@ -89,7 +89,7 @@ Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const TofOption
   return Finish(o, r, confidence, random);
 }
 
-void AddRangeNoise(const TofOptions& o, std::vector<Return>* returns) {
+void AddRangeNoise(const TofOptions& o, internal::Returns* returns) {
   for (size_t i = 0; i < returns->size(); ++i) {
     Return& r = (*returns)[i];
     if (!r.valid()) continue;
@@ -102,7 +102,7 @@ void AddRangeNoise(const TofOptions& o, std::vector<Return>* returns) {
 
 // Colour and temperature per point from the registered cameras, and their images.
 void Register(const RayCaster& caster, const internal::RayFn& rays, const TofOptions& o,
-              std::vector<Return>* returns, SensorOutput* out) {
+              internal::Returns* returns, SensorOutput* out) {
   const CameraModel rgb = MountCamera("rgb", o.rgb, out->pose);
   const CameraModel thermal = MountCamera("thermal", o.thermal, out->pose);
   const cv::Mat color = RenderColor(caster, rgb, o.rgb.noise, o.seed, o.threads, &out->rays);
@@ -124,8 +124,7 @@ void Register(const RayCaster& caster, const internal::RayFn& rays, const TofOpt
   out->cameras.push_back(thermal);
 }
 
-cv::Mat ChannelImage(const CameraModel& camera, const std::vector<Return>& returns,
-                     bool confidence) {
+cv::Mat ChannelImage(const CameraModel& camera, const internal::Returns& returns, bool confidence) {
   cv::Mat image(camera.height, camera.width, CV_16UC1, cv::Scalar(0));
   for (size_t i = 0; i < returns.size(); ++i) {
     if (!returns[i].valid()) continue;
@@ -139,12 +138,11 @@ cv::Mat ChannelImage(const CameraModel& camera, const std::vector<Return>& retur
 }  // namespace
 
 absl::Status TofOptions::Validate() const {
-  if (width < 2 || height < 2 || width > 4096 || height > 4096) {
-    return Bad("width/height", "must be in [2, 4096]");
+  if (absl::Status s =
+          internal::ValidateFrame("tof", width, height, hfov_deg, min_range, max_range);
+      !s.ok()) {
+    return s;
   }
-  if (!(hfov_deg > 0 && hfov_deg < 170)) return Bad("hfov_deg", "must be in (0, 170)");
-  if (!(min_range >= 0 && max_range > min_range))
-    return Bad("max_range", "must be > min_range >= 0");
   if (!(amplitude_at_1m > 0)) return Bad("amplitude_at_1m", "must be > 0");
   if (!(sigma_reference >= 0 && reference_amplitude > 0)) {
     return Bad("sigma_reference/reference_amplitude", "must be >= 0 and > 0");
@@ -214,7 +212,7 @@ absl::StatusOr<SensorOutput> CaptureTof(const RayCaster& caster, const Eigen::Is
   out.pose = pose;
   const CameraModel camera = CameraModel::FromFov("tof", o.width, o.height, o.hfov_deg, pose);
   const internal::RayFn rays = internal::CameraRays(camera);
-  std::vector<Return> returns(static_cast<size_t>(o.width) * o.height);
+  internal::Returns returns(static_cast<size_t>(o.width) * o.height);
   out.rays = returns.size();
   caster.CastEach(returns.size(), o.threads, rays, [&](size_t i, const Ray& ray, const Hit& hit) {
     internal::RayRandom random(o.seed, i);

@@ -11,10 +11,13 @@
 #include <memory>
 #include <string>
 
+#include "core/cloud/point_cloud.h"
 #include "core/sim/kinect.h"
+#include "core/sim/labels.h"
 #include "core/sim/laser.h"
 #include "core/sim/ray_caster.h"
 #include "core/sim/scenes.h"
+#include "core/sim/simulate.h"
 #include "core/sim/tof.h"
 
 namespace percept::sim {
@@ -169,6 +172,152 @@ BENCHMARK_CAPTURE(BM_BuildScene, kitchen, std::string("kitchen"))
 BENCHMARK_CAPTURE(BM_BuildScene, localization, std::string("localization"))
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
+
+// Noise statistics, measured (not timed): each runs once and reports what the
+// sensor produced on a plane against what its options say, as counters.
+Scene Wall(double distance, float reflectance) {
+  Scene scene;
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = Eigen::Vector3d(distance, 0, 0);
+  pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  Material m;
+  m.reflectance = reflectance;
+  scene.AddMesh(MakePlane({40, 40}), pose, Surface{m, 1, 0});
+  return scene;
+}
+
+Eigen::Isometry3d CameraFacingX() {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.linear() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  return pose;
+}
+
+// Sigma of (measured - true) range along each ray; `scale` divides each error first.
+template <typename Scale>
+double RangeSigma(const cloud::PointCloud& cloud, double distance, Scale scale) {
+  auto points = *cloud::ReadPoints(cloud);
+  double sum = 0, sum2 = 0;
+  size_t n = 0;
+  for (const Eigen::Vector3f& p : points) {
+    if (!p.allFinite()) continue;
+    const double r = p.norm(), truth = distance * r / p.x(), e = (r - truth) / scale(p, truth);
+    sum += e;
+    sum2 += e * e;
+    ++n;
+  }
+  return std::sqrt(sum2 / n - (sum / n) * (sum / n));
+}
+
+void BM_NoiseLaser(benchmark::State& state) {
+  const Scene scene = Wall(5, 0.5f);
+  auto caster = std::move(*RayCaster::Create(scene));
+  LaserOptions o;
+  o.fov_deg = 30;
+  o.pitch_min_deg = -15;
+  o.pitch_max_deg = 15;
+  o.mixed_pixel_probability = 0;
+  double sigma = 0;
+  for (auto _ : state) {
+    sigma = RangeSigma(ScanLaser(*caster, Eigen::Isometry3d::Identity(), o)->cloud, 5,
+                       [](const Eigen::Vector3f&, double) { return 1.0; });
+  }
+  state.counters["sigma_mm"] = 1e3 * sigma;
+  state.counters["option_sigma_mm"] = 1e3 * o.range_sigma;
+}
+BENCHMARK(BM_NoiseLaser)->Iterations(1);
+
+// TOF: errors divided by the sigma the model predicts from amplitude; 1 = as documented.
+void BM_NoiseTof(benchmark::State& state) {
+  const double distance = state.range(0) / 10.0;
+  const float reflectance = static_cast<float>(state.range(1)) / 100.0f;
+  const Scene scene = Wall(distance, reflectance);
+  auto caster = std::move(*RayCaster::Create(scene));
+  TofOptions o;
+  o.flying_pixel_probability = 0;
+  o.amplitude_noise = 0;
+  o.registered_cameras = false;
+  double ratio = 0, sigma = 0;
+  for (auto _ : state) {
+    const cloud::PointCloud cloud = CaptureTof(*caster, CameraFacingX(), o)->cloud;
+    const auto predicted = [&](const Eigen::Vector3f& p, double range) {
+      const double amplitude = o.amplitude_at_1m * reflectance * p.x() / p.norm() / (range * range);
+      return o.sigma_reference * o.reference_amplitude / amplitude;
+    };
+    ratio = RangeSigma(cloud, distance, predicted);
+    sigma = RangeSigma(cloud, distance, [](const Eigen::Vector3f&, double) { return 1.0; });
+  }
+  state.counters["sigma_mm"] = 1e3 * sigma;
+  state.counters["sigma_over_model"] = ratio;
+}
+BENCHMARK(BM_NoiseTof)->Args({10, 80})->Args({20, 50})->Args({30, 20})->Iterations(1);
+
+// Kinect depth sigma with and without disparity quantization against c z^2.
+void BM_NoiseKinect(benchmark::State& state) {
+  const double z = state.range(0) / 10.0;
+  const Scene scene = Wall(z, 0.5f);
+  auto caster = std::move(*RayCaster::Create(scene));
+  KinectOptions o;
+  o.disparity_subpixel = static_cast<int>(state.range(1));
+  double sigma = 0;
+  for (auto _ : state) {
+    auto points = *cloud::ReadPoints(CaptureKinect(*caster, CameraFacingX(), o)->cloud);
+    double sum = 0, sum2 = 0;
+    size_t n = 0;
+    for (const Eigen::Vector3f& p : points) {
+      if (!p.allFinite()) continue;
+      sum += p.x() - z;
+      sum2 += (p.x() - z) * (p.x() - z);
+      ++n;
+    }
+    sigma = std::sqrt(sum2 / n - (sum / n) * (sum / n));
+  }
+  state.counters["sigma_mm"] = 1e3 * sigma;
+  state.counters["model_sigma_mm"] = 1e3 * o.sigma_coefficient * z * z;
+}
+BENCHMARK(BM_NoiseKinect)
+    ->Args({10, 0})
+    ->Args({20, 0})
+    ->Args({35, 0})
+    ->Args({20, 8})
+    ->Args({35, 8})
+    ->Iterations(1);
+
+// Artefact shares over library scenes (seeds 1..5) as counters.
+void BM_Artefacts(benchmark::State& state, const std::string& family, const std::string& sensor) {
+  std::map<int, double> artifacts;
+  double valid = 0, total = 0, label_points = 0, glass_displaced = 0;
+  for (auto _ : state) {
+    for (uint64_t seed = 1; seed <= 5; ++seed) {
+      auto sim = Simulate({family, sensor, seed, {}});
+      auto artifact = *cloud::ReadIntField(sim->output.cloud, "artifact");
+      auto label = *cloud::ReadIntField(sim->output.cloud, "label");
+      auto points = *cloud::ReadPoints(sim->output.cloud);
+      for (size_t i = 0; i < artifact.size(); ++i) {
+        ++total;
+        artifacts[artifact[i]]++;
+        valid += points[i].allFinite();
+        if (label[i] == labels::tabletop::kGlass && points[i].allFinite()) {
+          ++label_points;
+          glass_displaced += artifact[i] == static_cast<int>(Artifact::kGlassDisplaced);
+        }
+      }
+    }
+  }
+  state.counters["valid_share"] = valid / total;
+  for (const auto& [code, count] : artifacts) {
+    if (code != 0) state.counters["artifact_" + std::to_string(code) + "_share"] = count / total;
+  }
+  if (family == "tabletop")
+    state.counters["glass_points_displaced_share"] = glass_displaced / label_points;
+}
+BENCHMARK_CAPTURE(BM_Artefacts, facade_laser, std::string("facade"), std::string("laser"))
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Artefacts, tabletop_tof, std::string("tabletop"), std::string("tof"))
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Artefacts, tabletop_kinect, std::string("tabletop"), std::string("kinect"))
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_Artefacts, room_kinect, std::string("room"), std::string("kinect"))
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace percept::sim

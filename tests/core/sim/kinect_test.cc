@@ -103,7 +103,10 @@ TEST(KinectTest, FrameHasDepthAndColourImages) {
 TEST(KinectTest, BadOptionsAreRejectedNamingTheField) {
   KinectOptions o;
   o.min_range = 0;
-  EXPECT_NE(o.Validate().message().find("max_range"), std::string::npos);
+  EXPECT_NE(o.Validate().message().find("min_range"), std::string::npos);
+  o = {};
+  o.max_range = 0.4;
+  EXPECT_NE(o.Validate().message().find("kinect option max_range"), std::string::npos);
   o = {};
   o.disparity_subpixel = -1;
   EXPECT_NE(o.Validate().message().find("disparity_subpixel"), std::string::npos);
