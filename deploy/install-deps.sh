@@ -10,7 +10,7 @@ packages=(
   libopencv-dev libdlib-dev libembree-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libssl-dev libcpp-httplib-dev
   libgtest-dev libgmock-dev libbenchmark-dev
-  python3 python3-grpcio python3-protobuf python3-numpy
+  python3 python3-grpcio python3-protobuf python3-numpy python3-yaml openssl clang libclang-rt-14-dev
 )
 
 sudo_cmd=()

@@ -16,6 +16,7 @@ add_subdirectory(store)
 add_subdirectory(jobs)
 add_subdirectory(uploads)
 add_subdirectory(metrics)
+add_subdirectory(security)
 add_subdirectory(handlers)
 target_sources(percept_server PRIVATE server.cc)
 

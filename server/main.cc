@@ -73,6 +73,17 @@ int main(int argc, char** argv) {
   app.add_option("--metrics-listen", config.metrics_listen,
                  "host:port of the HTTP port with /metrics, /healthz, /readyz (empty: none)")
       ->capture_default_str();
+  app.add_option("--tls-cert", config.tls.cert, "PEM certificate chain: serve TLS");
+  app.add_option("--tls-key", config.tls.key, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", config.tls.client_ca,
+                 "PEM CA bundle: require client certificates it signed (mutual TLS)");
+  app.add_option("--auth-tokens-file", config.auth_tokens_file,
+                 "File of '<token> reader|admin' lines: require bearer tokens");
+  app.add_option("--store-poll-s", config.store_poll_s,
+                 "Seconds between rescans of a model store shared by replicas (0: none)")
+      ->capture_default_str();
+  app.add_option("--jobs-dir", config.jobs_dir,
+                 "Training job records (default MODEL_STORE/.jobs; one per replica)");
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error, critical or off")
       ->capture_default_str()
       ->check(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"}));

@@ -8,6 +8,7 @@
 #include <spdlog/spdlog.h>
 
 #include "absl/strings/str_cat.h"
+#include "server/base/status.h"
 
 namespace percept::server {
 namespace {
@@ -44,6 +45,7 @@ absl::Status ServerConfig::Validate() const {
   if (max_queued_requests < 0 || max_queued_jobs < 0) {
     return absl::InvalidArgumentError("max_queued_requests, max_queued_jobs: must be >= 0");
   }
+  if (store_poll_s < 0) return absl::InvalidArgumentError("store_poll_s: must be >= 0");
   if (max_points < 1) return absl::InvalidArgumentError("max_points: must be >= 1");
   if (!(shutdown_grace_s >= 0)) return absl::InvalidArgumentError("shutdown_grace_s: must be >= 0");
   return absl::OkStatus();
@@ -58,10 +60,14 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
   server->data_roots_ = *std::move(roots);
   ModelStore::Options store_options;
   store_options.root = config.model_store;
+  if (config.store_poll_s > 0) store_options.keep_tmp_younger_than = std::chrono::hours(1);
   auto store = ModelStore::Open(std::move(store_options));
   if (!store.ok()) return store.status();
   server->store_ = *std::move(store);
-  auto jobs = JobManager::Open({.records_dir = server->store_->root() / ".jobs",
+  const std::filesystem::path jobs_dir = config.jobs_dir.empty()
+                                             ? server->store_->root() / ".jobs"
+                                             : std::filesystem::path(config.jobs_dir);
+  auto jobs = JobManager::Open({.records_dir = jobs_dir,
                                 .max_concurrent = config.max_concurrent_jobs,
                                 .max_queued = config.max_queued_jobs});
   if (!jobs.ok()) return jobs.status();
@@ -83,10 +89,28 @@ absl::StatusOr<std::unique_ptr<Server>> Server::Start(const ServerConfig& config
       .max_points = static_cast<size_t>(config.max_points),
   });
 
+  auto credentials = MakeServerCredentials(config.tls);
+  if (!credentials.ok()) return credentials.status();
+  if (!config.auth_tokens_file.empty()) {
+    auto auth = TokenAuth::FromFile(config.auth_tokens_file);
+    if (!auth.ok()) return Annotate(auth.status(), "auth_tokens_file");
+    server->auth_ = *std::move(auth);
+    if (config.tls.cert.empty()) {
+      spdlog::warn(
+          "perceptd: bearer tokens over plaintext gRPC travel unencrypted; set --tls-cert");
+    }
+  }
+  InstallTokenAuth(server->auth_.get());
+
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(config.listen, grpc::InsecureServerCredentials(), &server->port_);
+  builder.AddListeningPort(config.listen, *credentials, &server->port_);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIME_MS, kKeepaliveTimeMs);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, kKeepaliveTimeoutMs);
+  builder.AddChannelArgument(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_MIN_RECV_PING_INTERVAL_WITHOUT_DATA_MS,
+                             kMinClientPingMs);
   builder.SetMaxReceiveMessageSize(config.max_message_mb << 20);
   // Responses are the server's own (a Label response grows with the cloud,
   // which may have come by UploadCloud); only requests are limited.
@@ -156,13 +180,20 @@ std::vector<Metrics::Gauge> Server::Gauges() const {
 }
 
 void Server::Maintain() {
+  auto next_rescan = std::chrono::steady_clock::now();
   std::unique_lock lock(mu_);
   while (!shut_down_) {
     serving_cv_.wait_for(lock, std::chrono::seconds(1));
     if (shut_down_) break;
+    const bool rescan =
+        serving_ && config_.store_poll_s > 0 && std::chrono::steady_clock::now() >= next_rescan;
     lock.unlock();
     if (const int dropped = uploads_->Sweep(); dropped > 0) {
       spdlog::info("perceptd: {} uploads expired", dropped);
+    }
+    if (rescan) {
+      store_->Rescan(stop_loading_);
+      next_rescan = std::chrono::steady_clock::now() + std::chrono::seconds(config_.store_poll_s);
     }
     lock.lock();
   }
@@ -194,6 +225,7 @@ void Server::Shutdown() {
   }
   spdlog::info("perceptd: shutting down (grace {} s)", config_.shutdown_grace_s);
   Metrics::Global().RemoveCollector(collector_);
+  if (InstalledTokenAuth() == auth_.get()) InstallTokenAuth(nullptr);
   grpc_->GetHealthCheckService()->Shutdown();
   stop_loading_.Cancel();
   jobs_->Shutdown("server shutting down");

@@ -33,6 +33,8 @@
 #include "server/jobs/job_manager.h"
 #include "server/metrics/http_endpoint.h"
 #include "server/metrics/metrics.h"
+#include "server/security/credentials.h"
+#include "server/security/token_auth.h"
 #include "server/store/model_store.h"
 #include "server/uploads/upload_store.h"
 
@@ -55,9 +57,31 @@ struct ServerConfig {
   // host:port of the HTTP side port with /metrics (Prometheus), /healthz and
   // /readyz (http_endpoint.h); empty: none. Port 0 picks a free one.
   std::string metrics_listen;
+  // Transport security (security/credentials.h): TLS with cert + key, mTLS
+  // with client_ca as well. Empty: plaintext.
+  TlsFiles tls;
+  // Bearer tokens (security/token_auth.h); empty: no authentication.
+  std::string auth_tokens_file;
+  // Seconds between rescans of the model store for versions other replicas
+  // committed or deleted (ModelStore::Rescan); 0: no rescans (the store is
+  // this server's alone). With rescans, .tmp/ entries younger than an hour
+  // survive a start (another replica's commit in progress).
+  int store_poll_s = 0;
+  // Where training job records live; empty: <model_store>/.jobs. Replicas
+  // sharing a store need one each (jobs run on the replica that took them).
+  std::string jobs_dir;
 
   absl::Status Validate() const;  // Names the first bad field.
 };
+
+// Keepalive of the gRPC port, for clients on lossy links: the server pings
+// a connection idle for kKeepaliveTimeMs and drops it when no answer comes
+// within kKeepaliveTimeoutMs; clients may ping as often as every
+// kMinClientPingMs, also without calls in flight (the clients of
+// clients/service_config.json ping every 20 s).
+inline constexpr int kKeepaliveTimeMs = 60'000;
+inline constexpr int kKeepaliveTimeoutMs = 20'000;
+inline constexpr int kMinClientPingMs = 10'000;
 
 class Server {
  public:
@@ -83,7 +107,8 @@ class Server {
   void LoadModels();
   // The gauges of /metrics read from this server's parts.
   std::vector<Metrics::Gauge> Gauges() const;
-  // Once a second until shutdown: drops expired uploads.
+  // Once a second until shutdown: drops expired uploads; every
+  // store_poll_s, once serving, rescans the store.
   void Maintain();
 
   ServerConfig config_;
@@ -98,6 +123,7 @@ class Server {
   std::unique_ptr<PerceptionService> service_;
   std::unique_ptr<grpc::Server> grpc_;
   std::unique_ptr<HttpEndpoint> http_;
+  std::unique_ptr<TokenAuth> auth_;
   int collector_ = 0;
   std::thread loader_;
   std::thread maintainer_;

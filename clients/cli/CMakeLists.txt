@@ -11,6 +11,13 @@ add_library(percept_rpc STATIC rpc.cc)
 target_link_libraries(percept_rpc PUBLIC percept_grpc gRPC::grpc++ absl::status absl::statusor
                       PRIVATE OpenSSL::Crypto percept_warnings)
 target_include_directories(percept_rpc PUBLIC ${PERCEPT_SOURCE_ROOT})
+# The service config (retries, round-robin) compiled in from the one JSON
+# file that the Python client reads too.
+set(SERVICE_CONFIG_JSON ${PERCEPT_SOURCE_ROOT}/clients/service_config.json)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SERVICE_CONFIG_JSON})
+file(READ ${SERVICE_CONFIG_JSON} PERCEPT_SERVICE_CONFIG)
+configure_file(service_config.h.in ${CMAKE_CURRENT_BINARY_DIR}/gen/clients/cli/service_config.h @ONLY)
+target_include_directories(percept_rpc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 add_executable(percept main.cc output.cc progress.cc models_command.cc train_command.cc
                label_command.cc local_command.cc sim_command.cc)

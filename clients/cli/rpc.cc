@@ -5,16 +5,23 @@
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <future>
+#include <sstream>
+#include <vector>
 
 #include <google/protobuf/wrappers.pb.h>
 #include <grpcpp/generic/generic_stub.h>
+#include <grpcpp/support/client_interceptor.h>
 
 #include "absl/strings/ascii.h"
 #include "absl/strings/escaping.h"
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_replace.h"
+#include "absl/strings/strip.h"
+#include "clients/cli/service_config.h"
 
 namespace percept::cli {
 namespace {
@@ -40,15 +47,120 @@ std::string ServingStatusName(int32_t status) {
 
 }  // namespace
 
-std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address) {
+namespace {
+
+absl::StatusOr<std::string> ReadFile(const std::string& path, absl::string_view variable) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(absl::StrCat(variable, ": cannot read ", path));
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+std::string Env(const char* name) {
+  const char* value = std::getenv(name);
+  return value == nullptr ? "" : value;
+}
+
+// Adds "authorization: Bearer <token>" to every call's initial metadata.
+class TokenInterceptor final : public grpc::experimental::Interceptor {
+ public:
+  explicit TokenInterceptor(std::shared_ptr<const std::string> header)
+      : header_(std::move(header)) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->insert({"authorization", *header_});
+    }
+    methods->Proceed();
+  }
+
+ private:
+  std::shared_ptr<const std::string> header_;
+};
+
+class TokenInterceptorFactory final : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit TokenInterceptorFactory(const std::string& token)
+      : header_(std::make_shared<const std::string>(absl::StrCat("Bearer ", token))) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(
+      grpc::experimental::ClientRpcInfo*) override {
+    return new TokenInterceptor(header_);
+  }
+
+ private:
+  std::shared_ptr<const std::string> header_;
+};
+
+absl::StatusOr<std::shared_ptr<grpc::ChannelCredentials>> Credentials(const ChannelOptions& o) {
+  if (o.tls_ca.empty()) return grpc::InsecureChannelCredentials();
+  grpc::SslCredentialsOptions ssl;
+  auto ca = ReadFile(o.tls_ca, "PERCEPT_TLS_CA");
+  if (!ca.ok()) return ca.status();
+  ssl.pem_root_certs = *std::move(ca);
+  if (!o.tls_cert.empty()) {
+    auto cert = ReadFile(o.tls_cert, "PERCEPT_TLS_CERT");
+    if (!cert.ok()) return cert.status();
+    auto key = ReadFile(o.tls_key, "PERCEPT_TLS_KEY");
+    if (!key.ok()) return key.status();
+    ssl.pem_cert_chain = *std::move(cert);
+    ssl.pem_private_key = *std::move(key);
+  }
+  return grpc::SslCredentials(ssl);
+}
+
+}  // namespace
+
+ChannelOptions ChannelOptions::FromEnvironment() {
+  return {.tls_ca = Env("PERCEPT_TLS_CA"),
+          .tls_cert = Env("PERCEPT_TLS_CERT"),
+          .tls_key = Env("PERCEPT_TLS_KEY"),
+          .tls_server_name = Env("PERCEPT_TLS_SERVER_NAME"),
+          .token_file = Env("PERCEPT_TOKEN_FILE")};
+}
+
+const char* ServiceConfigJson() { return kServiceConfigJson; }
+
+grpc::ChannelArguments ClientChannelArguments() {
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(-1);
   args.SetMaxSendMessageSize(-1);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  args.SetServiceConfigJSON(kServiceConfigJson);
+  args.SetInt(GRPC_ARG_ENABLE_RETRIES, 1);
+  args.SetInt(GRPC_ARG_PER_RPC_RETRY_BUFFER_SIZE, 256 << 20);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, kClientKeepaliveMs);
+  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, kClientKeepaliveTimeoutMs);
+  args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
+  return args;
 }
 
-std::unique_ptr<v1::Perception::Stub> Connect(const std::string& address) {
-  return v1::Perception::NewStub(OpenChannel(address));
+absl::StatusOr<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& target,
+                                                           const ChannelOptions& options) {
+  auto credentials = Credentials(options);
+  if (!credentials.ok()) return credentials.status();
+  grpc::ChannelArguments args = ClientChannelArguments();
+  if (!options.tls_server_name.empty()) {
+    args.SetSslTargetNameOverride(options.tls_server_name);
+  }
+  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> interceptors;
+  if (!options.token_file.empty()) {
+    auto text = ReadFile(options.token_file, "PERCEPT_TOKEN_FILE");
+    if (!text.ok()) return text.status();
+    const std::string token(absl::StripAsciiWhitespace(text->substr(0, text->find('\n'))));
+    interceptors.push_back(std::make_unique<TokenInterceptorFactory>(token));
+  }
+  return grpc::experimental::CreateCustomChannelWithInterceptors(target, *credentials, args,
+                                                                 std::move(interceptors));
+}
+
+std::shared_ptr<grpc::Channel> OpenChannel(const std::string& target) {
+  auto channel = OpenChannel(target, ChannelOptions::FromEnvironment());
+  if (!channel.ok()) std::exit(Fail(channel.status(), kFileError));
+  return *std::move(channel);
+}
+
+std::unique_ptr<v1::Perception::Stub> Connect(const std::string& target) {
+  return v1::Perception::NewStub(OpenChannel(target));
 }
 
 void SetDeadline(grpc::ClientContext& context, double seconds) {

@@ -29,10 +29,40 @@ struct Globals {
   std::string server = "127.0.0.1:50051";  // --server, or env PERCEPT_SERVER.
 };
 
-// An insecure channel without message size limits (clouds are large; the
-// server enforces its own limit and answers RESOURCE_EXHAUSTED).
-std::shared_ptr<grpc::Channel> OpenChannel(const std::string& address);
-std::unique_ptr<v1::Perception::Stub> Connect(const std::string& address);
+// How a client reaches perceptd beyond its address. From the environment
+// (FromEnvironment) for the CLI; tests fill it in.
+struct ChannelOptions {
+  std::string tls_ca = "";           // PERCEPT_TLS_CA: PEM roots; set: TLS.
+  std::string tls_cert = "";         // PERCEPT_TLS_CERT: client certificate (mutual TLS).
+  std::string tls_key = "";          // PERCEPT_TLS_KEY: its private key.
+  std::string tls_server_name = "";  // PERCEPT_TLS_SERVER_NAME: name the certificate must carry.
+  std::string token_file = "";       // PERCEPT_TOKEN_FILE: first line is the bearer token.
+  static ChannelOptions FromEnvironment();
+};
+
+// Channel arguments every client of perceptd uses: no message size limits
+// (the server enforces its own and answers RESOURCE_EXHAUSTED), the service
+// config of clients/service_config.json (round-robin over every address the
+// target resolves to; up to 5 attempts with backoff on UNAVAILABLE for the
+// idempotent RPCs, with a retry buffer large enough for big requests), and
+// keepalive pings every kClientKeepaliveMs (dead peers on lossy links are
+// noticed within kClientKeepaliveMs + kClientKeepaliveTimeoutMs).
+inline constexpr int kClientKeepaliveMs = 20'000;
+inline constexpr int kClientKeepaliveTimeoutMs = 10'000;
+grpc::ChannelArguments ClientChannelArguments();
+// The JSON of clients/service_config.json, compiled in.
+const char* ServiceConfigJson();
+
+// A channel to `target` (host:port, dns:///host:port, or
+// ipv4:a:p1,b:p2,... for several replicas) with ClientChannelArguments,
+// TLS per `options` and the bearer token sent as "authorization" metadata
+// on every call. NOT_FOUND naming the variable when a file is unreadable.
+absl::StatusOr<std::shared_ptr<grpc::Channel>> OpenChannel(const std::string& target,
+                                                           const ChannelOptions& options);
+// With ChannelOptions::FromEnvironment(); prints the error and exits with
+// kFileError when a file it names is unreadable (for the CLI's commands).
+std::shared_ptr<grpc::Channel> OpenChannel(const std::string& target);
+std::unique_ptr<v1::Perception::Stub> Connect(const std::string& target);
 
 void SetDeadline(grpc::ClientContext& context, double seconds);
 

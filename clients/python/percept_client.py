@@ -10,8 +10,15 @@ this repository. Needs python3-grpcio, python3-protobuf and python3-numpy.
     client.list_models()                  # [ModelInfo, ...]
     result = client.label("demo", read_pcd("scan.pcd").xyz())
     result.labels, result.confidence, result.class_names
+    upload = client.upload(big_points)    # clouds over 64 MiB, by streaming
+    client.label("demo", None, upload_id=upload.upload_id)
+
+Channels use clients/service_config.json (retries on UNAVAILABLE for the
+idempotent RPCs, round-robin over every address of the target) and
+keepalive pings every 20 s, as the percept CLI does.
 """
 
+import hashlib
 import os
 import sys
 from dataclasses import dataclass, field
@@ -22,6 +29,8 @@ from google.protobuf import wrappers_pb2
 
 _REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.environ.get("PERCEPT_PY_STUBS", os.path.join(_REPO, "build", "python")))
+
+_SERVICE_CONFIG = os.path.join(_REPO, "clients", "service_config.json")
 
 from percept.v1 import cloud_pb2, perception_pb2, perception_pb2_grpc  # noqa: E402
 
@@ -43,10 +52,20 @@ class LabelResult:
 class PerceptClient:
     """A connection to perceptd. Methods raise grpc.RpcError on failure."""
 
-    def __init__(self, address="127.0.0.1:50051", timeout=30.0):
-        options = [("grpc.max_receive_message_length", -1),
-                   ("grpc.max_send_message_length", -1)]
-        self.channel = grpc.insecure_channel(address, options=options)
+    def __init__(self, address="127.0.0.1:50051", timeout=30.0, tls_ca=None, tls_cert=None,
+                 tls_key=None, token=None):
+        """address: host:port, dns:///host:port or ipv4:a:p1,b:p2 (round-robin).
+
+        tls_ca (PEM file) turns on TLS; tls_cert/tls_key add a client
+        certificate (mutual TLS); token is sent as "authorization: Bearer".
+        Each defaults to PERCEPT_TLS_CA, PERCEPT_TLS_CERT, PERCEPT_TLS_KEY and
+        the first line of PERCEPT_TOKEN_FILE, as the percept CLI reads them.
+        """
+        self.channel = _open_channel(address, tls_ca or os.environ.get("PERCEPT_TLS_CA"),
+                                     tls_cert or os.environ.get("PERCEPT_TLS_CERT"),
+                                     tls_key or os.environ.get("PERCEPT_TLS_KEY"))
+        token = token or _read_token(os.environ.get("PERCEPT_TOKEN_FILE"))
+        self._metadata = (("authorization", f"Bearer {token}"),) if token else ()
         self.stub = perception_pb2_grpc.PerceptionStub(self.channel)
         self.timeout = timeout
         self._health = self.channel.unary_unary(
@@ -65,23 +84,97 @@ class PerceptClient:
 
     def health(self, service=""):
         """The ServingStatus name of `service` ("" = the whole server)."""
-        response = self._health(wrappers_pb2.StringValue(value=service), timeout=self.timeout)
+        response = self._health(wrappers_pb2.StringValue(value=service), timeout=self.timeout,
+                                metadata=self._metadata)
         return _SERVING_STATUS.get(response.value, "UNKNOWN")
 
     def list_models(self, all_versions=False):
         request = perception_pb2.ListModelsRequest(all_versions=all_versions)
-        return list(self.stub.ListModels(request, timeout=self.timeout).models)
+        return list(self.stub.ListModels(request, timeout=self.timeout,
+                                         metadata=self._metadata).models)
 
-    def label(self, model, points, version=0, timeout=600.0):
-        """Labels an (N, 3) array of x y z (metres) with model NAME[:VERSION]."""
+    def label(self, model, points, version=0, timeout=600.0, upload_id=None):
+        """Labels an (N, 3) array of x y z (metres) with model NAME[:VERSION].
+
+        With upload_id (from upload()), labels that uploaded cloud instead
+        and points may be None.
+        """
         name, _, pinned = model.partition(":")
+        source = (cloud_pb2.CloudSource(upload_id=upload_id) if upload_id else
+                  cloud_pb2.CloudSource(cloud=points_to_cloud(points)))
         request = perception_pb2.LabelRequest(
-            model=perception_pb2.ModelRef(name=name, version=int(pinned or version)),
-            cloud=cloud_pb2.CloudSource(cloud=points_to_cloud(points)))
-        response = self.stub.Label(request, timeout=timeout)
+            model=perception_pb2.ModelRef(name=name, version=int(pinned or version)), cloud=source)
+        response = self.stub.Label(request, timeout=timeout, metadata=self._metadata)
         return LabelResult(np.array(response.labels, dtype=np.int32),
                            np.array(response.confidence, dtype=np.float32),
                            list(response.class_names), response.model)
+
+    def upload(self, points, chunk_bytes=2 << 20, timeout=600.0):
+        """Streams an (N, 3) array to the server (UploadCloud); returns the Upload.
+
+        For clouds over the server's unary limit (64 MiB by default): the
+        header carries the layout, size and SHA-256, then the data follows
+        in chunks. Name the result's upload_id in label(upload_id=...).
+        """
+        cloud = points_to_cloud(points)
+        data = cloud.data
+        cloud.ClearField("data")
+        header = perception_pb2.CloudHeader(layout=cloud, size_bytes=len(data),
+                                            sha256=hashlib.sha256(data).hexdigest())
+
+        def chunks():
+            yield perception_pb2.CloudChunk(header=header, data=data[:chunk_bytes])
+            for start in range(chunk_bytes, len(data), chunk_bytes):
+                yield perception_pb2.CloudChunk(data=data[start:start + chunk_bytes])
+
+        return self.stub.UploadCloud(chunks(), timeout=timeout, metadata=self._metadata)
+
+    def delete_upload(self, upload_id):
+        self.stub.DeleteUpload(perception_pb2.DeleteUploadRequest(upload_id=upload_id),
+                               timeout=self.timeout, metadata=self._metadata)
+
+
+def service_config():
+    """clients/service_config.json: retries for idempotent RPCs, round-robin."""
+    with open(_SERVICE_CONFIG) as f:
+        return f.read()
+
+
+def channel_options():
+    """The channel arguments of every percept client (as clients/cli/rpc.h)."""
+    return [("grpc.max_receive_message_length", -1),
+            ("grpc.max_send_message_length", -1),
+            ("grpc.service_config", service_config()),
+            ("grpc.enable_retries", 1),
+            ("grpc.per_rpc_retry_buffer_size", 256 << 20),
+            ("grpc.keepalive_time_ms", 20000),
+            ("grpc.keepalive_timeout_ms", 10000),
+            ("grpc.keepalive_permit_without_calls", 1)]
+
+
+def _open_channel(address, tls_ca, tls_cert, tls_key):
+    if not tls_ca:
+        return grpc.insecure_channel(address, options=channel_options())
+
+    def read(path):
+        with open(path, "rb") as f:
+            return f.read()
+
+    credentials = grpc.ssl_channel_credentials(
+        root_certificates=read(tls_ca),
+        private_key=read(tls_key) if tls_cert else None,
+        certificate_chain=read(tls_cert) if tls_cert else None)
+    options = channel_options()
+    if os.environ.get("PERCEPT_TLS_SERVER_NAME"):
+        options.append(("grpc.ssl_target_name_override", os.environ["PERCEPT_TLS_SERVER_NAME"]))
+    return grpc.secure_channel(address, credentials, options=options)
+
+
+def _read_token(path):
+    if not path:
+        return None
+    with open(path) as f:
+        return f.readline().strip() or None
 
 
 def points_to_cloud(points):

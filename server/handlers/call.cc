@@ -10,6 +10,7 @@
 #include "absl/strings/str_replace.h"
 #include "server/base/status.h"
 #include "server/metrics/metrics.h"
+#include "server/security/token_auth.h"
 
 namespace percept::server {
 namespace {
@@ -29,6 +30,15 @@ std::string RequestId(const grpc::CallbackServerContext& context) {
   return absl::StrCat("r", next.fetch_add(1));
 }
 
+absl::Status Authenticate(const grpc::CallbackServerContext& context, absl::string_view rpc) {
+  const TokenAuth* auth = InstalledTokenAuth();
+  if (auth == nullptr) return absl::OkStatus();
+  const auto& metadata = context.client_metadata();
+  const auto it = metadata.find("authorization");
+  if (it == metadata.end()) return auth->Check("", rpc);
+  return auth->Check(absl::string_view(it->second.data(), it->second.size()), rpc);
+}
+
 CancelToken TokenFor(std::chrono::system_clock::time_point deadline) {
   if (deadline == std::chrono::system_clock::time_point::max()) return CancelToken();
   const auto left = deadline - std::chrono::system_clock::now();
@@ -45,7 +55,8 @@ CallScope::CallScope(grpc::CallbackServerContext* context, absl::string_view rpc
       id_(RequestId(*context)),
       deadline_(context->deadline()),
       start_(std::chrono::steady_clock::now()),
-      cancel_(TokenFor(deadline_)) {
+      cancel_(TokenFor(deadline_)),
+      auth_(Authenticate(*context, rpc)) {
   context->AddInitialMetadata(kRequestIdKey, id_);
   Metrics::Global().Started(rpc_);
 }
@@ -78,7 +89,9 @@ grpc::Status CallScope::Finish(absl::Status status) {
 grpc::ServerUnaryReactor* UnaryCall::Start(grpc::CallbackServerContext* context,
                                            absl::string_view rpc, WorkerPool* pool, Body body) {
   auto* call = new UnaryCall(context, rpc);
-  if (pool == nullptr) {
+  if (!call->scope_.Authorize().ok()) {
+    call->Finish(call->scope_.Finish(call->scope_.Authorize()));
+  } else if (pool == nullptr) {
     call->Run(body);
   } else if (!pool->TrySubmit([call, body = std::move(body)] { call->Run(body); })) {
     call->Finish(call->scope_.Finish(absl::ResourceExhaustedError(

@@ -1,4 +1,5 @@
-// What every RPC shares: a request id (the client's x-request-id metadata
+// What every RPC shares: authentication (the bearer token checked before
+// the handler runs), a request id (the client's x-request-id metadata
 // when it sends one, echoed back), one log line per request (id, RPC, model,
 // peer, status, duration), the call's cancellation as a CancelToken for core
 // (it fires when the client cancels or disconnects and when the deadline
@@ -28,6 +29,10 @@ class CallScope {
   // The model the request uses, for the log line ("name:version").
   void set_model(std::string model) { model_ = std::move(model); }
 
+  // OK, or why the caller may not make this call (UNAUTHENTICATED,
+  // PERMISSION_DENIED) under the installed TokenAuth (security/token_auth.h).
+  const absl::Status& Authorize() const { return auth_; }
+
   // DEADLINE_EXCEEDED when the deadline has passed, otherwise CANCELLED.
   absl::Status CancelledStatus() const;
 
@@ -43,10 +48,12 @@ class CallScope {
   std::chrono::system_clock::time_point deadline_;
   std::chrono::steady_clock::time_point start_;
   CancelToken cancel_;
+  absl::Status auth_;
 };
 
-// The reactor of every unary RPC: runs `body` on `pool` (inline when pool is
-// null, for RPCs that only read memory) and finishes with its status. A full
+// The reactor of every unary RPC: checks Authorize(), runs `body` on `pool`
+// (inline when pool is null, for RPCs that only read memory) and finishes
+// with its status. A full
 // queue answers RESOURCE_EXHAUSTED at once; a request whose deadline passed
 // while it waited, CANCELLED or DEADLINE_EXCEEDED without running.
 class UnaryCall final : public grpc::ServerUnaryReactor {

@@ -14,7 +14,9 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::Job> {
  public:
   WatchReactor(JobManager& jobs, grpc::CallbackServerContext* context, const std::string& id)
       : jobs_(jobs), scope_(context, "WatchJob") {
-    auto subscription = jobs_.Subscribe(id, [this](const v1::Job& job) { OnJob(job); });
+    absl::StatusOr<uint64_t> subscription =
+        scope_.Authorize().ok() ? jobs_.Subscribe(id, [this](const v1::Job& job) { OnJob(job); })
+                                : absl::StatusOr<uint64_t>(scope_.Authorize());
     std::unique_lock lock(mu_);
     if (subscription.ok()) {
       subscription_ = *subscription;

@@ -14,6 +14,10 @@ class ExportReactor final : public grpc::ServerWriteReactor<v1::ModelChunk> {
  public:
   ExportReactor(const Services& s, grpc::CallbackServerContext* context, const v1::ModelRef& ref)
       : scope_(context, "ExportModel") {
+    if (!scope_.Authorize().ok()) {
+      Finish(scope_.Finish(scope_.Authorize()));
+      return;
+    }
     auto key = ParseModelRef(ref, "");
     if (!key.ok()) {
       Finish(scope_.Finish(key.status()));
@@ -67,6 +71,10 @@ class ImportReactor final : public grpc::ServerReadReactor<v1::ModelChunk> {
  public:
   ImportReactor(const Services& s, grpc::CallbackServerContext* context, v1::ModelInfo* response)
       : services_(s), scope_(context, "ImportModel"), response_(response) {
+    if (!scope_.Authorize().ok()) {
+      Finish(scope_.Finish(scope_.Authorize()));
+      return;
+    }
     StartRead(&chunk_);
   }
 

@@ -70,6 +70,10 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::CloudChunk> {
  public:
   UploadReactor(const Services& s, grpc::CallbackServerContext* context, v1::Upload* response)
       : s_(s), scope_(context, "UploadCloud"), response_(response) {
+    if (!scope_.Authorize().ok()) {
+      Finish(scope_.Finish(scope_.Authorize()));
+      return;
+    }
     StartRead(&chunk_);
   }
 

@@ -1,13 +1,19 @@
 #include "server/store/model_store.h"
 
+#include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <google/protobuf/util/time_util.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <chrono>
 #include <optional>
 #include <random>
 #include <system_error>
+#include <utility>
 
 #include <spdlog/spdlog.h>
 
@@ -26,6 +32,7 @@ namespace {
 
 constexpr char kTmpDir[] = ".tmp";
 constexpr char kLastVersionFile[] = ".last_version";
+constexpr char kLockFile[] = ".lock";
 constexpr char kModelFile[] = "model.pb";
 constexpr char kManifestFile[] = "manifest.txt";
 
@@ -93,6 +100,51 @@ VersionPtr LoadVersion(const fs::path& dir, const std::string& name, uint64_t ve
   return Ready(std::move(model), *std::move(runtime), name, version, bytes->size());
 }
 
+// Removes the entries of `tmp` last modified at least `keep` ago (all of
+// them when keep is zero); returns how many files and directories went.
+absl::StatusOr<uintmax_t> RemoveLeftovers(const fs::path& tmp, std::chrono::seconds keep) {
+  std::error_code error;
+  if (keep.count() == 0) {
+    const auto removed = fs::remove_all(tmp, error);
+    if (error) return ErrnoStatus(error.value(), "remove", tmp);
+    return removed;
+  }
+  uintmax_t removed = 0;
+  const auto cutoff = fs::file_time_type::clock::now() - keep;
+  for (const auto& entry : fs::directory_iterator(tmp, error)) {
+    std::error_code ignored;
+    if (entry.last_write_time(ignored) <= cutoff) removed += fs::remove_all(entry.path(), ignored);
+  }
+  return removed;
+}
+
+// An exclusive advisory lock on a file, held for the object's lifetime;
+// how replicas sharing a store take turns allocating versions.
+class FileLock {
+ public:
+  static absl::StatusOr<FileLock> Acquire(const fs::path& path) {
+    const int fd = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+    if (fd < 0) return ErrnoStatus(errno, "open", path);
+    while (::flock(fd, LOCK_EX) != 0) {
+      if (errno != EINTR) {
+        const int saved = errno;
+        ::close(fd);
+        return ErrnoStatus(saved, "flock", path);
+      }
+    }
+    return FileLock(fd);
+  }
+  FileLock(FileLock&& other) noexcept : fd_(std::exchange(other.fd_, -1)) {}
+  FileLock& operator=(FileLock&&) = delete;
+  ~FileLock() {
+    if (fd_ >= 0) ::close(fd_);  // Closing releases the lock.
+  }
+
+ private:
+  explicit FileLock(int fd) : fd_(fd) {}
+  int fd_;
+};
+
 std::string RandomSuffix() {
   static std::mutex mu;
   static std::mt19937_64 rng{std::random_device{}()};
@@ -115,10 +167,10 @@ absl::StatusOr<std::unique_ptr<ModelStore>> ModelStore::Open(Options options) {
         absl::StrCat("model store: ", options.root.string(), " is not a directory"));
   }
   const fs::path tmp = options.root / kTmpDir;
-  const auto removed = fs::remove_all(tmp, error);
-  if (error) return ErrnoStatus(error.value(), "remove", tmp);
-  if (removed > 0)
-    spdlog::info("model store: removed {} leftover entries of {}", removed, tmp.string());
+  const auto removed = RemoveLeftovers(tmp, options.keep_tmp_younger_than);
+  if (!removed.ok()) return removed.status();
+  if (*removed > 0)
+    spdlog::info("model store: removed {} leftover entries of {}", *removed, tmp.string());
   if (auto status = CreateDirectoriesDurably(tmp); !status.ok()) return status;
   std::unique_ptr<ModelStore> store(new ModelStore(std::move(options)));
   if (auto status = CatchExceptions("model store", [&] { return store->Scan(); }); !status.ok()) {
@@ -127,9 +179,8 @@ absl::StatusOr<std::unique_ptr<ModelStore>> ModelStore::Open(Options options) {
   return store;
 }
 
-absl::Status ModelStore::Scan() {
-  std::lock_guard lock(write_mu_);
-  Catalog catalog;
+absl::Status ModelStore::ListDisk(std::map<std::string, std::vector<uint64_t>>* versions,
+                                  std::map<std::string, uint64_t>* last) const {
   std::error_code error;
   for (const auto& name_entry : fs::directory_iterator(options_.root, error)) {
     const std::string name = name_entry.path().filename().string();
@@ -138,21 +189,74 @@ absl::Status ModelStore::Scan() {
       spdlog::warn("model store: ignoring {}: not a valid model name", name_entry.path().string());
       continue;
     }
-    uint64_t last = 0;
+    uint64_t highest = 0;
     if (auto text = ReadFileToString(name_entry.path() / kLastVersionFile); text.ok()) {
-      last = ParseVersion(absl::StripAsciiWhitespace(*text)).value_or(0);
+      highest = ParseVersion(absl::StripAsciiWhitespace(*text)).value_or(0);
     }
-    for (const auto& version_entry : fs::directory_iterator(name_entry.path(), error)) {
+    auto& found = (*versions)[name];
+    std::error_code inner;
+    for (const auto& version_entry : fs::directory_iterator(name_entry.path(), inner)) {
       const auto version = ParseVersion(version_entry.path().filename().string());
       if (!version || !version_entry.is_directory()) continue;
-      catalog[name][*version] = Placeholder(name, *version, v1::ModelInfo::LOADING);
-      last = std::max(last, *version);
+      found.push_back(*version);
+      highest = std::max(highest, *version);
     }
-    last_version_[name] = last;
+    (*last)[name] = highest;
   }
   if (error) return ErrnoStatus(error.value(), "list", options_.root);
+  return absl::OkStatus();
+}
+
+absl::Status ModelStore::Scan() {
+  std::lock_guard lock(write_mu_);
+  std::map<std::string, std::vector<uint64_t>> versions;
+  if (auto status = ListDisk(&versions, &last_version_); !status.ok()) return status;
+  Catalog catalog;
+  for (const auto& [name, list] : versions) {
+    for (uint64_t version : list) {
+      catalog[name][version] = Placeholder(name, version, v1::ModelInfo::LOADING);
+    }
+  }
   catalog_.store(std::make_shared<const Catalog>(std::move(catalog)));
   return absl::OkStatus();
+}
+
+int ModelStore::Rescan(const CancelToken& cancel) {
+  int changes = 0;
+  {
+    std::lock_guard lock(write_mu_);
+    std::map<std::string, std::vector<uint64_t>> on_disk;
+    std::map<std::string, uint64_t> last;
+    if (auto status = ListDisk(&on_disk, &last); !status.ok()) {
+      spdlog::warn("model store: rescan failed: {}", std::string(status.message()));
+      return 0;
+    }
+    for (const auto& [name, highest] : last) {
+      last_version_[name] = std::max(last_version_[name], highest);
+    }
+    Publish([&](Catalog& catalog) {
+      for (auto& [name, versions] : catalog) {
+        const auto& disk = on_disk[name];
+        changes += static_cast<int>(std::erase_if(versions, [&](const auto& item) {
+          return std::find(disk.begin(), disk.end(), item.first) == disk.end();
+        }));
+      }
+      for (const auto& [name, list] : on_disk) {
+        for (uint64_t version : list) {
+          if (catalog[name]
+                  .emplace(version, Placeholder(name, version, v1::ModelInfo::LOADING))
+                  .second) {
+            ++changes;
+          }
+        }
+      }
+    });
+  }
+  if (changes > 0) {
+    spdlog::info("model store: rescan found {} changed version(s)", changes);
+    LoadAll(cancel);
+  }
+  return changes;
 }
 
 void ModelStore::Publish(const std::function<void(Catalog&)>& edit) {
@@ -245,7 +349,13 @@ absl::StatusOr<uint64_t> ModelStore::AllocateVersion(const std::string& name) {
   std::lock_guard lock(write_mu_);
   const fs::path dir = options_.root / name;
   if (auto status = CreateDirectoriesDurably(dir); !status.ok()) return status;
-  const uint64_t version = last_version_[name] + 1;
+  auto lock_file = FileLock::Acquire(dir / kLockFile);
+  if (!lock_file.ok()) return lock_file.status();
+  uint64_t on_disk = 0;  // Another replica may have allocated since.
+  if (auto text = ReadFileToString(dir / kLastVersionFile); text.ok()) {
+    on_disk = ParseVersion(absl::StripAsciiWhitespace(*text)).value_or(0);
+  }
+  const uint64_t version = std::max(last_version_[name], on_disk) + 1;
   if (auto status = ReplaceFileAtomically(dir / kLastVersionFile, std::to_string(version) + "\n");
       !status.ok()) {
     return status;

@@ -18,9 +18,15 @@
 // delete or a load, and keeps using its version even if it is deleted
 // meanwhile. A version that cannot be read or parsed is FAILED with its
 // error; it never hides other versions nor stops the server.
+//
+// Several processes may share one store (replicas on a shared volume):
+// version numbers are allocated under an advisory lock (flock on
+// <name>/.lock) from .last_version on disk, so two replicas never publish
+// the same version, and Rescan() picks up what the others wrote.
 #pragma once
 
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -55,6 +61,10 @@ class ModelStore {
     // durable in .tmp/ and before the rename that publishes them. An error
     // aborts the commit right there, leaving the temporary directory behind.
     std::function<absl::Status()> before_publish;
+    // Entries of .tmp/ younger than this survive Open: with a store shared
+    // by several replicas they may be another replica's commit in progress.
+    // Zero (one server per store): everything left there is removed.
+    std::chrono::seconds keep_tmp_younger_than{0};
   };
 
   // Creates the root if needed, removes what earlier runs left in .tmp/,
@@ -65,6 +75,13 @@ class ModelStore {
   // Reads and parses every LOADING version, publishing each as READY or
   // FAILED as soon as it is done. Stops early when `cancel` fires.
   void LoadAll(const CancelToken& cancel = {});
+
+  // Brings the catalog in line with the disk when other processes (replicas
+  // sharing the store) commit or delete versions: versions that appeared
+  // are loaded (LOADING, then READY or FAILED; the previous version serves
+  // meanwhile), versions whose directory vanished are dropped. Returns how
+  // many versions were added or dropped.
+  int Rescan(const CancelToken& cancel = {});
 
   // The version a request should use: the pinned one, or the latest READY
   // one when key.version is 0. NOT_FOUND: unknown name or version;
@@ -99,6 +116,10 @@ class ModelStore {
 
   explicit ModelStore(Options options);
   absl::Status Scan();
+  // Every <name>/<version> directory on disk, and the highest version each
+  // name has ever had (.last_version included).
+  absl::Status ListDisk(std::map<std::string, std::vector<uint64_t>>* versions,
+                        std::map<std::string, uint64_t>* last) const;
   std::shared_ptr<const Catalog> Snapshot() const { return catalog_.load(); }
   // Replaces the catalog by `edit` applied to a copy; callers hold write_mu_.
   void Publish(const std::function<void(Catalog&)>& edit);

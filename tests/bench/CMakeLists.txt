@@ -30,3 +30,24 @@ target_compile_definitions(percept_amn_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEP
 # core/sim: ray casting, the 1 M-ray laser scan, TOF and Kinect frames, scene builds.
 add_executable(percept_bench_sim sim_bench.cc)
 target_link_libraries(percept_bench_sim PRIVATE percept_core percept_warnings benchmark::benchmark)
+
+# A large cloud (default 10 M points) uploaded to a perceptd process and
+# labeled by upload_id; prints the server's peak resident memory.
+add_executable(percept_large_cloud large_cloud_bench.cc ../integration/process.cc)
+target_link_libraries(percept_large_cloud PRIVATE percept_server_test_util percept_rpc
+                      percept_warnings)
+
+# Load: 16 clients label for a bounded time against a perceptd process;
+# zero errors and flat resident memory required (latency only reported).
+add_executable(percept_load load_bench.cc ../integration/process.cc)
+target_link_libraries(percept_load PRIVATE percept_server_test_util percept_rpc percept_warnings)
+add_test(NAME load_test COMMAND percept_load $<TARGET_FILE:perceptd> --clients 16 --seconds 20)
+set_tests_properties(load_test PROPERTIES TIMEOUT 180 RUN_SERIAL TRUE)
+
+# The service section of docs/BENCHMARKS.md: Label in-process vs through
+# perceptd for 10 k / 100 k / 1 M points and the loopback transport floor.
+add_executable(percept_bench_service label_rpc_bench.cc)
+target_link_libraries(percept_bench_service PRIVATE percept_server percept_warnings
+                      benchmark::benchmark)
+target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
+                           PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

@@ -37,6 +37,7 @@ class Perceptd {
   ~Perceptd();  // Kills the server if it still runs.
 
   const std::string& address() const { return address_; }
+  pid_t pid() const { return pid_; }
   std::string Log() const;
   // SIGTERM, then SIGKILL after `timeout_s`; true when it exited with 0.
   bool Stop(double timeout_s);

@@ -72,7 +72,8 @@ TEST_F(ModelStoreTest, CommitsIncreasingVersionsAndResolvesTheLatest) {
   EXPECT_EQ(store->List(false).size(), 2u);
   EXPECT_EQ(store->List(true).size(), 3u);
 
-  EXPECT_EQ(Entries(Root() / "oak"), (std::vector<std::string>{".last_version", "1", "2"}));
+  EXPECT_EQ(Entries(Root() / "oak"),
+            (std::vector<std::string>{".last_version", ".lock", "1", "2"}));
   EXPECT_EQ(Entries(Root() / "oak" / "2"), (std::vector<std::string>{"manifest.txt", "model.pb"}));
   auto manifest = ReadFileToString(Root() / "oak" / "2" / "manifest.txt");
   ASSERT_TRUE(manifest.ok());
@@ -234,11 +235,11 @@ TEST_F(ModelStoreTest, RejectsBadNamesAndUnloadableModels) {
   v1::Model no_params = TinyPointwiseModel();
   no_params.clear_pointwise();
   EXPECT_EQ(store->Commit("oak", no_params).status().code(), absl::StatusCode::kInvalidArgument);
-  v1::Model amn = TinyPointwiseModel();
-  amn.mutable_info()->set_kind(v1::AMN);
-  const auto status = store->Commit("oak", amn).status();
+  v1::Model mrf = TinyPointwiseModel();
+  mrf.mutable_info()->set_kind(v1::RGBD_MRF);
+  const auto status = store->Commit("oak", mrf).status();
   EXPECT_EQ(status.code(), absl::StatusCode::kUnimplemented);
-  EXPECT_EQ(status.message(), "model kind AMN is not implemented yet");
+  EXPECT_EQ(status.message(), "model kind RGBD_MRF is not implemented yet");
   v1::Model unspecified = TinyPointwiseModel();
   unspecified.mutable_info()->set_kind(v1::MODEL_KIND_UNSPECIFIED);
   EXPECT_EQ(store->Commit("oak", unspecified).status().code(), absl::StatusCode::kInvalidArgument);

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets with clang into build-fuzz/ and runs each:
+# first over its kept regression inputs (fuzz/regressions/<target>/, crashes
+# found earlier; they must not crash now), then fuzzing for SECONDS (default
+# 30) from the seed corpus fuzz/corpus/<target>/ (copied, so runs do not
+# grow the repository). A crash leaves crash-* in build-fuzz/fuzz/<target>/:
+# fix it, then add the input to fuzz/regressions/<target>/.
+#   fuzz/run.sh [SECONDS]           longer runs: fuzz/run.sh 3600
+set -euo pipefail
+root="$(cd "$(dirname "$0")/.." && pwd)"
+build="${PERCEPT_FUZZ_BUILD_DIR:-$root/build-fuzz}"
+seconds="${1:-30}"
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DPERCEPT_FUZZ=ON -DPERCEPT_WERROR=OFF -DPERCEPT_BUILD_TESTS=OFF >/dev/null
+targets=(cloud_readers cloud_proto model_load)
+cmake --build "$build" --target "${targets[@]/#/fuzz_}"
+status=0
+for t in "${targets[@]}"; do
+  work="$build/fuzz/$t"
+  mkdir -p "$work/corpus"
+  cp -r "$root/fuzz/corpus/$t/." "$work/corpus/" 2>/dev/null || true
+  regressions=("$root/fuzz/regressions/$t"/*)
+  if [ -e "${regressions[0]}" ]; then
+    echo "fuzz: $t: ${#regressions[@]} regression inputs"
+    (cd "$work" && "$build/fuzz/fuzz_$t" -runs=0 "${regressions[@]}") || status=1
+  fi
+  echo "fuzz: $t: ${seconds} s"
+  (cd "$work" && "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+    -max_len=65536 corpus) || status=1
+done
+exit $status
