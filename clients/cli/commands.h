@@ -21,6 +21,10 @@ void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddJobsCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action);
+// percept categorize, and `percept eval tabletop` under the eval command
+// (categorize_command.cc).
+void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddEvalTabletopCommand(CLI::App& eval, const Globals& globals, Action& action);
 
 // Local tools: no server involved.
 void AddRenderCommand(CLI::App& app, Action& action);

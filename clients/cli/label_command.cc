@@ -288,11 +288,20 @@ void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
       "files, seconds {total: this command's wall time, infer: the server's labeling time summed "
       "over the files, train: the model's training time} and, for models trained with a data "
       "reduction (amn), reduction_ratio (training network nodes / labeled training points).");
-  eval->add_option("--model", o->model, "NAME or NAME:VERSION (default the latest)")->required();
-  eval->add_option("--data", o->data, "Labeled cloud files")->required()->expected(1, -1);
+  // Required unless the tabletop subcommand runs (checked in the callback).
+  eval->add_option("--model", o->model, "NAME or NAME:VERSION (default the latest)");
+  eval->add_option("--data", o->data, "Labeled cloud files")->expected(1, -1);
   eval->add_option("--label-map", o->label_map, "Label-map file (default: the model's)");
   eval->add_flag("--json", o->json, "Print one JSON object instead of tables");
-  eval->callback([&globals, o, &action] { action = [&globals, o] { return Eval(globals, *o); }; });
+  AddEvalTabletopCommand(*eval, globals, action);
+  eval->callback([eval, &globals, o, &action] {
+    if (eval->got_subcommand("tabletop")) return;
+    if (o->model.empty() || o->data.empty()) {
+      action = [] { return UsageError("eval: --model and --data are required"); };
+      return;
+    }
+    action = [&globals, o] { return Eval(globals, *o); };
+  });
 }
 
 }  // namespace percept::cli

@@ -24,6 +24,9 @@ int main(int argc, char** argv) {
       "  percept [--server ADDR] label --model NAME[:VERSION] --in FILE --out FILE [--png FILE]\n"
       "  percept [--server ADDR] eval --model NAME[:VERSION] --data FILE... [--label-map FILE] "
       "[--json]\n"
+      "  percept [--server ADDR] categorize --model NAME[:VERSION] --in FILE [--json]\n"
+      "  percept [--server ADDR] eval tabletop --model NAME[:VERSION] --data FILE... "
+      "[--label-map FILE] [--json]\n"
       "  percept render --in FILE --out FILE.png [--label-map FILE]\n"
       "  percept sim demo --seed N --out FILE.pcd");
   app.require_subcommand(1);
@@ -39,6 +42,7 @@ int main(int argc, char** argv) {
   AddJobsCommand(app, globals, action);
   AddLabelCommand(app, globals, action);
   AddEvalCommand(app, globals, action);
+  AddCategorizeCommand(app, globals, action);
   AddRenderCommand(app, action);
   AddSimCommand(app, action);
 

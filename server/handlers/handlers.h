@@ -68,12 +68,17 @@ inline constexpr size_t kModelChunkBytes = 1 << 20;
 
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
                    CallScope& call);
+// The table, the objects on it and each one's category posterior, by a BLN
+// model (categorize.cc). A model of another kind is FAILED_PRECONDITION;
+// images of another role, or whose size disagrees with their intrinsics,
+// INVALID_ARGUMENT naming images[i].
+absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
+                        v1::CategorizeResponse* response, CallScope& call);
 // Until their methods land: the request is checked (model name, cloud), then
-// UNIMPLEMENTED naming the model kind the RPC needs (AMN, BLN, CASCADE). An
+// UNIMPLEMENTED naming the model kind the RPC needs (AMN, CASCADE). An
 // existing model of a kind the RPC cannot use is FAILED_PRECONDITION.
 absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
                                 CallScope& call);
-absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call);
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call);
 
 // Streams a cloud into s.uploads: the header first (layout with empty

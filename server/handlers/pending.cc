@@ -55,10 +55,6 @@ absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsR
   return status;
 }
 
-absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request, CallScope& call) {
-  return NotYet(s, "Categorize", v1::BLN, {v1::BLN}, request.model(), true, request.cloud(), call);
-}
-
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call) {
   return NotYet(s, "Localize", v1::CASCADE, {v1::CASCADE}, request.model(), true, request.cloud(),
                 call);

@@ -94,9 +94,9 @@ grpc::ServerUnaryReactor* PerceptionService::CompleteOcclusions(
 
 grpc::ServerUnaryReactor* PerceptionService::Categorize(CallbackServerContext* c,
                                                         const v1::CategorizeRequest* request,
-                                                        v1::CategorizeResponse*) {
-  return UnaryCall::Start(c, "Categorize", s_.compute, [this, request](CallScope& call) {
-    return handlers::Categorize(s_, *request, call);
+                                                        v1::CategorizeResponse* response) {
+  return UnaryCall::Start(c, "Categorize", s_.compute, [this, request, response](CallScope& call) {
+    return handlers::Categorize(s_, *request, response, call);
   });
 }
 

@@ -27,6 +27,8 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
       return &PointwiseKind();
     case v1::AMN:
       return &AmnKind();
+    case v1::BLN:
+      return &BlnKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

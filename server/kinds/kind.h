@@ -18,6 +18,10 @@
 #include "core/cloud/point_cloud.h"
 #include "percept/v1/model.pb.h"
 
+namespace percept::tabletop {
+class Categorizer;
+}  // namespace percept::tabletop
+
 namespace percept::server::kinds {
 
 using Parameters = std::map<std::string, std::string>;
@@ -37,6 +41,8 @@ class Runtime {
   // Only called when CanLabel(). Stops with CANCELLED when `cancel` fires.
   virtual absl::StatusOr<Labeling> Label(const cloud::PointCloud& cloud,
                                          const CancelToken& cancel) const;
+  // The tabletop categorizer of a BLN model (Categorize RPC); nullptr otherwise.
+  virtual const tabletop::Categorizer* categorizer() const { return nullptr; }
 };
 
 class Kind {
@@ -72,5 +78,7 @@ absl::StatusOr<std::shared_ptr<const Runtime>> LoadRuntime(const v1::Model& mode
 const Kind& PointwiseKind();
 // The adapter of AMN (amn_kind.cc).
 const Kind& AmnKind();
+// The adapter of BLN (bln_kind.cc).
+const Kind& BlnKind();
 
 }  // namespace percept::server::kinds

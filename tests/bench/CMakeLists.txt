@@ -23,6 +23,14 @@ add_executable(percept_bench_amn amn_bench.cc)
 target_link_libraries(percept_bench_amn PRIVATE percept_core percept_warnings
                       benchmark::benchmark LAPACK::LAPACK)
 target_compile_definitions(percept_bench_amn PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+# tabletop (bln paper): one scene end to end, segmentation, training
+# (percept_bench_tabletop); Table I / II on simulated views and the mOSD
+# figures as JSON (percept_tabletop_eval, for docs/BENCHMARKS.md).
+add_executable(percept_bench_tabletop tabletop_bench.cc)
+target_link_libraries(percept_bench_tabletop PRIVATE percept_core percept_warnings
+                      benchmark::benchmark)
+add_executable(percept_tabletop_eval tabletop_eval.cc)
+target_link_libraries(percept_tabletop_eval PRIVATE percept_core percept_warnings opencv_ml)
 add_executable(percept_amn_eval amn_eval.cc)
 target_link_libraries(percept_amn_eval PRIVATE percept_core percept_warnings)
 target_compile_definitions(percept_amn_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

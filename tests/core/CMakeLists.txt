@@ -1,3 +1,3 @@
-foreach(dir cloud features pointwise eval learn amn completion sim)
+foreach(dir cloud features pointwise eval learn amn completion sim bln tabletop)
   add_subdirectory(${dir})
 endforeach()

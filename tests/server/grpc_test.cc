@@ -502,18 +502,14 @@ TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
   v1::CategorizeRequest categorize;
   categorize.mutable_model()->set_name("tabletop");
   *categorize.mutable_cloud()->mutable_cloud() = good;
+  // Categorize is implemented (categorize.cc): an unknown model is NOT_FOUND.
   grpc::Status status = stub_->Categorize(Context().get(), categorize, &categorized);
-  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
-  EXPECT_EQ(status.error_message(), "Categorize: model kind BLN is not implemented yet");
+  EXPECT_EQ(status.error_code(), grpc::NOT_FOUND);
   categorize.mutable_model()->set_name("tiny");
   status = stub_->Categorize(Context().get(), categorize, &categorized);
   EXPECT_EQ(status.error_code(), grpc::FAILED_PRECONDITION);  // Wrong kind.
   EXPECT_TRUE(absl::StrContains(status.error_message(), "POINTWISE")) << status.error_message();
   categorize.mutable_model()->set_name("bad name");
-  EXPECT_EQ(stub_->Categorize(Context().get(), categorize, &categorized).error_code(),
-            grpc::INVALID_ARGUMENT);
-  categorize.mutable_model()->set_name("tabletop");
-  *categorize.mutable_cloud()->mutable_cloud() = truncated;
   EXPECT_EQ(stub_->Categorize(Context().get(), categorize, &categorized).error_code(),
             grpc::INVALID_ARGUMENT);
 

@@ -1,0 +1,218 @@
+// percept_tabletop_eval: the bln paper's Table I / II on simulated
+// composite-sensor table settings (core/sim: TOF with amplitude and
+// confidence, registered colour and thermal cameras), and the mOSD
+// segmentation and boxes-vs-cylinders figures on real Kinect data. Prints
+// one JSON object (for docs/benchmarks/tabletop.sh) and the tables on stderr.
+//
+//   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--mosd DIR]
+//
+// Training scenes use seeds 1..N (8 objects each), test scenes seeds
+// 100001.. (K objects, more touching: the paper's cluttered test scene).
+// Rows: the full model, no relations between components, no 2D data, no
+// 3D data (2D and thermal only), and a decision tree (cv::ml::DTrees) on
+// the same features.
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <set>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/ml.hpp>
+
+#include "core/cloud/io.h"
+#include "core/tabletop/categorizer.h"
+#include "core/tabletop/scoring.h"
+#include "tests/core/tabletop/mosd_eval.h"
+#include "tests/core/tabletop/sim_views.h"
+
+namespace percept::tabletop {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+const std::vector<std::string> kClasses = {"box",    "plate",      "glass",    "mug",
+                                           "bottle", "silverware", "ambiguous"};
+constexpr int kAmbiguous = 6;
+
+struct Extracted {
+  std::vector<std::vector<LabeledObject>> views;
+  double seconds = 0;
+  int scenes = 0;
+};
+
+absl::StatusOr<Extracted> Extract(uint64_t first_seed, int count, int objects, double touching,
+                                  const CategorizerOptions& options) {
+  Extracted e;
+  for (int k = 0; k < count; ++k) {
+    auto v = testing::SimulateView(
+        first_seed + k,
+        {{"objects", std::to_string(objects)}, {"touching_probability", std::to_string(touching)}});
+    if (!v.ok()) return v.status();
+    const auto start = Clock::now();
+    auto objs = ExtractLabeledObjects(v->View(), kAmbiguous, options);
+    if (!objs.ok()) return objs.status();
+    e.seconds += Since(start);
+    e.views.push_back(*std::move(objs));
+    ++e.scenes;
+  }
+  return e;
+}
+
+eval::ConfusionMatrix Score(const Categorizer& c, const Extracted& test) {
+  eval::ConfusionMatrix m(kClasses);
+  for (const auto& view : test.views) {
+    std::vector<ObjectFeatures> features;
+    for (const auto& o : view) features.push_back(o.features);
+    auto result = c.Infer(features);
+    if (!result.ok()) continue;
+    for (size_t k = 0; k < view.size(); ++k) m.Add(view[k].category, (*result)[k].category);
+  }
+  return m;
+}
+
+// The decision tree's feature vector: every attribute (0 when absent), the
+// ellipse parameters' means and the relation counts.
+std::vector<float> TreeFeatures(const ObjectFeatures& f, const std::vector<std::string>& names) {
+  std::vector<float> x;
+  for (const auto& n : names) {
+    const auto it = f.attributes.find(n);
+    x.push_back(it == f.attributes.end() ? 0.f : static_cast<float>(it->second));
+  }
+  double ratio = 0, tilt = 0;
+  for (const auto& e : f.ellipses) ratio += e.ratio, tilt += e.tilt_deg;
+  const double n = std::max<size_t>(1, f.ellipses.size());
+  x.push_back(static_cast<float>(ratio / n));
+  x.push_back(static_cast<float>(tilt / n));
+  int above = 0, front = 0;
+  for (const auto& r : f.relations) above += r.level != "same", front += r.depth != "same";
+  x.push_back(static_cast<float>(above));
+  x.push_back(static_cast<float>(front));
+  return x;
+}
+
+eval::ConfusionMatrix DecisionTree(const Extracted& train, const Extracted& test) {
+  std::set<std::string> all;
+  for (const auto& v : train.views)
+    for (const auto& o : v)
+      for (const auto& [k, value] : o.features.attributes) all.insert(k);
+  const std::vector<std::string> names(all.begin(), all.end());
+  cv::Mat samples, responses;
+  for (const auto& v : train.views) {
+    for (const auto& o : v) {
+      samples.push_back(cv::Mat(TreeFeatures(o.features, names)).t());
+      responses.push_back(o.category);
+    }
+  }
+  auto tree = cv::ml::DTrees::create();
+  tree->setMaxDepth(12);
+  tree->setMinSampleCount(2);
+  tree->setCVFolds(0);
+  tree->train(samples, cv::ml::ROW_SAMPLE, responses);
+  eval::ConfusionMatrix m(kClasses);
+  for (const auto& v : test.views) {
+    for (const auto& o : v) {
+      const cv::Mat x = cv::Mat(TreeFeatures(o.features, names)).t();
+      m.Add(o.category, static_cast<int32_t>(tree->predict(x)));
+    }
+  }
+  return m;
+}
+
+nlohmann::json Row(const std::string& name, const eval::ConfusionMatrix& m) {
+  std::fprintf(stderr, "%s\n%s\n", name.c_str(), PaperTable(m, "ambiguous").c_str());
+  nlohmann::json j = PaperJson(m, "ambiguous");
+  j["name"] = name;
+  return j;
+}
+
+nlohmann::json MosdJson() {
+  nlohmann::json j;
+  auto seg = testing::MosdSegmentation();
+  if (seg.ok()) {
+    const auto score = [](const SegmentationScore& s) {
+      return nlohmann::json{{"candidates", s.candidates},
+                            {"objects", s.objects},
+                            {"matched", s.matched},
+                            {"precision", s.precision()},
+                            {"recall", s.recall()}};
+    };
+    j["segmentation"] = {{"objects", score(seg->objects)},
+                         {"parts", score(seg->parts)},
+                         {"seconds_per_scene", seg->seconds_per_scene}};
+  }
+  auto cat = testing::MosdBoxesVsCylinders();
+  if (cat.ok()) {
+    j["boxes_vs_cylinders"] = {{"correct", cat->correct},
+                               {"scored", cat->scored},
+                               {"accuracy", cat->accuracy()},
+                               {"train_seconds", cat->train_seconds},
+                               {"seconds_per_scene", cat->test_seconds_per_scene}};
+  }
+  return j;
+}
+
+int Run(int train_scenes, int test_scenes, int test_objects) {
+  const CategorizerOptions options = testing::SimOptions();
+  auto train = Extract(1, train_scenes, 8, 0.2, options);
+  if (!train.ok()) return std::fprintf(stderr, "%s\n", train.status().ToString().c_str()), 1;
+  auto test = Extract(100001, test_scenes, test_objects, 0.4, options);
+  if (!test.ok()) return std::fprintf(stderr, "%s\n", test.status().ToString().c_str()), 1;
+  nlohmann::json rows = nlohmann::json::array();
+  double full_train_s = 0;
+  const std::vector<std::pair<std::string, std::vector<std::string>>> variants = {
+      {"full model", {}},
+      {"no relations between components", {"relations"}},
+      {"no 2D data", {"2d"}},
+      {"no 3D data", {"3d", "relations"}}};
+  for (const auto& [name, without] : variants) {
+    CategorizerOptions o = options;
+    o.without = without;
+    const auto start = Clock::now();
+    auto c = Categorizer::TrainOnObjects(train->views, kClasses, DefaultDeclarations(), o);
+    if (!c.ok()) return std::fprintf(stderr, "%s\n", c.status().ToString().c_str()), 1;
+    if (without.empty()) full_train_s = Since(start);
+    rows.push_back(Row(name, Score(*c, *test)));
+  }
+  rows.push_back(Row("decision tree", DecisionTree(*train, *test)));
+  size_t train_objects = 0, test_objects_n = 0;
+  for (const auto& v : train->views) train_objects += v.size();
+  for (const auto& v : test->views) test_objects_n += v.size();
+  nlohmann::json out = {{"train_scenes", train_scenes},
+                        {"test_scenes", test_scenes},
+                        {"train_objects", train_objects},
+                        {"test_objects", test_objects_n},
+                        {"rows", rows},
+                        {"seconds",
+                         {{"train_features", train->seconds},
+                          {"train_bln", full_train_s},
+                          {"train_total", train->seconds + full_train_s},
+                          {"test_features_per_scene", test->seconds / std::max(1, test->scenes)}}}};
+  if (!testing::MosdDir().empty()) out["mosd"] = MosdJson();
+  std::cout << out.dump(2) << std::endl;
+  return 0;
+}
+
+}  // namespace
+}  // namespace percept::tabletop
+
+int main(int argc, char** argv) {
+  int train = 40, test = 15, objects = 12;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    const int value = std::atoi(argv[i + 1]);
+    if (flag == "--train")
+      train = value;
+    else if (flag == "--test")
+      test = value;
+    else if (flag == "--test-objects")
+      objects = value;
+    else
+      return std::fprintf(stderr, "unknown flag %s\n", argv[i]), 1;
+  }
+  return percept::tabletop::Run(train, test, objects);
+}

@@ -1,0 +1,1 @@
+percept_add_test(bln_test network_test.cc discretizer_test.cc)

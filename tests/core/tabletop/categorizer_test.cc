@@ -1,0 +1,130 @@
+// The categorizer end to end on synthetic scenes: flat wide boxes against
+// tall narrow ones, features, the stored form, and bad input.
+#include "core/tabletop/categorizer.h"
+
+#include <gtest/gtest.h>
+
+#include "core/tabletop/scoring.h"
+#include "tests/core/tabletop/synthetic_scene.h"
+
+namespace percept::tabletop {
+namespace {
+
+using testing::MakeScene;
+using testing::SyntheticBox;
+
+// Scene k: a flat box (category 0) and a tall one (category 1), sizes jittered.
+testing::SyntheticScene Scene(int k) {
+  const float j = 0.01f * static_cast<float>(k % 4);
+  return MakeScene(1.0f,
+                   {{{-0.25f, 0.05f * (k % 3), 0}, {0.16f + j, 0.12f, 0.04f + j / 2}},
+                    {{0.2f, -0.05f * (k % 2), 0}, {0.05f, 0.05f + j, 0.2f + j}}},
+                   static_cast<uint32_t>(k + 1));
+}
+
+struct Data {
+  std::vector<testing::SyntheticScene> scenes;
+  std::vector<TrainingView> views;
+};
+
+Data TrainingData(int n) {
+  Data d;
+  for (int k = 0; k < n; ++k) d.scenes.push_back(Scene(k));
+  for (const auto& s : d.scenes) {
+    TrainingView v;
+    v.cloud = &s.cloud;
+    v.instance = s.instance;
+    for (int32_t id : s.instance) v.category.push_back(id);  // Box k is category k.
+    v.source = "synthetic";
+    d.views.push_back(std::move(v));
+  }
+  return d;
+}
+
+TEST(Features, DescribeABoxStandingOnTheTable) {
+  const auto scene = MakeScene(1.0f, {{{0, 0, 0}, {0.1f, 0.1f, 0.2f}}});
+  auto seg = Segment(scene.cloud, {});
+  ASSERT_TRUE(seg.ok());
+  ASSERT_EQ(seg->objects.size(), 1u);
+  auto f = ComputeFeatures(scene.cloud, *seg, {}, {});
+  ASSERT_TRUE(f.ok()) << f.status();
+  const auto& a = (*f)[0].attributes;
+  EXPECT_NEAR(a.at("max_height"), 0.2, 0.01);
+  EXPECT_NEAR(a.at("base_area"), 0.01, 0.004);  // 10 x 10 cm footprint, 1 cm cells.
+  EXPECT_NEAR(a.at("volume"), 0.002, 0.0008);
+  EXPECT_NEAR(a.at("above_share"), 1.0, 0.01);
+  EXPECT_EQ(a.count("temperature_difference"), 0u);  // No thermal data.
+  EXPECT_EQ(a.count("zero_confidence_share"), 0u);   // No confidence field.
+  EXPECT_GT(a.at("longness"), a.at("thickness"));
+}
+
+TEST(Categorizer, LearnsFlatAgainstTallBoxesAndRoundTripsThroughProto) {
+  const Data train = TrainingData(8);
+  auto c = Categorizer::Train(train.views, {"flat", "tall"}, DefaultDeclarations(), {});
+  ASSERT_TRUE(c.ok()) << c.status();
+  EXPECT_EQ(c->classes(), (std::vector<std::string>{"flat", "tall", "ambiguous"}));
+  v1::BlnParams params;
+  c->ToProto(&params);
+  auto loaded = Categorizer::FromProto(params);
+  ASSERT_TRUE(loaded.ok()) << loaded.status();
+  for (int k = 20; k < 24; ++k) {
+    const auto scene = Scene(k);
+    auto result = c->Categorize(scene.cloud, {});
+    auto again = loaded->Categorize(scene.cloud, {});
+    ASSERT_TRUE(result.ok() && again.ok());
+    ASSERT_EQ(result->objects.size(), 2u);
+    for (size_t i = 0; i < result->objects.size(); ++i) {
+      const auto& o = result->objects[i];
+      const int32_t truth = MatchInstance(o.candidate->indices, scene.instance);
+      EXPECT_EQ(o.category, truth) << "scene " << k;
+      EXPECT_GT(o.confidence, 0.5);
+      for (size_t p = 0; p < o.posterior.size(); ++p) {
+        EXPECT_NEAR(o.posterior[p], again->objects[i].posterior[p], 1e-12);
+      }
+      EXPECT_FALSE(o.evidence.empty());
+    }
+  }
+}
+
+TEST(Categorizer, ASceneWithoutATableHasNoObjects) {
+  const Data train = TrainingData(4);
+  auto c = Categorizer::Train(train.views, {"flat", "tall"}, DefaultDeclarations(), {});
+  ASSERT_TRUE(c.ok()) << c.status();
+  auto result = c->Categorize(MakeScene(0, {}).cloud, {});
+  ASSERT_TRUE(result.ok()) << result.status();
+  EXPECT_FALSE(result->segmentation.table_found);
+  EXPECT_TRUE(result->objects.empty());
+}
+
+TEST(Categorizer, RejectsBadInputNamingIt) {
+  Data train = TrainingData(2);
+  train.views[0].instance.pop_back();
+  auto c = Categorizer::Train(train.views, {"flat", "tall"}, DefaultDeclarations(), {});
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("instance"), std::string::npos) << c.status();
+  auto bad = CategorizerOptions::FromParameters({{"laplace", "-1"}});
+  EXPECT_FALSE(bad.ok());
+  EXPECT_FALSE(CategorizerOptions::FromParameters({{"no_such_key", "1"}}).ok());
+  const Data good = TrainingData(2);
+  EXPECT_FALSE(Categorizer::Train(good.views, {"flat", "tall"}, "type x\n", {}).ok());
+  // A colour image of the wrong pixel type.
+  const auto scene = Scene(0);
+  auto seg = Segment(scene.cloud, {});
+  ASSERT_TRUE(seg.ok());
+  SceneImages images;
+  images.color = CameraImage{cv::Mat(10, 10, CV_32FC1), 5, 5, 5, 5};
+  EXPECT_FALSE(ComputeFeatures(scene.cloud, *seg, images, {}).ok());
+}
+
+TEST(Categorizer, OptionsRoundTripThroughParameters) {
+  auto o = CategorizerOptions::FromParameters(
+      {{"without", "2d,relations"}, {"up", "0,0,1"}, {"laplace", "0.5"}});
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->without, (std::vector<std::string>{"2d", "relations"}));
+  auto again = CategorizerOptions::FromParameters(o->ToParameters());
+  ASSERT_TRUE(again.ok()) << again.status();
+  EXPECT_EQ(again->ToParameters(), o->ToParameters());
+}
+
+}  // namespace
+}  // namespace percept::tabletop
