@@ -26,7 +26,9 @@
 // WritePly refuses an empty cloud (INVALID_ARGUMENT); empty PCDs are fine.
 #pragma once
 
+#include <array>
 #include <string>
+#include <vector>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -48,5 +50,11 @@ absl::Status WriteCloud(const PointCloud& cloud, const std::string& path);
 absl::Status WritePcd(const PointCloud& cloud, const std::string& path,
                       PcdEncoding encoding = PcdEncoding::kBinaryCompressed);
 absl::Status WritePly(const PointCloud& cloud, const std::string& path, bool binary = true);
+
+// A triangle mesh as binary PLY (vertex x y z float32, face vertex_indices);
+// INVALID_ARGUMENT for an index outside the vertices.
+absl::Status WritePlyMesh(const Points& vertices,
+                          const std::vector<std::array<uint32_t, 3>>& triangles,
+                          const std::string& path);
 
 }  // namespace percept::cloud

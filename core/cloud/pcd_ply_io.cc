@@ -3,8 +3,11 @@
 #include <limits>
 
 #include <pcl/PCLPointCloud2.h>
+#include <pcl/PolygonMesh.h>
+#include <pcl/conversions.h>
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>
+#include <pcl/point_types.h>
 
 #include "absl/strings/str_cat.h"
 #include "core/cloud/file_guard.h"
@@ -181,6 +184,29 @@ absl::Status WritePly(const PointCloud& cloud, const std::string& path, bool bin
                                    ? writer.writeBinary(path, blob, origin, orientation)
                                    : writer.writeASCII(path, blob, origin, orientation, precision);
                       });
+}
+
+absl::Status WritePlyMesh(const Points& vertices,
+                          const std::vector<std::array<uint32_t, 3>>& triangles,
+                          const std::string& path) {
+  pcl::PointCloud<pcl::PointXYZ> points;
+  for (const auto& v : vertices) points.push_back(pcl::PointXYZ(v.x(), v.y(), v.z()));
+  pcl::PolygonMesh mesh;
+  pcl::toPCLPointCloud2(points, mesh.cloud);
+  for (const auto& t : triangles) {
+    if (t[0] >= vertices.size() || t[1] >= vertices.size() || t[2] >= vertices.size()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("cannot write ", path, ": a triangle indexes past the vertices"));
+    }
+    pcl::Vertices face;
+    face.vertices = {static_cast<pcl::index_t>(t[0]), static_cast<pcl::index_t>(t[1]),
+                     static_cast<pcl::index_t>(t[2])};
+    mesh.polygons.push_back(std::move(face));
+  }
+  if (pcl::io::savePLYFileBinary(path, mesh) != 0) {
+    return absl::InternalError(absl::StrCat("cannot write ", path));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace percept::cloud

@@ -201,7 +201,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
 }  // namespace
 
 absl::Status Options::Validate() const {
-  if (!(tolerance > 0)) return absl::InvalidArgumentError("tolerance must be > 0 metres");
+  if (!(tolerance >= 0)) return absl::InvalidArgumentError("tolerance must be >= 0 metres");
   if (min_points < 1) return absl::InvalidArgumentError("min_points must be >= 1");
   if (!(subclass_threshold >= 0))
     return absl::InvalidArgumentError("subclass_threshold must be >= 0");

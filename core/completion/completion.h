@@ -31,8 +31,9 @@
 namespace percept::completion {
 
 struct Options {
-  // Entities: region growing distance (metres) and the smallest entity.
-  double tolerance = 0.1;
+  // Entities: region growing distance (metres; 0: three times the median
+  // point spacing, entities.h) and the smallest entity.
+  double tolerance = 0;
   int min_points = 30;
   // Sub-classes: single-linkage growth in the feature space of shape.h
   // (distance below subclass_threshold joins two entities).

@@ -10,6 +10,27 @@
 #include "absl/strings/str_cat.h"
 
 namespace percept::completion {
+namespace {
+
+constexpr double kAutoSpacings = 3;
+
+// Median distance of a point to its nearest neighbour (over up to 2000
+// evenly spread points).
+double MedianSpacing(const pcl::search::KdTree<pcl::PointXYZ>& tree) {
+  const auto& cloud = *tree.getInputCloud();
+  const size_t stride = std::max<size_t>(1, cloud.size() / 2000);
+  std::vector<float> spacing;
+  pcl::Indices index(2);
+  std::vector<float> squared(2);
+  for (size_t i = 0; i < cloud.size(); i += stride) {
+    if (tree.nearestKSearch(cloud[i], 2, index, squared) == 2) spacing.push_back(squared[1]);
+  }
+  if (spacing.empty()) return 0.1;
+  std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+  return std::max(1e-3, std::sqrt(static_cast<double>(spacing[spacing.size() / 2])));
+}
+
+}  // namespace
 
 absl::StatusOr<std::vector<EntityRegion>> FindEntities(const cloud::Points& points,
                                                        const std::vector<int32_t>& labels,
@@ -20,8 +41,8 @@ absl::StatusOr<std::vector<EntityRegion>> FindEntities(const cloud::Points& poin
     return absl::InvalidArgumentError(
         absl::StrCat("labels: ", labels.size(), " labels for ", points.size(), " points"));
   }
-  if (!(tolerance > 0) || min_points < 1) {
-    return absl::InvalidArgumentError("entity tolerance must be > 0 and min_points >= 1");
+  if (!(tolerance >= 0) || min_points < 1) {
+    return absl::InvalidArgumentError("entity tolerance must be >= 0 and min_points >= 1");
   }
   std::vector<EntityRegion> regions;
   for (int32_t label : classes) {
@@ -37,7 +58,7 @@ absl::StatusOr<std::vector<EntityRegion>> FindEntities(const cloud::Points& poin
     auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
     tree->setInputCloud(cloud);
     pcl::EuclideanClusterExtraction<pcl::PointXYZ> extract;
-    extract.setClusterTolerance(tolerance);
+    extract.setClusterTolerance(tolerance > 0 ? tolerance : kAutoSpacings * MedianSpacing(*tree));
     extract.setMinClusterSize(min_points);
     extract.setMaxClusterSize(static_cast<int>(cloud->size()));
     extract.setSearchMethod(tree);

@@ -18,7 +18,9 @@ struct EntityRegion {
 };
 
 // The regions of every class in `classes`: points of one label closer than
-// `tolerance` metres are joined; regions with fewer than `min_points`
+// `tolerance` metres are joined (tolerance 0: three times the median
+// nearest-neighbour spacing of the class's points, so that the default
+// follows the scan's resolution); regions with fewer than `min_points`
 // points are dropped. `labels` holds one class index per point (-1: none);
 // non-finite points are skipped. Regions come ordered by class, then by
 // their first point.

@@ -29,9 +29,11 @@ def accuracy_section(cv):
     better = [n for n in RARE if amn["per_class"][n]["f1"] > pw["per_class"][n]["f1"]]
     verdict = (f"Pooled over the three splits the amn beats pointwise in overall accuracy "
                f"({amn['overall_accuracy']:.3f} vs {pw['overall_accuracy']:.3f}), macro F1 "
-               f"({amn['macro_f1']:.3f} vs {pw['macro_f1']:.3f}) and in the F1 of "
-               f"{', '.join(better) if better else 'neither'} of the two rarest classes "
-               f"({', '.join(RARE)}).")
+               f"({amn['macro_f1']:.3f} vs {pw['macro_f1']:.3f}); of the two rarest classes "
+               f"({' and '.join(RARE)}) it is ahead in "
+               f"{' and '.join(better) if better else 'neither'}: " +
+               ", ".join(f"{n} {amn['per_class'][n]['f1']:.3f} vs {pw['per_class'][n]['f1']:.3f}"
+                         for n in RARE) + ".")
     split_losses = [f"{'+'.join(s['split']['validate'])}: {n} "
                     f"{s['amn']['per_class'][n]['f1']:.3f} vs {s['pointwise']['per_class'][n]['f1']:.3f}"
                     for s in cv["splits"] for n in RARE
@@ -119,9 +121,9 @@ def speed_section(bench):
                 "`structural_graph_labeling_trainer`:", "",
                 "| learner | accuracy | facade F1 | training s |", "|---|---|---|---|",
                 f"| percept (core/learn) | {peer['percept_accuracy']:.3f} | "
-                f"{peer['percept_facade_f1']:.3f} | {peer['percept_seconds']:.1f} |",
+                f"{peer['percept_facade_f1']:.3f} | {peer['percept_seconds']:.2f} |",
                 f"| dlib | {peer['dlib_accuracy']:.3f} | {peer['dlib_facade_f1']:.3f} | "
-                f"{peer['dlib_seconds']:.1f} |", "",
+                f"{peer['dlib_seconds']:.2f} |", "",
                 f"dlib / percept training time: **{peer['time_ratio_dlib_over_percept']:.1f}x**."]
     return out
 

@@ -12,7 +12,8 @@ shared="${PERCEPT_SHARED_DATA:-$root/../shared/data}"
 out="$(mktemp -d)"
 trap 'kill "$(cat "$out/pid" 2>/dev/null)" 2>/dev/null || true; rm -rf "$out"' EXIT
 
-cmake --build "$build" --target percept perceptd percept_amn_eval percept_bench_amn >/dev/null
+# PERCEPT_SKIP_BUILD=1 uses the binaries already in $build.
+[ -n "${PERCEPT_SKIP_BUILD:-}" ] || cmake --build "$build" --target percept perceptd percept_amn_eval percept_bench_amn >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 eval_bin="$build/tests/bench/percept_amn_eval"
 echo "amn: three splits, amn and pointwise (load average $load) ..." >&2

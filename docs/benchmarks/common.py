@@ -2,6 +2,7 @@
 import json
 import os
 import platform
+import re
 import subprocess
 
 
@@ -38,7 +39,7 @@ def medians(path):
 
 def runs(path):
     """Google Benchmark JSON without repetitions -> {name: run}."""
-    return {r["run_name"].removesuffix("/real_time").removesuffix("/iterations:1"): r
+    return {re.sub(r"/(real_time|iterations:\d+|min_time:[\d.]+)", "", r["run_name"]): r
             for r in json.load(open(path))["benchmarks"] if r.get("run_type") == "iteration"}
 
 

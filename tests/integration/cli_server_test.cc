@@ -7,6 +7,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
@@ -394,6 +395,48 @@ TEST_F(CliServerTest, AmnTrainsLabelsAndEvalReportsItsReductionAndTimes) {
     const std::string key(bad, std::string(bad).find('='));
     EXPECT_THAT(rejected.err, HasSubstr(key)) << bad;
   }
+}
+
+TEST_F(CliServerTest, CompleteWritesMeshesTheCompletedSceneAndAReport) {
+  const std::string scene = DemoScene(1);
+  const std::string out = dir_ + "/completed";
+  const RunResult r = Cli({"complete", "--label-map", LabelMapPath(), "--in", scene, "--out", out,
+                           "--classes", "pole,facade"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r) << server_->Log();
+  std::ifstream file(out + "/report.json");
+  const auto report = nlohmann::json::parse(file);
+  std::map<std::string, int> entities;
+  for (const auto& e : report["entities"]) {
+    ++entities[e["class"].get<std::string>()];
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + e["mesh"].get<std::string>())) << e.dump();
+  }
+  EXPECT_GE(entities["pole"], 2);  // The demo street has several poles.
+  EXPECT_GE(entities["facade"], 1);
+  EXPECT_EQ(entities.size(), 2u);
+  int pole_entities = 0;
+  for (const auto& p : report["prototypes"]) {
+    if (p["class"] == "pole") pole_entities += static_cast<int>(p["entities"].size());
+  }
+  EXPECT_EQ(pole_entities, entities["pole"]);
+  auto completed = cloud::ReadPcd(out + "/completed.pcd");
+  ASSERT_TRUE(completed.ok()) << completed.status();
+  EXPECT_TRUE(completed->HasField("label"));
+  EXPECT_TRUE(completed->HasField("entity"));
+
+  const RunResult unknown = Cli({"complete", "--label-map", LabelMapPath(), "--in", scene, "--out",
+                                 out, "--classes", "window"});
+  EXPECT_EQ(unknown.exit_code, 2) << Describe(unknown);
+  EXPECT_THAT(unknown.err, HasSubstr("INVALID_ARGUMENT"));
+  EXPECT_THAT(unknown.err, HasSubstr("'window'"));
+  const RunResult bad_option = Cli({"complete", "--label-map", LabelMapPath(), "--in", scene,
+                                    "--out", out, "--option", "tolerance=-1"});
+  EXPECT_EQ(bad_option.exit_code, 2) << Describe(bad_option);
+  EXPECT_THAT(bad_option.err, HasSubstr("tolerance"));
+  const RunResult neither = Cli({"complete", "--in", scene, "--out", out});
+  EXPECT_EQ(neither.exit_code, 1) << Describe(neither);
+  const RunResult no_model = Cli({"complete", "--model", "nosuch", "--in", scene, "--out", out});
+  EXPECT_EQ(no_model.exit_code, 2) << Describe(no_model);
+  EXPECT_THAT(no_model.err, HasSubstr("NOT_FOUND"));
 }
 
 TEST_F(CliServerTest, RestartedServerListsTheModelAndLabelsTheSame) {

@@ -59,7 +59,7 @@ struct Scene {
 
 Scene MakeScene() {
   Scene s;
-  s.niches = {{-6, 1.5, 1.0}, {-3.5, 1.5, 1.0, 0.4},  {-1, 1.5, 1.0}, {1.5, 1.5, 1.0},
+  s.niches = {{-6, 1.5, 1.0}, {-3.5, 1.5, 1.0, 0.4}, {-1, 1.5, 1.0}, {1.5, 1.5, 1.0},
               {-5, 4.5, 1.8}, {-1.5, 4.5, 1.8, 0.3}, {2.0, 4.5, 1.8}};
   std::mt19937 random(3);
   std::normal_distribution<float> noise(0, 0.003f);
@@ -161,7 +161,7 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
   ASSERT_TRUE(empty.ok()) << empty.status();
   EXPECT_TRUE(empty->entities.empty());
 
-  EXPECT_THAT(Options::FromParameters({{"tolerance", "0"}}).status().message(),
+  EXPECT_THAT(Options::FromParameters({{"tolerance", "-1"}}).status().message(),
               ::testing::HasSubstr("tolerance"));
   EXPECT_THAT(Options::FromParameters({{"iso_fraction", "x"}}).status().message(),
               ::testing::HasSubstr("iso_fraction"));
@@ -199,6 +199,9 @@ TEST(FindEntities, SplitsByGapsAndDropsSmallRegions) {
   auto regions = FindEntities(points, labels, {1}, 0.1, 10);
   ASSERT_TRUE(regions.ok()) << regions.status();
   ASSERT_EQ(regions->size(), 2u);
+  auto automatic = FindEntities(points, labels, {1}, 0, 10);  // 3 x 5 cm spacing.
+  ASSERT_TRUE(automatic.ok()) << automatic.status();
+  EXPECT_EQ(automatic->size(), 2u);
   EXPECT_EQ((*regions)[0].indices.size(), 50u);
   EXPECT_EQ((*regions)[1].indices.front(), 50u);
 }

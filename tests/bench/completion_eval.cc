@@ -1,0 +1,298 @@
+// percept_completion_eval: the experiment of the amn paper, section 4, on
+// simulated facades (core/sim: facade scenes with trees, tilting laser).
+// An amn is trained on the scans of the training seeds; on each test seed
+// it labels the scan (accuracy on wall / window / gutter), then the windows
+// are completed (core/completion). The ground truth of every window: its
+// points in a second scan of the same scene without the trees (what the
+// laser sees unoccluded) and its true surfaces (the scene's meshes). For
+// windows occluded by 20-60 % it reports completeness (share of the
+// unoccluded points within 3 cm of the completed mesh), accuracy (share of
+// the mesh within 3 cm of the true surfaces), the Chamfer distance with
+// and without completion, and the adjusted Rand index of the sub-classes
+// against the true window kinds. One JSON object on stdout.
+//
+//   percept_completion_eval [--train 1,2,3] [--test 101,102,103]
+//                           [--param KEY=VALUE]... [--option KEY=VALUE]...
+//
+// --param goes to the amn, --option to core/completion.
+#include <chrono>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_split.h"
+#include "core/amn/amn.h"
+#include "core/cloud/label_map.h"
+#include "core/completion/completion.h"
+#include "core/eval/confusion.h"
+#include "core/eval/surface_distance.h"
+#include "core/sim/labels.h"
+#include "core/sim/laser.h"
+#include "core/sim/ray_caster.h"
+#include "core/sim/scenes.h"
+
+namespace {
+
+using namespace percept;
+using Clock = std::chrono::steady_clock;
+namespace facade = sim::labels::facade;
+
+constexpr double kNear = 0.03;  // Metres: "within 3 cm".
+
+[[noreturn]] void Fail(const std::string& message) {
+  std::cerr << "percept_completion_eval: " << message << "\n";
+  std::exit(2);
+}
+
+template <typename T>
+T Check(absl::StatusOr<T> value) {
+  if (!value.ok()) Fail(std::string(value.status().message()));
+  return *std::move(value);
+}
+
+double Since(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+struct Args {
+  std::vector<uint64_t> train = {1, 2, 3}, test = {101, 102, 103};
+  std::map<std::string, std::string> amn, completion;
+};
+
+std::vector<uint64_t> Seeds(const std::string& text) {
+  std::vector<uint64_t> seeds;
+  for (absl::string_view part : absl::StrSplit(text, ',', absl::SkipEmpty())) {
+    uint64_t seed = 0;
+    if (!absl::SimpleAtoi(part, &seed)) Fail("bad seed list " + text);
+    seeds.push_back(seed);
+  }
+  return seeds;
+}
+
+Args Parse(int argc, char** argv) {
+  Args args;
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (i + 1 >= argc) Fail(flag + " needs a value");
+    const std::string value = argv[++i];
+    const size_t eq = value.find('=');
+    if (flag == "--train") {
+      args.train = Seeds(value);
+    } else if (flag == "--test") {
+      args.test = Seeds(value);
+    } else if ((flag == "--param" || flag == "--option") && eq != std::string::npos) {
+      (flag == "--param" ? args.amn : args.completion)[value.substr(0, eq)] = value.substr(eq + 1);
+    } else {
+      Fail("unknown or malformed flag " + flag + " " + value);
+    }
+  }
+  return args;
+}
+
+// The laser of the experiment: a tilting LMS200 at 0.25 degree steps.
+sim::LaserOptions Laser(uint64_t seed) {
+  sim::LaserOptions o;
+  o.angular_step_deg = 0.25;
+  o.pitch_step_deg = 0.25;
+  o.pitch_min_deg = -10;
+  o.pitch_max_deg = 45;
+  o.organized = false;
+  o.seed = seed;
+  return o;
+}
+
+sim::Scene WithoutTrees(const sim::Scene& scene) {
+  sim::Scene out;
+  out.family = scene.family;
+  out.classes = scene.classes;
+  out.laser_pose = scene.laser_pose;
+  out.objects = scene.objects;
+  for (const auto& m : scene.meshes()) {
+    if (m.surface.label != facade::kTree)
+      out.AddMesh(m.mesh, Eigen::Isometry3d::Identity(), m.surface);
+  }
+  for (const auto& p : scene.point_models()) {
+    if (p.surface.label != facade::kTree) {
+      out.AddPoints(p.points, p.radius, Eigen::Isometry3d::Identity(), p.surface);
+    }
+  }
+  return out;
+}
+
+struct Scan {
+  cloud::PointCloud cloud;
+  cloud::Points points;
+  std::vector<int32_t> raw, instance;
+};
+
+Scan ScanScene(const sim::Scene& scene, uint64_t seed) {
+  auto caster = Check(sim::RayCaster::Create(scene));
+  Scan s;
+  s.cloud = Check(sim::ScanLaser(*caster, scene.laser_pose, Laser(seed))).cloud;
+  s.points = Check(cloud::ReadPoints(s.cloud));
+  s.raw = Check(cloud::ReadIntField(s.cloud, "label"));
+  s.instance = Check(cloud::ReadIntField(s.cloud, "instance"));
+  return s;
+}
+
+completion::TriangleMesh TrueSurface(const sim::Scene& scene, int32_t instance) {
+  completion::TriangleMesh out;
+  for (const auto& m : scene.meshes()) {
+    if (m.surface.instance != instance) continue;
+    const uint32_t base = static_cast<uint32_t>(out.vertices.size());
+    out.vertices.insert(out.vertices.end(), m.mesh.vertices.begin(), m.mesh.vertices.end());
+    for (const auto& t : m.mesh.triangles) {
+      out.triangles.push_back({base + t.x(), base + t.y(), base + t.z()});
+    }
+  }
+  return out;
+}
+
+// Adjusted Rand index of two labelings of the same items.
+double AdjustedRand(const std::vector<int>& a, const std::vector<int>& b) {
+  std::map<std::pair<int, int>, double> joint;
+  std::map<int, double> rows, cols;
+  for (size_t i = 0; i < a.size(); ++i) ++joint[{a[i], b[i]}], ++rows[a[i]], ++cols[b[i]];
+  const auto pairs = [](double n) { return n * (n - 1) / 2; };
+  double index = 0, sum_a = 0, sum_b = 0;
+  for (const auto& [key, n] : joint) index += pairs(n);
+  for (const auto& [key, n] : rows) sum_a += pairs(n);
+  for (const auto& [key, n] : cols) sum_b += pairs(n);
+  const double expected = sum_a * sum_b / pairs(static_cast<double>(a.size()));
+  const double maximum = (sum_a + sum_b) / 2;
+  return maximum == expected ? 1.0 : (index - expected) / (maximum - expected);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const Args args = Parse(argc, argv);
+  const auto map = Check(
+      cloud::LabelMap::Load(std::string(PERCEPT_SOURCE_DIR) + "/data/label_maps/sim_facade.txt"));
+  const auto& names = map.class_names();
+  const sim::FacadeOptions scene_options;
+
+  auto start = Clock::now();
+  std::vector<cloud::LabeledCloud> train;
+  for (uint64_t seed : args.train) {
+    const sim::Scene scene = Check(sim::MakeFacade(scene_options, seed));
+    train.push_back(Check(cloud::ApplyLabelMap(ScanScene(scene, seed).cloud, map,
+                                               "facade seed " + std::to_string(seed))));
+  }
+  const double scan_s = Since(start);
+  start = Clock::now();
+  const amn::Model model =
+      Check(amn::Train(train, names, Check(amn::Options::FromParameters(args.amn))));
+  const double train_s = Since(start);
+  const completion::Options options = Check(completion::Options::FromParameters(args.completion));
+  const auto index_of = [&](const std::string& name) {
+    return static_cast<int32_t>(std::find(names.begin(), names.end(), name) - names.begin());
+  };
+  const int32_t window = index_of("window");
+
+  eval::ConfusionMatrix confusion(names);
+  nlohmann::json windows = nlohmann::json::array();
+  std::vector<int> true_kind, found_subclass;
+  std::map<std::string, int> kinds;
+  nlohmann::json seeds = nlohmann::json::array();
+  for (uint64_t seed : args.test) {
+    const sim::Scene scene = Check(sim::MakeFacade(scene_options, seed));
+    const Scan occluded = ScanScene(scene, seed);
+    const Scan full = ScanScene(WithoutTrees(scene), seed);
+    const cloud::LabeledCloud truth = Check(cloud::ApplyLabelMap(occluded.cloud, map, "test"));
+    start = Clock::now();
+    const amn::Labeling labeling = Check(amn::Label(model, occluded.cloud));
+    const double label_s = Since(start);
+    confusion.Add(truth.labels, labeling.labels);
+    start = Clock::now();
+    const completion::Result result = Check(completion::Complete(
+        occluded.points, labeling.labels, {window, index_of("wall"), index_of("gutter")}, options));
+    seeds.push_back({{"seed", seed},
+                     {"points", occluded.points.size()},
+                     {"label_seconds", label_s},
+                     {"complete_seconds", Since(start)},
+                     {"stages", result.seconds}});
+
+    for (const sim::Object& object : scene.objects) {
+      if (object.label != facade::kWindow) continue;
+      cloud::Points seen, unoccluded;
+      for (size_t i = 0; i < occluded.points.size(); ++i) {
+        if (occluded.instance[i] == object.instance) seen.push_back(occluded.points[i]);
+      }
+      for (size_t i = 0; i < full.points.size(); ++i) {
+        if (full.instance[i] == object.instance) unoccluded.push_back(full.points[i]);
+      }
+      if (unoccluded.size() < 50) continue;
+      const double occlusion = 1 - static_cast<double>(seen.size()) / unoccluded.size();
+      const completion::Entity* entity = nullptr;
+      for (const auto& e : result.entities) {
+        if (e.label != window) continue;
+        Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+        for (uint32_t i : e.indices) centre += occluded.points[i];
+        centre /= static_cast<float>(e.indices.size());
+        if (object.Contains(centre.cast<double>(), 0.1)) entity = &e;
+      }
+      if (entity) {
+        kinds.emplace(object.kind, static_cast<int>(kinds.size()));
+        true_kind.push_back(kinds[object.kind]);
+        found_subclass.push_back(entity->subclass);
+      }
+      if (occlusion < 0.2 || occlusion > 0.6) continue;
+      const cloud::Points surface = TrueSurface(scene, object.instance).Sample(10000, seed);
+      nlohmann::json w = {{"seed", seed},
+                          {"instance", object.instance},
+                          {"kind", object.kind},
+                          {"occlusion", occlusion},
+                          {"found", entity != nullptr},
+                          {"completeness_observed", eval::ShareWithin(unoccluded, seen, kNear)},
+                          {"chamfer_observed", eval::ChamferDistance(unoccluded, seen)}};
+      if (entity) {
+        const cloud::Points mesh = result.meshes[entity->id].Sample(10000, seed);
+        w["completeness"] = eval::ShareWithin(unoccluded, mesh, kNear);
+        w["accuracy"] = eval::ShareWithin(mesh, surface, kNear);
+        w["chamfer_completed"] = eval::ChamferDistance(unoccluded, mesh);
+      } else {
+        w["completeness"] = w["completeness_observed"];
+        w["accuracy"] = 0.0;
+        w["chamfer_completed"] = w["chamfer_observed"];
+      }
+      windows.push_back(w);
+    }
+  }
+  // Accuracy on the paper's three classes (points whose truth is one of them).
+  const std::vector<int32_t> paper = {index_of("wall"), window, index_of("gutter")};
+  int64_t right = 0, total = 0;
+  for (int32_t t : paper) {
+    for (int32_t p = 0; p < confusion.num_classes(); ++p) {
+      const int64_t n = confusion.count(t, p);
+      total += n;
+      if (p == t) right += n;
+    }
+  }
+  double completeness = 0, accuracy = 0;
+  for (const auto& w : windows) {
+    completeness += w["completeness"].get<double>() / std::max<size_t>(1, windows.size());
+    accuracy += w["accuracy"].get<double>() / std::max<size_t>(1, windows.size());
+  }
+  nlohmann::json out = {
+      {"train_seeds", args.train},
+      {"test_seeds", args.test},
+      {"seconds", {{"scan_train", scan_s}, {"train", train_s}}},
+      {"reduction_ratio", model.training().reduction_ratio},
+      {"labeling", confusion.ToJson()},
+      {"wall_window_gutter_accuracy", total ? static_cast<double>(right) / total : 0.0},
+      {"occluded_windows", windows},
+      {"mean_completeness", completeness},
+      {"mean_accuracy", accuracy},
+      {"subclass_adjusted_rand",
+       true_kind.size() > 1 ? AdjustedRand(true_kind, found_subclass) : 0.0},
+      {"windows_matched", true_kind.size()},
+      {"scenes", seeds}};
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
