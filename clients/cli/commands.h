@@ -21,6 +21,7 @@ void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddJobsCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddCompleteCommand(CLI::App& app, const Globals& globals, Action& action);
 // percept categorize, and `percept eval tabletop` under the eval command
 // (categorize_command.cc).
 void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);

@@ -24,6 +24,8 @@ int main(int argc, char** argv) {
       "  percept [--server ADDR] label --model NAME[:VERSION] --in FILE --out FILE [--png FILE]\n"
       "  percept [--server ADDR] eval --model NAME[:VERSION] --data FILE... [--label-map FILE] "
       "[--json]\n"
+      "  percept [--server ADDR] complete (--model NAME[:VERSION] | --label-map FILE) --in FILE "
+      "--out DIR [--classes A,B] [--option KEY=VALUE]...\n"
       "  percept [--server ADDR] categorize --model NAME[:VERSION] --in FILE [--json]\n"
       "  percept [--server ADDR] eval tabletop --model NAME[:VERSION] --data FILE... "
       "[--label-map FILE] [--json]\n"
@@ -42,6 +44,7 @@ int main(int argc, char** argv) {
   AddJobsCommand(app, globals, action);
   AddLabelCommand(app, globals, action);
   AddEvalCommand(app, globals, action);
+  AddCompleteCommand(app, globals, action);
   AddCategorizeCommand(app, globals, action);
   AddRenderCommand(app, action);
   AddSimCommand(app, action);

@@ -77,9 +77,15 @@ absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
 // Until their methods land: the request is checked (model name, cloud), then
 // UNIMPLEMENTED naming the model kind the RPC needs (AMN, CASCADE). An
 // existing model of a kind the RPC cannot use is FAILED_PRECONDITION.
-absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
-                                CallScope& call);
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call);
+// Labels the cloud with request.model (any kind that labels points) or
+// takes request.labels with class_names, then completes the classes named
+// by options["classes"] (default every class; the other options are
+// core/completion's Options keys): entities, sub-classes, prototypes,
+// per-entity poses and fit errors, and the completed scene as meshes and
+// points (fields label, entity).
+absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
+                                v1::CompleteOcclusionsResponse* response, CallScope& call);
 
 // Streams a cloud into s.uploads: the header first (layout with empty
 // data, size_bytes = height * row_step, sha256 of the data), then the data

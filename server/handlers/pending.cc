@@ -39,22 +39,6 @@ absl::Status NotYet(const Services& s, absl::string_view rpc, v1::ModelKind need
 
 }  // namespace
 
-absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsRequest& request,
-                                CallScope& call) {
-  if (request.model().name().empty() && request.labels().empty()) {
-    return absl::InvalidArgumentError("model, labels: give a model to label the cloud or labels");
-  }
-  absl::StatusOr<cloud::PointCloud> cloud;
-  const absl::Status status = NotYet(s, "CompleteOcclusions", v1::AMN, {v1::AMN, v1::POINTWISE},
-                                     request.model(), false, request.cloud(), call, &cloud);
-  if (cloud.ok() && !request.labels().empty() &&
-      static_cast<size_t>(request.labels_size()) != cloud->size()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("labels: ", request.labels_size(), " labels for ", cloud->size(), " points"));
-  }
-  return status;
-}
-
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call) {
   return NotYet(s, "Localize", v1::CASCADE, {v1::CASCADE}, request.model(), true, request.cloud(),
                 call);

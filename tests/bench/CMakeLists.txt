@@ -38,6 +38,11 @@ target_compile_definitions(percept_amn_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEP
 # core/sim: ray casting, the 1 M-ray laser scan, TOF and Kinect frames, scene builds.
 add_executable(percept_bench_sim sim_bench.cc)
 target_link_libraries(percept_bench_sim PRIVATE percept_core percept_warnings benchmark::benchmark)
+# The amn paper's facade experiment (section 4) on simulated scans: labeling
+# and occlusion completion against ground truth (for docs/BENCHMARKS.md).
+add_executable(percept_completion_eval completion_eval.cc)
+target_link_libraries(percept_completion_eval PRIVATE percept_core percept_warnings)
+target_compile_definitions(percept_completion_eval PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
 
 # A large cloud (default 10 M points) uploaded to a perceptd process and
 # labeled by upload_id; prints the server's peak resident memory.
