@@ -86,10 +86,11 @@ grpc::ServerUnaryReactor* PerceptionService::Label(CallbackServerContext* c,
 
 grpc::ServerUnaryReactor* PerceptionService::CompleteOcclusions(
     CallbackServerContext* c, const v1::CompleteOcclusionsRequest* request,
-    v1::CompleteOcclusionsResponse*) {
-  return UnaryCall::Start(c, "CompleteOcclusions", s_.compute, [this, request](CallScope& call) {
-    return handlers::CompleteOcclusions(s_, *request, call);
-  });
+    v1::CompleteOcclusionsResponse* response) {
+  return UnaryCall::Start(c, "CompleteOcclusions", s_.compute,
+                          [this, request, response](CallScope& call) {
+                            return handlers::CompleteOcclusions(s_, *request, response, call);
+                          });
 }
 
 grpc::ServerUnaryReactor* PerceptionService::Categorize(CallbackServerContext* c,

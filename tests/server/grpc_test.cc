@@ -533,10 +533,19 @@ TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
   *complete.mutable_cloud()->mutable_cloud() = good;
   EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
             grpc::INVALID_ARGUMENT);  // Neither model nor labels.
-  complete.mutable_model()->set_name("tiny");
+  complete.mutable_model()->set_name("tiny");  // It labels the cloud, then completion runs.
   status = stub_->CompleteOcclusions(Context().get(), complete, &completed);
-  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
-  EXPECT_EQ(status.error_message(), "CompleteOcclusions: model kind AMN is not implemented yet");
+  EXPECT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(completed.class_names_size(), completed.model().class_names_size());
+  complete.add_labels(0);
+  EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
+            grpc::INVALID_ARGUMENT);  // Both a model and labels.
+  complete.clear_labels();
+  (*complete.mutable_options())["classes"] = "nosuch";
+  status = stub_->CompleteOcclusions(Context().get(), complete, &completed);
+  EXPECT_EQ(status.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_TRUE(absl::StrContains(status.error_message(), "nosuch")) << status.error_message();
+  complete.clear_options();
   complete.clear_model();
   complete.add_labels(1);
   EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
