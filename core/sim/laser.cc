@@ -46,7 +46,6 @@ Return Measure(const RayCaster& caster, const Ray& ray, Hit hit, const LaserOpti
                            0.0f, 1.0f);
   if (glass) r.artifact = Artifact::kGlassSurface;
   internal::SetTruth(s, &r);
-  r.noise = static_cast<float>(random.Normal());
   return r;
 }
 
@@ -131,8 +130,9 @@ absl::StatusOr<SensorOutput> ScanLaser(const RayCaster& caster, const Eigen::Iso
                      o.mixed_pixel_probability, o.seed, 1, o.threads);
   ParallelFor(returns.size(), o.threads, [&](size_t begin, size_t end) {
     for (size_t i = begin; i < end; ++i) {
-      if (returns[i].valid())
-        returns[i].range += static_cast<float>(o.range_sigma) * returns[i].noise;
+      if (!returns[i].valid()) continue;
+      internal::RayRandom random(o.seed, i, 2);
+      returns[i].range += static_cast<float>(o.range_sigma * random.Normal());
     }
   });
   SensorOutput out;

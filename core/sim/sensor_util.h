@@ -62,7 +62,10 @@ class RayRandom {
   bool has_spare_ = false;
 };
 
-// One measurement (a beam or a pixel) before it becomes a cloud point.
+// One measurement (a beam or a pixel) before it becomes a cloud point. 32
+// bytes: a 1 M-ray scan's array stays under glibc's largest mmap threshold
+// (32 MiB), so repeated scans reuse the heap instead of page-faulting fresh
+// memory (which costs more than the sensor model on this machine).
 struct Return {
   float range = std::numeric_limits<float>::quiet_NaN();  // Along the ray; NaN = none.
   float intensity = 0;                                    // Laser reflectance or TOF amplitude.
@@ -71,7 +74,6 @@ struct Return {
   float temperature = 0;  // Celsius.
   int32_t label = 0, instance = 0;
   Artifact artifact = Artifact::kNone;
-  float noise = 0;  // A standard normal drawn with the return, for its range noise.
   bool valid() const { return std::isfinite(range); }
 };
 

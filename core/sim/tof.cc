@@ -32,7 +32,6 @@ Return Finish(const TofOptions& o, Return r, double confidence, internal::RayRan
   }
   r.confidence =
       static_cast<float>(confidence * r.intensity / (r.intensity + o.confidence_half_amplitude));
-  r.noise = static_cast<float>(random.Normal());
   return r;
 }
 
@@ -96,7 +95,8 @@ void AddRangeNoise(const TofOptions& o, internal::Returns* returns) {
     if (r.artifact == Artifact::kMixedPixel) r.confidence *= 0.3f;
     const double sigma = std::min(
         o.max_sigma, o.sigma_reference * o.reference_amplitude / std::max(1.0f, r.intensity));
-    r.range += static_cast<float>(sigma) * r.noise;
+    internal::RayRandom random(o.seed, i, 3);
+    r.range += static_cast<float>(sigma * random.Normal());
   }
 }
 
