@@ -209,8 +209,8 @@ absl::Status Options::Validate() const {
   if (!(match.max_distance > 0))
     return absl::InvalidArgumentError("icp_distance must be > 0 metres");
   if (match.iterations < 1) return absl::InvalidArgumentError("icp_iterations must be >= 1");
-  if (!(match.inlier_distance > 0))
-    return absl::InvalidArgumentError("inlier_distance must be > 0");
+  if (!(match.inlier_distance >= 0))
+    return absl::InvalidArgumentError("inlier_distance must be >= 0 metres");
   if (match.refined_starts < 1) return absl::InvalidArgumentError("refined_starts must be >= 1");
   if (!(min_inlier_share > 0 && min_inlier_share <= 1)) {
     return absl::InvalidArgumentError("min_inlier_share must be in (0, 1]");

@@ -32,6 +32,22 @@ Cloud::Ptr Voxelized(const cloud::Points& points, double voxel) {
   return out->empty() ? raw : out;
 }
 
+constexpr double kAutoInlierSpacings = 1.5;
+
+// Median nearest-neighbour distance in `cloud` (over up to 1000 points).
+double MedianSpacing(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& cloud) {
+  const size_t stride = std::max<size_t>(1, cloud.size() / 1000);
+  std::vector<float> spacing;
+  pcl::Indices index(2);
+  std::vector<float> squared(2);
+  for (size_t i = 0; i < cloud.size(); i += stride) {
+    if (tree.nearestKSearch(cloud[i], 2, index, squared) == 2) spacing.push_back(squared[1]);
+  }
+  if (spacing.empty()) return 0;
+  std::nth_element(spacing.begin(), spacing.begin() + spacing.size() / 2, spacing.end());
+  return std::sqrt(static_cast<double>(spacing[spacing.size() / 2]));
+}
+
 // Rotations of a box frame that keep its plane of the two longest axes.
 std::array<Eigen::Matrix3f, 8> BoxSymmetries() {
   std::array<Eigen::Matrix3f, 8> out;
@@ -126,6 +142,11 @@ MatchTarget::MatchTarget(const cloud::Points& reference, const OrientedBox& box,
   impl_->box = box;
   impl_->cloud = Voxelized(reference, options.voxel);
   impl_->tree.setInputCloud(impl_->cloud);
+  const double spacing = MedianSpacing(impl_->tree, *impl_->cloud);
+  if (!(options.inlier_distance > 0)) {
+    impl_->options.inlier_distance = std::max(0.02, kAutoInlierSpacings * spacing);
+  }
+  impl_->options.max_distance = std::max(options.max_distance, 2 * impl_->options.inlier_distance);
   impl_->search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   impl_->search->setInputCloud(impl_->cloud);
   impl_->fine = Voxelized(reference, options.voxel / 3);

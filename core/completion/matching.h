@@ -13,11 +13,14 @@
 namespace percept::completion {
 
 struct MatchOptions {
-  double voxel = 0.03;            // Metres: both clouds are voxel-averaged for matching.
-  double max_distance = 0.15;     // ICP correspondence distance, metres.
-  int iterations = 30;            // ICP iterations per start.
-  double inlier_distance = 0.05;  // A matched point is an inlier within this, metres.
-  int refined_starts = 3;         // The best starts by inlier share get ICP.
+  double voxel = 0.03;         // Metres: both clouds are voxel-averaged for matching.
+  double max_distance = 0.15;  // ICP correspondence distance, metres (at least 2 x inliers').
+  int iterations = 30;         // ICP iterations per start.
+  // A matched point is an inlier within this, metres; 0: 1.5 times the
+  // reference's median point spacing (voxelized), at least 2 cm, so that
+  // sparse scans of far objects still match.
+  double inlier_distance = 0;
+  int refined_starts = 3;  // The best starts by inlier share get ICP.
 };
 
 struct Match {

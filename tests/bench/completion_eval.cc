@@ -240,7 +240,7 @@ int main(int argc, char** argv) {
       if (entity) {
         kinds.emplace(object.kind, static_cast<int>(kinds.size()));
         true_kind.push_back(kinds[object.kind]);
-        found_subclass.push_back(entity->subclass);
+        found_subclass.push_back(static_cast<int>(seed) * 1000 + entity->subclass);  // Per scene.
       }
       if (occlusion < 0.2 || occlusion > 0.6) continue;
       const cloud::Points surface = TrueSurface(scene, object.instance).Sample(10000, seed);
