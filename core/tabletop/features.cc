@@ -250,7 +250,9 @@ std::vector<Ellipse> FindEllipses(const CameraImage& cam, const cloud::Points& p
     e.a = std::max(r.size.width, r.size.height) / 2;
     e.b = std::min(r.size.width, r.size.height) / 2;
     e.angle_deg = r.size.width >= r.size.height ? r.angle : r.angle + 90;
-    if (!(e.b >= o.min_ellipse_axis) || !mask.at<uint8_t>(cv::Point(r.center)) ||
+    const bool inside = std::isfinite(r.center.x) && std::isfinite(r.center.y) &&
+                        cv::Rect(0, 0, mask.cols, mask.rows).contains(cv::Point(r.center));
+    if (!inside || !(e.b >= o.min_ellipse_axis) || !mask.at<uint8_t>(cv::Point(r.center)) ||
         EllipseResidual(contour, r) > o.max_ellipse_residual) {
       continue;
     }

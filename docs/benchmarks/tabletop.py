@@ -67,7 +67,7 @@ def main():
               f"discretization and counting {s['train_bln']:.1f} s = {s['train_total']:.1f} s "
               f"(the paper: about 10 minutes). Features per test scene: "
               f"{s['test_features_per_scene'] * 1000:.0f} ms.", ""]
-    if "mosd" in ev:
+    if ev.get("mosd"):
         m = ev["mosd"]
         so, sp = m["segmentation"]["objects"], m["segmentation"]["parts"]
         bc = m["boxes_vs_cylinders"]
