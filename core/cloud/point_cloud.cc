@@ -129,6 +129,11 @@ absl::Status ValidateSizes(const PointCloud& cloud) {
     return absl::InvalidArgumentError(absl::StrCat("cloud.height: 0 with width ", cloud.width,
                                                    " (use 1 for an unorganized cloud)"));
   }
+  if (cloud.width == 0 && cloud.height > 1) {  // Found by fuzz/cloud_proto_fuzz.cc: rows
+    // without points cost a loop over billions of empty rows downstream.
+    return absl::InvalidArgumentError(absl::StrCat("cloud.width: 0 with height ", cloud.height,
+                                                   " (an empty cloud has height 1)"));
+  }
   uint64_t row_bytes = 0;
   if (__builtin_mul_overflow(static_cast<uint64_t>(cloud.width), cloud.point_step, &row_bytes) ||
       row_bytes > std::numeric_limits<uint32_t>::max()) {

@@ -5,6 +5,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "absl/strings/match.h"
 #include "tests/core/cloud/test_util.h"
 
 namespace percept::cloud {
@@ -51,6 +52,19 @@ TEST(CloudProtoTest, CountZeroIsReadAsOne) {
   const absl::StatusOr<PointCloud> cloud = FromProto(message);
   ASSERT_TRUE(cloud.ok()) << cloud.status();
   EXPECT_EQ(cloud->fields[0].count, 1u);
+}
+
+// fuzz/regressions/cloud_proto/rows_without_points: 2.9e9 rows of width 0
+// passed validation and made Pack loop over every empty row.
+TEST(CloudProtoTest, RowsWithoutPointsAreRejected) {
+  v1::PointCloud message = ValidMessage();
+  message.set_width(0);
+  message.set_height(2885565434u);
+  message.set_row_step(0);
+  message.clear_data();
+  const absl::StatusOr<PointCloud> cloud = FromProto(message);
+  EXPECT_EQ(cloud.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(absl::StrContains(cloud.status().message(), "cloud.width")) << cloud.status();
 }
 
 TEST(CloudProtoTest, EmptyCloudIsValid) {
