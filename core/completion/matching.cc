@@ -112,18 +112,26 @@ struct MatchTarget::Impl {
 
 namespace {
 
+using Icp = pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>;
+
+void Configure(Icp& icp, const Cloud::Ptr& target,
+               const pcl::search::KdTree<pcl::PointXYZ>::Ptr& search, double max_distance,
+               int iterations, const Cloud::Ptr& source) {
+  icp.setInputTarget(target);
+  icp.setSearchMethodTarget(search, true);
+  icp.setMaxCorrespondenceDistance(max_distance);
+  icp.setMaximumIterations(iterations);
+  icp.setTransformationEpsilon(1e-9);
+  icp.setInputSource(source);
+}
+
 // The best coarse match refined by ICP at a third of the voxel, with
 // correspondences no farther than the inlier distance; kept when it does
 // not lose inliers.
 Match Refine(const MatchTarget::Impl& m, const cloud::Points& entity, const Match& coarse) {
   const Cloud::Ptr source = Voxelized(entity, m.options.voxel / 3);
-  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-  icp.setInputTarget(m.fine);
-  icp.setSearchMethodTarget(m.fine_search, true);
-  icp.setMaxCorrespondenceDistance(m.options.inlier_distance);
-  icp.setMaximumIterations(m.options.iterations);
-  icp.setTransformationEpsilon(1e-9);
-  icp.setInputSource(source);
+  Icp icp;
+  Configure(icp, m.fine, m.fine_search, m.options.inlier_distance, m.options.iterations, source);
   Cloud aligned;
   icp.align(aligned, coarse.entity_to_reference.matrix());
   const Eigen::Isometry3f t(icp.getFinalTransformation());
@@ -168,13 +176,8 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
 
   Match best;
   best.inlier_share = -1;
-  pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> icp;
-  icp.setInputTarget(m.cloud);
-  icp.setSearchMethodTarget(m.search, true);
-  icp.setMaxCorrespondenceDistance(m.options.max_distance);
-  icp.setMaximumIterations(m.options.iterations);
-  icp.setTransformationEpsilon(1e-8);
-  icp.setInputSource(source);
+  Icp icp;
+  Configure(icp, m.cloud, m.search, m.options.max_distance, m.options.iterations, source);
   Cloud aligned;
   for (const auto& [share, start] : scored) {
     icp.align(aligned, start.matrix());

@@ -49,14 +49,8 @@ class Amn final : public Kind {
     if (!options.ok()) return options.status();
     auto trained = amn::Train(data, class_names, *options, job);
     if (!trained.ok()) return trained.status();
-    v1::Model model;
-    v1::ModelInfo* info = model.mutable_info();
-    info->set_kind(v1::AMN);
-    for (const auto& [key, value] : options->ToParameters()) {
-      (*info->mutable_hyper_parameters())[key] = value;
-    }
-    for (const auto& name : class_names) info->add_class_names(name);
-    SetTrainingStats(trained->training(), info);
+    v1::Model model = NewModel(v1::AMN, options->ToParameters(), class_names);
+    SetTrainingStats(trained->training(), model.mutable_info());
     trained->ToProto(model.mutable_amn());
     return model;
   }

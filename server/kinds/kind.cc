@@ -9,6 +9,16 @@ absl::StatusOr<Labeling> Runtime::Label(const cloud::PointCloud&, const CancelTo
   return absl::FailedPreconditionError("this model kind cannot label points");
 }
 
+v1::Model NewModel(v1::ModelKind kind, const Parameters& hyper_parameters,
+                   const std::vector<std::string>& class_names) {
+  v1::Model model;
+  v1::ModelInfo* info = model.mutable_info();
+  info->set_kind(kind);
+  info->mutable_hyper_parameters()->insert(hyper_parameters.begin(), hyper_parameters.end());
+  for (const auto& name : class_names) info->add_class_names(name);
+  return model;
+}
+
 std::string KindName(v1::ModelKind kind) {
   if (!v1::ModelKind_IsValid(kind)) return absl::StrCat("KIND_", static_cast<int>(kind));
   return v1::ModelKind_Name(kind);

@@ -63,6 +63,11 @@ class Kind {
   virtual absl::StatusOr<std::shared_ptr<const Runtime>> Load(const v1::Model& model) const = 0;
 };
 
+// A Model of `kind` whose info has the kind, the hyper-parameters and the
+// class names set: what every kind's Train starts from.
+v1::Model NewModel(v1::ModelKind kind, const Parameters& hyper_parameters,
+                   const std::vector<std::string>& class_names);
+
 // "POINTWISE", "AMN", ...; "KIND_<n>" for a value outside the enum.
 std::string KindName(v1::ModelKind kind);
 

@@ -40,12 +40,7 @@ class Pointwise final : public Kind {
     if (!options.ok()) return options.status();
     auto trained = pointwise::Train(data, class_names, *options, job);
     if (!trained.ok()) return trained.status();
-    v1::Model model;
-    model.mutable_info()->set_kind(v1::POINTWISE);
-    for (const auto& [key, value] : options->ToParameters()) {
-      (*model.mutable_info()->mutable_hyper_parameters())[key] = value;
-    }
-    for (const auto& name : class_names) model.mutable_info()->add_class_names(name);
+    v1::Model model = NewModel(v1::POINTWISE, options->ToParameters(), class_names);
     trained->ToProto(model.mutable_pointwise());
     return model;
   }

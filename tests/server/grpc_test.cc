@@ -532,7 +532,7 @@ TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
   v1::CompleteOcclusionsResponse completed;
   *complete.mutable_cloud()->mutable_cloud() = good;
   EXPECT_EQ(stub_->CompleteOcclusions(Context().get(), complete, &completed).error_code(),
-            grpc::INVALID_ARGUMENT);  // Neither model nor labels.
+            grpc::INVALID_ARGUMENT);           // Neither model nor labels.
   complete.mutable_model()->set_name("tiny");  // It labels the cloud, then completion runs.
   status = stub_->CompleteOcclusions(Context().get(), complete, &completed);
   EXPECT_TRUE(status.ok()) << status.error_message();
