@@ -4,23 +4,6 @@
 namespace percept::server::kinds {
 namespace {
 
-class AmnRuntime final : public Runtime {
- public:
-  explicit AmnRuntime(amn::Model model) : model_(std::move(model)) {}
-
-  bool CanLabel() const override { return true; }
-
-  absl::StatusOr<Labeling> Label(const cloud::PointCloud& cloud,
-                                 const CancelToken& cancel) const override {
-    auto result = amn::Label(model_, cloud, cancel);
-    if (!result.ok()) return result.status();
-    return Labeling{std::move(result->labels), std::move(result->confidence)};
-  }
-
- private:
-  const amn::Model model_;
-};
-
 void SetTrainingStats(const amn::TrainingStats& stats, v1::ModelInfo* info) {
   auto& out = *info->mutable_training_stats();
   out["input_points"] = static_cast<double>(stats.input_points);
@@ -65,7 +48,7 @@ class Amn final : public Kind {
     }
     auto parsed = amn::Model::FromProto(model.amn(), {names.begin(), names.end()});
     if (!parsed.ok()) return absl::InvalidArgumentError(parsed.status().message());
-    return std::make_shared<const AmnRuntime>(*std::move(parsed));
+    return std::make_shared<const LabelingRuntime<amn::Model>>(*std::move(parsed));
   }
 };
 

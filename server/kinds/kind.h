@@ -45,6 +45,32 @@ class Runtime {
   virtual const tabletop::Categorizer* categorizer() const { return nullptr; }
 };
 
+// Label(model, cloud, cancel) of the core model's own namespace (found by
+// argument-dependent lookup): amn::Label, pointwise::Label.
+template <typename Model>
+auto CoreLabel(const Model& model, const cloud::PointCloud& cloud, const CancelToken& cancel) {
+  return Label(model, cloud, cancel);
+}
+
+// The Runtime of a kind whose core model labels points through CoreLabel.
+template <typename Model>
+class LabelingRuntime final : public Runtime {
+ public:
+  explicit LabelingRuntime(Model model) : model_(std::move(model)) {}
+
+  bool CanLabel() const override { return true; }
+
+  absl::StatusOr<Labeling> Label(const cloud::PointCloud& cloud,
+                                 const CancelToken& cancel) const override {
+    auto result = CoreLabel(model_, cloud, cancel);
+    if (!result.ok()) return result.status();
+    return Labeling{std::move(result->labels), std::move(result->confidence)};
+  }
+
+ private:
+  const Model model_;
+};
+
 class Kind {
  public:
   virtual ~Kind() = default;

@@ -1,26 +1,8 @@
-#include "absl/strings/str_cat.h"
 #include "core/pointwise/pointwise.h"
 #include "server/kinds/kind.h"
 
 namespace percept::server::kinds {
 namespace {
-
-class PointwiseRuntime final : public Runtime {
- public:
-  explicit PointwiseRuntime(pointwise::Model model) : model_(std::move(model)) {}
-
-  bool CanLabel() const override { return true; }
-
-  absl::StatusOr<Labeling> Label(const cloud::PointCloud& cloud,
-                                 const CancelToken& cancel) const override {
-    auto result = pointwise::Label(model_, cloud, cancel);
-    if (!result.ok()) return result.status();
-    return Labeling{std::move(result->labels), std::move(result->confidence)};
-  }
-
- private:
-  const pointwise::Model model_;
-};
 
 class Pointwise final : public Kind {
  public:
@@ -54,7 +36,7 @@ class Pointwise final : public Kind {
       return absl::InvalidArgumentError("info.class_names: the model has no classes");
     auto parsed = pointwise::Model::FromProto(model.pointwise(), {names.begin(), names.end()});
     if (!parsed.ok()) return absl::InvalidArgumentError(parsed.status().message());
-    return std::make_shared<const PointwiseRuntime>(*std::move(parsed));
+    return std::make_shared<const LabelingRuntime<pointwise::Model>>(*std::move(parsed));
   }
 };
 
