@@ -128,11 +128,8 @@ absl::StatusOr<std::vector<int32_t>> ObjectTruth(const cloud::PointCloud& cloud,
                                                  const std::string& ambiguous) {
   auto labeled = cloud::ApplyLabelMap(cloud, map);
   if (!labeled.ok()) return labeled.status();
-  auto instance = cloud::ReadIntField(cloud, "instance");
-  if (!instance.ok()) return absl::InvalidArgumentError("a scored file needs an 'instance' field");
-  for (auto& id : *instance) {
-    if (id <= 0) id = -1;
-  }
+  auto instance = tabletop::ScoringInstances(cloud);
+  if (!instance.ok()) return instance.status();
   const auto index = [&](const std::string& name) {
     const auto it = std::find(classes.begin(), classes.end(), name);
     return it == classes.end() ? -1 : static_cast<int32_t>(it - classes.begin());

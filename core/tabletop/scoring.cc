@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <unordered_map>
 
+#include "core/sim/sensor.h"
+
 namespace percept::tabletop {
 namespace {
 
@@ -17,17 +19,45 @@ std::unordered_map<int32_t, int64_t> InstanceSizes(const std::vector<int32_t>& i
 int32_t Match(const std::vector<uint32_t>& candidate, const std::vector<int32_t>& instance,
               const std::unordered_map<int32_t, int64_t>& sizes, double min_iou) {
   std::unordered_map<int32_t, int64_t> overlap;
+  int64_t scored = 0;
   for (uint32_t i : candidate) {
-    if (i < instance.size() && instance[i] >= 0) ++overlap[instance[i]];
+    if (i >= instance.size() || instance[i] == kUnscored) continue;
+    ++scored;
+    if (instance[i] >= 0) ++overlap[instance[i]];
   }
   for (const auto& [id, shared] : overlap) {
-    const double uni = static_cast<double>(candidate.size() + sizes.at(id) - shared);
+    const double uni = static_cast<double>(scored + sizes.at(id) - shared);
     if (static_cast<double>(shared) / uni >= min_iou) return id;
   }
   return -1;
 }
 
+bool OffSurface(int32_t artifact) {
+  using sim::Artifact;
+  return artifact == static_cast<int32_t>(Artifact::kMixedPixel) ||
+         artifact == static_cast<int32_t>(Artifact::kGlassDisplaced) ||
+         artifact == static_cast<int32_t>(Artifact::kSpecularStray);
+}
+
 }  // namespace
+
+absl::StatusOr<std::vector<int32_t>> ScoringInstances(const cloud::PointCloud& cloud) {
+  if (!cloud.HasField("instance")) {
+    return absl::InvalidArgumentError("a scored cloud needs an 'instance' field");
+  }
+  auto instance = cloud::ReadIntField(cloud, "instance");
+  if (!instance.ok()) return instance.status();
+  for (auto& id : *instance) {
+    if (id <= 0) id = -1;
+  }
+  if (!cloud.HasField("artifact")) return instance;
+  auto artifact = cloud::ReadIntField(cloud, "artifact");
+  if (!artifact.ok()) return artifact.status();
+  for (size_t i = 0; i < instance->size(); ++i) {
+    if (OffSurface((*artifact)[i])) (*instance)[i] = kUnscored;
+  }
+  return instance;
+}
 
 int32_t MatchInstance(const std::vector<uint32_t>& candidate, const std::vector<int32_t>& instance,
                       double min_iou) {

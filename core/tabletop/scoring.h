@@ -6,11 +6,13 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+
+#include "absl/status/statusor.h"
+#include "core/cloud/point_cloud.h"
 
 #include "core/eval/confusion.h"
 #include "core/tabletop/segmentation.h"
@@ -28,10 +30,24 @@ struct SegmentationScore {
   }
 };
 
+// Per-point instance id of a point whose truth is unknown: it is left out of
+// both sides of every IoU (neither object nor background), like the `void`
+// label of image segmentation benchmarks.
+constexpr int32_t kUnscored = -2;
+
+// The per-point instance ids to score against, from a cloud's `instance`
+// field: ids <= 0 become -1 (background). When the cloud also has core/sim's
+// `artifact` field, points the sensor placed off the surface they belong to
+// (mixed/flying pixels, glass returns displaced below the support, specular
+// strays) become kUnscored: their position is not the object's, so no
+// segmentation can or should put them with it. INVALID_ARGUMENT without an
+// `instance` field.
+absl::StatusOr<std::vector<int32_t>> ScoringInstances(const cloud::PointCloud& cloud);
+
 // The ground-truth instance a candidate matches (IoU >= min_iou), or -1.
 // `instance` has one id per cloud point; ids < 0 are background (table,
-// invalid). A candidate matches at most one instance (IoU >= 0.5 makes
-// that unique).
+// invalid), kUnscored points count on neither side. A candidate matches at
+// most one instance (IoU >= 0.5 makes that unique).
 int32_t MatchInstance(const std::vector<uint32_t>& candidate, const std::vector<int32_t>& instance,
                       double min_iou = 0.5);
 

@@ -21,6 +21,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/tabletop/amplitude.h"
+#include "core/tabletop/flying_pixels.h"
 
 namespace percept::tabletop {
 namespace {
@@ -41,9 +42,18 @@ struct FinitePoints {
   std::vector<uint32_t> index;  // Finite position -> cloud index.
 };
 
-FinitePoints MakeFinite(const cloud::Points& points) {
+// The finite points that are not flying pixels.
+FinitePoints MakeFinite(const cloud::PointCloud& cloud, const cloud::Points& points,
+                        double flying_pixel_jump) {
   FinitePoints f;
   f.index = cloud::FiniteIndices(points);
+  if (flying_pixel_jump > 0 && cloud.organized()) {
+    const Eigen::Vector3f origin = cloud.sensor_origin.translation().cast<float>();
+    const auto flying = FlyingPixels(points, cloud.width, cloud.height, origin, flying_pixel_jump);
+    f.index.erase(
+        std::remove_if(f.index.begin(), f.index.end(), [&](uint32_t i) { return flying[i] != 0; }),
+        f.index.end());
+  }
   f.pcl->resize(f.index.size());
   for (size_t i = 0; i < f.index.size(); ++i) {
     const auto& p = points[f.index[i]];
@@ -486,6 +496,8 @@ const char* RoleName(PointRole role) {
 
 absl::Status SegmentationOptions::Validate() const {
   if (!(plane_distance > 0)) return absl::InvalidArgumentError("plane_distance: must be > 0");
+  if (!(flying_pixel_jump >= 0))
+    return absl::InvalidArgumentError("flying_pixel_jump: must be >= 0");
   if (!(max_tilt_deg > 0 && max_tilt_deg < 90))
     return absl::InvalidArgumentError("max_tilt_deg: must be in (0, 90)");
   if (max_planes < 1) return absl::InvalidArgumentError("max_planes: must be >= 1");
@@ -512,7 +524,7 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
   if (!points.ok()) return points.status();
   Segmentation seg;
   seg.roles.assign(cloud.size(), PointRole::kOther);
-  const FinitePoints f = MakeFinite(*points);
+  const FinitePoints f = MakeFinite(cloud, *points, o.flying_pixel_jump);
   const Eigen::Vector3f viewpoint = cloud.sensor_origin.translation().cast<float>();
   const std::vector<Plane> planes = DetectPlanes(f, viewpoint, o);
   const Plane* table = ChooseTable(planes, o.min_plane_share);

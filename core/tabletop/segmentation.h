@@ -34,6 +34,10 @@ enum class PointRole : uint8_t {
 const char* RoleName(PointRole role);  // "other", "table", "outside", "near", "shadow".
 
 struct SegmentationOptions {
+  // Organized clouds: pixels whose range lies between those of two opposite
+  // neighbours by more than this (metres) on each side are flying pixels
+  // (flying_pixels.h) and are dropped before anything else. 0 disables it.
+  double flying_pixel_jump = 0.03;
   // RANSAC inlier distance of the table plane, metres.
   double plane_distance = 0.01;
   // When `up` is non-zero, only planes whose normal is within max_tilt_deg of

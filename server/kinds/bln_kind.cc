@@ -9,6 +9,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/tabletop/categorizer.h"
+#include "core/tabletop/scoring.h"
 #include "server/kinds/kind.h"
 
 namespace percept::server::kinds {
@@ -59,15 +60,12 @@ absl::StatusOr<tabletop::TrainingView> MakeView(const cloud::LabeledCloud& item)
     return absl::InvalidArgumentError(absl::StrCat(
         item.source, ": a bln model needs an 'instance' field (per-point object ids)"));
   }
-  auto instance = cloud::ReadIntField(item.cloud, "instance");
+  auto instance = tabletop::ScoringInstances(item.cloud);
   if (!instance.ok()) return instance.status();
   tabletop::TrainingView view;
   view.cloud = &item.cloud;
   view.category = item.labels;
   view.instance = *std::move(instance);
-  for (auto& id : view.instance) {
-    if (id <= 0) id = -1;
-  }
   view.source = item.source;
   return view;
 }

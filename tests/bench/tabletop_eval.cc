@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 #include <set>
 #include <string>
 
@@ -123,6 +124,72 @@ eval::ConfusionMatrix DecisionTree(const Extracted& train, const Extracted& test
   return m;
 }
 
+// How each ground-truth object of the test scenes was segmented, per
+// category: found (a candidate with IoU >= 0.5), merged (one candidate holds
+// most of its points together with other objects), partial (its largest
+// share in a candidate is under half) or missed (in no candidate).
+nlohmann::json SegmentationByCategory(uint64_t first_seed, int count, int objects, double touching,
+                                      const CategorizerOptions& options) {
+  struct Outcome {
+    int objects = 0, found = 0, merged = 0, partial = 0, missed = 0;
+    int64_t points = 0;
+  };
+  std::vector<Outcome> outcome(testing::SimCategories().size());
+  for (int k = 0; k < count; ++k) {
+    auto v = testing::SimulateView(
+        first_seed + k,
+        {{"objects", std::to_string(objects)}, {"touching_probability", std::to_string(touching)}});
+    if (!v.ok()) continue;
+    auto seg = Segment(v->cloud, options.segmentation);
+    if (!seg.ok()) continue;
+    std::map<int32_t, int> category;
+    std::map<int32_t, int64_t> size;
+    for (size_t i = 0; i < v->instance.size(); ++i) {
+      if (v->instance[i] < 0) continue;
+      category[v->instance[i]] = v->category[i];
+      ++size[v->instance[i]];
+    }
+    std::vector<int32_t> owner(v->instance.size(), -1);
+    for (size_t c = 0; c < seg->objects.size(); ++c)
+      for (uint32_t i : seg->objects[c].indices) owner[i] = static_cast<int32_t>(c);
+    for (const auto& [id, n] : size) {
+      Outcome& o = outcome[category[id]];
+      ++o.objects;
+      o.points += n;
+      std::map<int32_t, int64_t> shares;
+      for (size_t i = 0; i < owner.size(); ++i)
+        if (v->instance[i] == id && owner[i] >= 0) ++shares[owner[i]];
+      if (shares.empty()) {
+        ++o.missed;
+        continue;
+      }
+      auto best = std::max_element(shares.begin(), shares.end(),
+                                   [](auto& a, auto& b) { return a.second < b.second; });
+      const double candidate = seg->objects[best->first].indices.size();
+      const double iou = best->second / (candidate + n - best->second);
+      if (iou >= 0.5)
+        ++o.found;
+      else if (2 * best->second >= n)
+        ++o.merged;
+      else
+        ++o.partial;
+    }
+  }
+  nlohmann::json j = nlohmann::json::object();
+  for (size_t c = 0; c < outcome.size(); ++c) {
+    const Outcome& o = outcome[c];
+    j[testing::SimCategories()[c]] = {
+        {"objects", o.objects}, {"found", o.found},
+        {"merged", o.merged},   {"partial", o.partial},
+        {"missed", o.missed},   {"mean_points", o.objects ? o.points / o.objects : 0}};
+    std::fprintf(stderr,
+                 "%-10s objects %3d found %3d merged %3d partial %3d missed %3d points %lld\n",
+                 testing::SimCategories()[c].c_str(), o.objects, o.found, o.merged, o.partial,
+                 o.missed, static_cast<long long>(o.objects ? o.points / o.objects : 0));
+  }
+  return j;
+}
+
 nlohmann::json Row(const std::string& name, const eval::ConfusionMatrix& m) {
   std::fprintf(stderr, "%s\n%s\n", name.c_str(), PaperTable(m, "ambiguous").c_str());
   nlohmann::json j = PaperJson(m, "ambiguous");
@@ -192,6 +259,8 @@ int Run(int train_scenes, int test_scenes, int test_objects) {
                           {"train_bln", full_train_s},
                           {"train_total", train->seconds + full_train_s},
                           {"test_features_per_scene", test->seconds / std::max(1, test->scenes)}}}};
+  out["test_segmentation"] =
+      SegmentationByCategory(100001, test_scenes, test_objects, 0.4, options);
   if (!testing::MosdDir().empty()) out["mosd"] = MosdJson();
   std::cout << out.dump(2) << std::endl;
   return 0;

@@ -12,6 +12,7 @@
 #include "core/sim/labels.h"
 #include "core/sim/simulate.h"
 #include "core/tabletop/categorizer.h"
+#include "core/tabletop/scoring.h"
 
 namespace percept::tabletop::testing {
 
@@ -56,15 +57,15 @@ inline absl::StatusOr<SimView> SimulateView(
   v.images.color = SimCamera(s->output, "rgb");
   v.images.thermal = SimCamera(s->output, "thermal");
   auto label = cloud::ReadIntField(v.cloud, "label");
-  auto instance = cloud::ReadIntField(v.cloud, "instance");
+  auto instance = ScoringInstances(v.cloud);
   if (!label.ok()) return label.status();
   if (!instance.ok()) return instance.status();
   using namespace sim::labels::tabletop;
   for (size_t i = 0; i < label->size(); ++i) {
-    const int32_t l = (*label)[i];
+    const int32_t l = (*label)[i], id = (*instance)[i];
     const bool object = l >= kBox && l <= kSilverware;
     v.category.push_back(object ? l - kBox : -1);
-    v.instance.push_back(object && (*instance)[i] > 0 ? (*instance)[i] : -1);
+    v.instance.push_back(id == kUnscored ? kUnscored : object ? id : -1);
   }
   return v;
 }
