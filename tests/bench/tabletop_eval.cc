@@ -4,10 +4,12 @@
 // segmentation and boxes-vs-cylinders figures on real Kinect data. Prints
 // one JSON object (for docs/benchmarks/tabletop.sh) and the tables on stderr.
 //
-//   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--mosd DIR]
+//   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
 //
 // Training scenes use seeds 1..N (8 objects each), test scenes seeds
 // 100001.. (K objects, more touching: the paper's cluttered test scene).
+// --validation uses seeds 200001.. instead: options are chosen there, never
+// on the test seeds.
 // Rows: the full model, no relations between components, no 2D data, no
 // 3D data (2D and thermal only), and a decision tree (cv::ml::DTrees) on
 // the same features.
@@ -223,11 +225,11 @@ nlohmann::json MosdJson() {
   return j;
 }
 
-int Run(int train_scenes, int test_scenes, int test_objects) {
+int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed) {
   const CategorizerOptions options = testing::SimOptions();
   auto train = Extract(1, train_scenes, 8, 0.2, options);
   if (!train.ok()) return std::fprintf(stderr, "%s\n", train.status().ToString().c_str()), 1;
-  auto test = Extract(100001, test_scenes, test_objects, 0.4, options);
+  auto test = Extract(test_seed, test_scenes, test_objects, 0.4, options);
   if (!test.ok()) return std::fprintf(stderr, "%s\n", test.status().ToString().c_str()), 1;
   nlohmann::json rows = nlohmann::json::array();
   double full_train_s = 0;
@@ -250,6 +252,7 @@ int Run(int train_scenes, int test_scenes, int test_objects) {
   for (const auto& v : train->views) train_objects += v.size();
   for (const auto& v : test->views) test_objects_n += v.size();
   nlohmann::json out = {{"train_scenes", train_scenes},
+                        {"test_first_seed", test_seed},
                         {"test_scenes", test_scenes},
                         {"train_objects", train_objects},
                         {"test_objects", test_objects_n},
@@ -260,7 +263,7 @@ int Run(int train_scenes, int test_scenes, int test_objects) {
                           {"train_total", train->seconds + full_train_s},
                           {"test_features_per_scene", test->seconds / std::max(1, test->scenes)}}}};
   out["test_segmentation"] =
-      SegmentationByCategory(100001, test_scenes, test_objects, 0.4, options);
+      SegmentationByCategory(test_seed, test_scenes, test_objects, 0.4, options);
   if (!testing::MosdDir().empty()) out["mosd"] = MosdJson();
   std::cout << out.dump(2) << std::endl;
   return 0;
@@ -271,8 +274,15 @@ int Run(int train_scenes, int test_scenes, int test_objects) {
 
 int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
-  for (int i = 1; i + 1 < argc; i += 2) {
+  uint64_t test_seed = 100001;
+  for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
+    if (flag == "--validation") {
+      test_seed = 200001;
+      --i;
+      continue;
+    }
+    if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
     const int value = std::atoi(argv[i + 1]);
     if (flag == "--train")
       train = value;
@@ -283,5 +293,5 @@ int main(int argc, char** argv) {
     else
       return std::fprintf(stderr, "unknown flag %s\n", argv[i]), 1;
   }
-  return percept::tabletop::Run(train, test, objects);
+  return percept::tabletop::Run(train, test, objects, test_seed);
 }
