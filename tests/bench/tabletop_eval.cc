@@ -282,16 +282,13 @@ int main(int argc, char** argv) {
       --i;
       continue;
     }
+    int* target = flag == "--train"          ? &train
+                  : flag == "--test"         ? &test
+                  : flag == "--test-objects" ? &objects
+                                             : nullptr;
+    if (target == nullptr) return std::fprintf(stderr, "unknown flag %s\n", argv[i]), 1;
     if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
-    const int value = std::atoi(argv[i + 1]);
-    if (flag == "--train")
-      train = value;
-    else if (flag == "--test")
-      test = value;
-    else if (flag == "--test-objects")
-      objects = value;
-    else
-      return std::fprintf(stderr, "unknown flag %s\n", argv[i]), 1;
+    *target = std::atoi(argv[i + 1]);
   }
   return percept::tabletop::Run(train, test, objects, test_seed);
 }
