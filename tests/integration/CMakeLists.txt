@@ -11,4 +11,9 @@ if(TARGET percept_python_stubs)
   add_dependencies(cli_server_test percept_python_stubs)
 endif()
 
+# Three perceptd sharing a store; one is killed with SIGKILL under load.
+percept_add_test(replicas_test replicas_test.cc process.cc LIBS percept_rpc percept_server_test_util)
+target_compile_definitions(replicas_test PRIVATE PERCEPT_DEFAULT_BINARY_ROOT="${CMAKE_BINARY_DIR}")
+add_dependencies(replicas_test perceptd)
+
 percept_add_test(render_test render_test.cc LIBS percept_render)
