@@ -39,6 +39,15 @@ def confusion(r):
     return out
 
 
+def segmentation(seg):
+    out = ["| category | objects | found (IoU >= 0.5) | merged | partial | missed | scored points |",
+           "|---|---|---|---|---|---|---|"]
+    for name, o in seg.items():
+        out.append(f"| {name} | {o['objects']} | {o['found']} | {o['merged']} | {o['partial']} | "
+                   f"{o['missed']} | {o['mean_points']} |")
+    return out
+
+
 def main():
     p = argparse.ArgumentParser()
     for flag in ("--eval", "--bench", "--rpc", "--train-ms", "--load"):
@@ -56,10 +65,20 @@ def main():
               f"object candidates; {ev['test_scenes']} cluttered test scenes (seeds from 100001, "
               f"12 objects, touching probability 0.4) give {ev['test_objects']}. A candidate's "
               "truth is the category of the instance it overlaps with IoU >= 0.5, else "
-              "ambiguous. All rows share one feature extraction; *no 3D data* keeps the 2D "
+              "ambiguous; points the simulator marks as off their surface (flying pixels, "
+              "glass returns displaced below the table, specular strays) count on neither "
+              "side of the IoU. All rows share one feature extraction; *no 3D data* keeps the 2D "
               "and thermal fragments only; the decision tree is cv::ml::DTrees on the same "
               "features. Paper column: Table I of the bln paper (its own scenes).", ""]
     lines += table_one(ev["rows"]) + [""]
+    if ev.get("test_segmentation"):
+        lines += ["How the test scenes' objects were segmented (the candidates of the rows "
+                  "above): found = a candidate with IoU >= 0.5; merged = one candidate holds "
+                  "most of its points with other objects; partial = its largest share in any "
+                  "candidate is under half; missed = in no candidate; scored points = mean "
+                  "per object. Glass passes most of the TOF light and silverware lies within "
+                  "the table plane's noise, so few of either are segmentable:", ""]
+        lines += segmentation(ev["test_segmentation"]) + [""]
     lines += ["Full model per class (Table I, top) and its confusion matrix (Table II):", ""]
     lines += per_class(full) + [""] + confusion(full) + [""]
     s = ev["seconds"]

@@ -32,7 +32,8 @@ for seed in $(seq 200001 200005); do
 done
 start=$(date +%s%N)
 "${percept[@]}" train --kind bln --name tabletop-bln --label-map "$root/data/label_maps/sim_tabletop.txt" \
-  --param up=0,0,1 --data "${train[@]}" --wait >"$out/train.txt"
+  --param up=0,0,1 --param categories=box,plate,glass,mug,bottle,silverware \
+  --data "${train[@]}" --wait >"$out/train.txt"
 train_ms=$(( ($(date +%s%N) - start) / 1000000 ))
 "${percept[@]}" eval tabletop --model tabletop-bln --json --data "${test[@]}" >"$out/rpc.json"
 

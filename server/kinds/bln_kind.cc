@@ -1,13 +1,17 @@
 // The BLN kind: the tabletop categorizer of core/tabletop. Training data are
 // labeled views whose clouds also carry an `instance` field (per-point
 // object ids, <= 0 for none): the categories are the label-map classes of
-// the object instances. A runtime categorizes the objects on a table
+// the object instances, or the classes the `categories` parameter lists
+// (comma-separated; e.g. to leave out a table that the simulator also gives
+// an instance id). A runtime categorizes the objects on a table
 // (Categorize RPC) and can also label points: each object's points get its
 // category where that is a model class, table points the class `table`
 // when there is one, the rest -1.
 #include <set>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_split.h"
 #include "core/tabletop/categorizer.h"
 #include "core/tabletop/scoring.h"
 #include "server/kinds/kind.h"
@@ -70,6 +74,31 @@ absl::StatusOr<tabletop::TrainingView> MakeView(const cloud::LabeledCloud& item)
   return view;
 }
 
+constexpr char kCategories[] = "categories";
+
+// The parameters without `categories`, for CategorizerOptions.
+Parameters CategorizerParameters(Parameters parameters) {
+  parameters.erase(kCategories);
+  return parameters;
+}
+
+// The `categories` parameter's class names, each checked against the model's.
+absl::StatusOr<std::vector<std::string>> ListedCategories(
+    const Parameters& parameters, const std::vector<std::string>& class_names) {
+  std::vector<std::string> listed;
+  const auto it = parameters.find(kCategories);
+  if (it == parameters.end()) return listed;
+  for (absl::string_view name : absl::StrSplit(it->second, ',', absl::SkipWhitespace())) {
+    if (std::find(class_names.begin(), class_names.end(), name) == class_names.end()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("categories: '", name, "' is not a class of the label map"));
+    }
+    listed.emplace_back(name);
+  }
+  if (listed.empty()) return absl::InvalidArgumentError("categories: lists no class");
+  return listed;
+}
+
 // Category names: the classes that label instance points, in class order.
 std::vector<std::string> Categories(const std::vector<tabletop::TrainingView>& views,
                                     const std::vector<std::string>& class_names) {
@@ -89,15 +118,17 @@ class Bln final : public Kind {
   v1::ModelKind kind() const override { return v1::BLN; }
 
   absl::Status ValidateParameters(const Parameters& parameters) const override {
-    return tabletop::CategorizerOptions::FromParameters(parameters).status();
+    return tabletop::CategorizerOptions::FromParameters(CategorizerParameters(parameters)).status();
   }
 
   absl::StatusOr<v1::Model> Train(const std::vector<cloud::LabeledCloud>& data,
                                   const std::vector<std::string>& class_names,
                                   const Parameters& parameters,
                                   const JobContext& job) const override {
-    auto options = tabletop::CategorizerOptions::FromParameters(parameters);
+    auto options = tabletop::CategorizerOptions::FromParameters(CategorizerParameters(parameters));
     if (!options.ok()) return options.status();
+    auto listed = ListedCategories(parameters, class_names);
+    if (!listed.ok()) return listed.status();
     std::vector<tabletop::TrainingView> views;
     for (const auto& item : data) {
       auto view = MakeView(item);
@@ -105,7 +136,8 @@ class Bln final : public Kind {
       views.push_back(*std::move(view));
     }
     // Categories are indices into class_names; remap them to the categories.
-    const std::vector<std::string> categories = Categories(views, class_names);
+    const std::vector<std::string> categories =
+        listed->empty() ? Categories(views, class_names) : *listed;
     if (categories.empty())
       return absl::InvalidArgumentError("no labeled point belongs to an object instance");
     for (auto& v : views) {
@@ -124,6 +156,8 @@ class Bln final : public Kind {
     for (const auto& [key, value] : options->ToParameters()) {
       (*info->mutable_hyper_parameters())[key] = value;
     }
+    if (!listed->empty())
+      (*info->mutable_hyper_parameters())[kCategories] = absl::StrJoin(*listed, ",");
     for (const auto& name : class_names) info->add_class_names(name);
     trained->ToProto(model.mutable_bln());
     (*info->mutable_training_stats())["training_objects"] = model.bln().training_objects();

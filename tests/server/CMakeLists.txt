@@ -8,6 +8,7 @@ percept_add_test(server_base_test base_test.cc LIBS percept_server_test_util)
 percept_add_test(server_model_store_test model_store_test.cc LIBS percept_server_test_util)
 percept_add_test(server_jobs_test job_manager_test.cc training_test.cc
                  LIBS percept_server_test_util)
+percept_add_test(server_bln_kind_test bln_kind_test.cc LIBS percept_server_test_util)
 percept_add_test(server_grpc_test grpc_test.cc LIBS percept_server_test_util)
 percept_add_test(server_upload_test upload_test.cc LIBS percept_server_test_util percept_rpc)
 percept_add_test(server_metrics_test metrics_test.cc
