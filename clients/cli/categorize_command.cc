@@ -5,6 +5,9 @@
 #include <iostream>
 #include <map>
 #include <memory>
+#include <optional>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -22,9 +25,12 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 grpc::Status CategorizeCloud(v1::Perception::Stub& stub, const v1::ModelRef& ref,
-                             const cloud::PointCloud& cloud, v1::CategorizeResponse* response) {
+                             const cloud::PointCloud& cloud,
+                             const std::map<std::string, std::string>& options,
+                             v1::CategorizeResponse* response) {
   v1::CategorizeRequest request;
   *request.mutable_model() = ref;
+  request.mutable_options()->insert(options.begin(), options.end());
   cloud::ToProto(cloud, request.mutable_cloud()->mutable_cloud());
   grpc::ClientContext context;
   SetDeadline(context, kWorkDeadline);
@@ -33,8 +39,21 @@ grpc::Status CategorizeCloud(v1::Perception::Stub& stub, const v1::ModelRef& ref
 
 struct CategorizeOptions {
   std::string model, in;
+  std::vector<std::string> options;  // KEY=VALUE segmentation overrides.
   bool json = false;
 };
+
+// --option KEY=VALUE pairs as a map; nullopt when one is not KEY=VALUE.
+std::optional<std::map<std::string, std::string>> ParseOptions(
+    const std::vector<std::string>& pairs) {
+  std::map<std::string, std::string> out;
+  for (const auto& pair : pairs) {
+    const size_t eq = pair.find('=');
+    if (eq == std::string::npos || eq == 0) return std::nullopt;
+    out[pair.substr(0, eq)] = pair.substr(eq + 1);
+  }
+  return out;
+}
 
 nlohmann::json ObjectJson(const v1::TabletopObject& o) {
   nlohmann::json posterior = nlohmann::json::object();
@@ -53,11 +72,13 @@ nlohmann::json ObjectJson(const v1::TabletopObject& o) {
 int Categorize(const Globals& globals, const CategorizeOptions& o) {
   auto ref = ParseModelRef(o.model);
   if (!ref.ok()) return UsageError(ref.status().message());
+  const auto options = ParseOptions(o.options);
+  if (!options) return UsageError("--option needs KEY=VALUE");
   auto cloud = cloud::ReadCloud(o.in);
   if (!cloud.ok()) return Fail(cloud.status());
   auto stub = Connect(globals.server);
   v1::CategorizeResponse response;
-  if (const grpc::Status s = CategorizeCloud(*stub, *ref, *cloud, &response); !s.ok())
+  if (const grpc::Status s = CategorizeCloud(*stub, *ref, *cloud, *options, &response); !s.ok())
     return Fail(s);
   if (o.json) {
     nlohmann::json objects = nlohmann::json::array();
@@ -172,7 +193,7 @@ int EvalTabletop(const Globals& globals, const EvalTabletopOptions& o) {
     auto cloud = cloud::ReadCloud(path);
     if (!cloud.ok()) return Fail(cloud.status());
     v1::CategorizeResponse response;
-    if (const grpc::Status s = CategorizeCloud(*stub, *ref, *cloud, &response); !s.ok())
+    if (const grpc::Status s = CategorizeCloud(*stub, *ref, *cloud, {}, &response); !s.ok())
       return Fail(s);
     auto truth = ObjectTruth(*cloud, response, map, classes, ambiguous);
     if (!truth.ok())
@@ -214,6 +235,10 @@ void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action)
       "seconds).");
   cmd->add_option("--model", o->model, "NAME or NAME:VERSION of a bln model")->required();
   cmd->add_option("--in", o->in, "Cloud file (.pcd, .ply)")->required();
+  cmd->add_option("--option", o->options,
+                  "Segmentation override KEY=VALUE (repeatable): up, plane_distance, near_height, "
+                  "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
+                  "flying_pixel_jump");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback(
       [&globals, o, &action] { action = [&globals, o] { return Categorize(globals, *o); }; });

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <set>
 #include <unordered_map>
 
 #include "absl/strings/numbers.h"
@@ -90,6 +91,7 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
                                                  "min_cluster_points",
                                                  "min_component_points",
                                                  "use_amplitude",
+                                                 "flying_pixel_jump",
                                                  "max_clusters",
                                                  "folds"};
   for (const auto& [key, value] : p) {
@@ -105,6 +107,7 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       ParseDouble(p, "plane_distance", &o.segmentation.plane_distance),
       ParseDouble(p, "near_height", &o.segmentation.near_height),
       ParseDouble(p, "cluster_tolerance", &o.segmentation.cluster_tolerance),
+      ParseDouble(p, "flying_pixel_jump", &o.segmentation.flying_pixel_jump),
       ParseInt(p, "min_cluster_points", &o.segmentation.min_cluster_points),
       ParseInt(p, "min_component_points", &o.segmentation.min_component_points),
       ParseInt(p, "max_clusters", &o.discretizer.max_clusters),
@@ -141,8 +144,33 @@ std::map<std::string, std::string> CategorizerOptions::ToParameters() const {
           {"min_cluster_points", absl::StrCat(segmentation.min_cluster_points)},
           {"min_component_points", absl::StrCat(segmentation.min_component_points)},
           {"use_amplitude", segmentation.use_amplitude ? "true" : "false"},
+          {"flying_pixel_jump", absl::StrCat(segmentation.flying_pixel_jump)},
           {"max_clusters", absl::StrCat(discretizer.max_clusters)},
           {"folds", absl::StrCat(discretizer.folds)}};
+}
+
+absl::StatusOr<SegmentationOptions> CategorizerOptions::SegmentationFor(
+    const std::map<std::string, std::string>& overrides) const {
+  static const std::set<std::string> kSegmentationKeys = {"up",
+                                                          "plane_distance",
+                                                          "near_height",
+                                                          "cluster_tolerance",
+                                                          "min_cluster_points",
+                                                          "min_component_points",
+                                                          "use_amplitude",
+                                                          "flying_pixel_jump"};
+  std::map<std::string, std::string> merged = ToParameters();
+  for (const auto& [key, value] : overrides) {
+    if (!kSegmentationKeys.count(key)) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "'", key, "' cannot be set per request (known: ", absl::StrJoin(kSegmentationKeys, ", "),
+          "; the others are fixed by training)"));
+    }
+    merged[key] = value;
+  }
+  auto options = FromParameters(merged);
+  if (!options.ok()) return options.status();
+  return options->segmentation;
 }
 
 absl::Status CategorizerOptions::Validate() const {
@@ -346,9 +374,17 @@ absl::StatusOr<std::vector<CategorizedObject>> Categorizer::Infer(
 absl::StatusOr<SceneResult> Categorizer::Categorize(const cloud::PointCloud& cloud,
                                                     const SceneImages& images,
                                                     const CancelToken& cancel) const {
+  return Categorize(cloud, images, options_.segmentation, cancel);
+}
+
+absl::StatusOr<SceneResult> Categorizer::Categorize(const cloud::PointCloud& cloud,
+                                                    const SceneImages& images,
+                                                    const SegmentationOptions& segmentation,
+                                                    const CancelToken& cancel) const {
+  if (auto s = segmentation.Validate(); !s.ok()) return s;
   SceneResult result;
   auto start = std::chrono::steady_clock::now();
-  auto seg = Segment(cloud, options_.segmentation, cancel);
+  auto seg = Segment(cloud, segmentation, cancel);
   if (!seg.ok()) return seg.status();
   result.segmentation = *std::move(seg);
   result.seconds["segmentation"] = Since(start);

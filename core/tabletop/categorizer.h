@@ -37,11 +37,17 @@ struct CategorizerOptions {
 
   // Keys: laplace, min_iou, ambiguous_class, without (comma-separated),
   // up (x,y,z), plane_distance, near_height, cluster_tolerance,
-  // min_cluster_points, min_component_points, use_amplitude, max_clusters,
-  // folds.
+  // min_cluster_points, min_component_points, use_amplitude,
+  // flying_pixel_jump, max_clusters, folds.
   static absl::StatusOr<CategorizerOptions> FromParameters(
       const std::map<std::string, std::string>& parameters);
   std::map<std::string, std::string> ToParameters() const;
+  // These segmentation options with per-request overrides (the Categorize
+  // RPC's options: a robot's own `up`, plane_distance, ...). Only the
+  // segmentation keys may change; the rest were fixed by training.
+  // INVALID_ARGUMENT naming the key or the bad value.
+  absl::StatusOr<SegmentationOptions> SegmentationFor(
+      const std::map<std::string, std::string>& overrides) const;
   absl::Status Validate() const;
 };
 
@@ -92,6 +98,10 @@ class Categorizer {
       const CancelToken& cancel = {});
 
   absl::StatusOr<SceneResult> Categorize(const cloud::PointCloud& cloud, const SceneImages& images,
+                                         const CancelToken& cancel = {}) const;
+  // The same with other segmentation options (CategorizerOptions::SegmentationFor).
+  absl::StatusOr<SceneResult> Categorize(const cloud::PointCloud& cloud, const SceneImages& images,
+                                         const SegmentationOptions& segmentation,
                                          const CancelToken& cancel = {}) const;
   // Posterior of the candidates of one view from their features.
   absl::StatusOr<std::vector<CategorizedObject>> Infer(const std::vector<ObjectFeatures>& features,

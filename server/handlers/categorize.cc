@@ -3,6 +3,7 @@
 // without them an organized cloud's own rgb and a `temperature` field are
 // used where present.
 #include <chrono>
+#include <map>
 
 #include <opencv2/imgproc.hpp>
 
@@ -172,10 +173,6 @@ absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
   auto key = ParseModelRef(request.model(), "model");
   if (!key.ok()) return key.status();
   call.set_model(key->ToString());
-  if (!request.options().empty()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("options: unknown option '", request.options().begin()->first, "'"));
-  }
   auto version = s.store->Resolve(*key);
   if (!version.ok()) return version.status();
   const v1::ModelInfo& info = (*version)->info;
@@ -187,6 +184,12 @@ absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
                                                       kinds::KindName(info.kind()),
                                                       "; Categorize needs a BLN model"));
   }
+  const std::map<std::string, std::string> overrides(request.options().begin(),
+                                                     request.options().end());
+  auto segmentation = categorizer->options().SegmentationFor(overrides);
+  if (!segmentation.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("options: ", segmentation.status().message()));
+  }
   auto images = ToImages(request.images());
   if (!images.ok()) return images.status();
   const auto decode = std::chrono::steady_clock::now();
@@ -195,7 +198,7 @@ absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
   auto points = cloud::ReadPoints(*cloud);
   if (!points.ok()) return points.status();
   const double decode_s = Since(decode);
-  auto result = categorizer->Categorize(*cloud, *images, call.cancel());
+  auto result = categorizer->Categorize(*cloud, *images, *segmentation, call.cancel());
   if (!result.ok()) return result.status();
   *response->mutable_model() = info;
   Fill(*points, *categorizer, *result, response);

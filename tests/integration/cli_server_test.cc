@@ -491,6 +491,51 @@ TEST_F(CliServerTest, KillDuringTrainingKeepsThePreviousVersionServing) {
   EXPECT_EQ(Labels(dir_ + "/a.pcd"), Labels(dir_ + "/b.pcd"));
 }
 
+TEST_F(CliServerTest, CategorizeTakesSegmentationOverridesAndNamesBadOnes) {
+  std::vector<std::string> train = {"train",
+                                    "--kind",
+                                    "bln",
+                                    "--name",
+                                    "table",
+                                    "--label-map",
+                                    SourceRoot() + "/data/label_maps/sim_tabletop.txt",
+                                    "--param",
+                                    "categories=box,plate,glass,mug,bottle,silverware",
+                                    "--param",
+                                    "min_cluster_points=20",
+                                    "--wait",
+                                    "--data"};
+  for (int seed = 1; seed <= 5; ++seed) {
+    const std::string out = dir_ + "/tt" + std::to_string(seed);
+    const RunResult sim =
+        Cli({"sim", "tabletop", "--sensor", "tof", "--seed", std::to_string(seed), "--out", out});
+    ASSERT_EQ(sim.exit_code, 0) << Describe(sim);
+    train.push_back(out + "/cloud.pcd");
+  }
+  const RunResult trained = Cli(train, 60);
+  ASSERT_EQ(trained.exit_code, 0) << Describe(trained) << server_->Log();
+
+  const std::string scene = dir_ + "/tt5/cloud.pcd";
+  const RunResult up = Cli({"categorize", "--model", "table", "--in", scene, "--option", "up=0,0,1",
+                            "--option", "flying_pixel_jump=0.05", "--json"});
+  ASSERT_EQ(up.exit_code, 0) << Describe(up);
+  const auto report = nlohmann::json::parse(up.out);
+  EXPECT_GE(report["objects"].size(), 3u);
+  for (const auto& object : report["objects"]) EXPECT_NE(object["category"], "table");
+
+  const RunResult fixed =
+      Cli({"categorize", "--model", "table", "--in", scene, "--option", "laplace=2"});
+  EXPECT_EQ(fixed.exit_code, 2) << Describe(fixed);
+  EXPECT_THAT(fixed.err, HasSubstr("INVALID_ARGUMENT: options: 'laplace' cannot be set per "
+                                   "request"));
+  const RunResult bad =
+      Cli({"categorize", "--model", "table", "--in", scene, "--option", "plane_distance=-1"});
+  EXPECT_EQ(bad.exit_code, 2) << Describe(bad);
+  EXPECT_THAT(bad.err, HasSubstr("options: plane_distance: must be > 0"));
+  const RunResult usage = Cli({"categorize", "--model", "table", "--in", scene, "--option", "up"});
+  EXPECT_EQ(usage.exit_code, 1) << Describe(usage);
+}
+
 TEST_F(CliServerTest, FailuresPrintTheStatusAndUseDistinctExitCodes) {
   const std::string scene = DemoScene(1);
   const RunResult unknown =

@@ -126,5 +126,21 @@ TEST(Categorizer, OptionsRoundTripThroughParameters) {
   EXPECT_EQ(again->ToParameters(), o->ToParameters());
 }
 
+TEST(Categorizer, OnlySegmentationOptionsChangePerRequest) {
+  auto trained = CategorizerOptions::FromParameters({{"laplace", "0.5"}, {"near_height", "0.03"}});
+  ASSERT_TRUE(trained.ok());
+  auto seg = trained->SegmentationFor({{"up", "0,0,1"}, {"flying_pixel_jump", "0"}});
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  EXPECT_EQ(seg->up, Eigen::Vector3f::UnitZ());
+  EXPECT_EQ(seg->flying_pixel_jump, 0);
+  EXPECT_DOUBLE_EQ(seg->near_height, 0.03);  // Kept from training.
+  EXPECT_EQ(trained->SegmentationFor({{"laplace", "2"}}).status().message(),
+            "'laplace' cannot be set per request (known: cluster_tolerance, flying_pixel_jump, "
+            "min_cluster_points, min_component_points, near_height, plane_distance, up, "
+            "use_amplitude; the others are fixed by training)");
+  EXPECT_EQ(trained->SegmentationFor({{"plane_distance", "-1"}}).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace percept::tabletop
