@@ -9,10 +9,14 @@
 // unoccluded points within 3 cm of the completed mesh), accuracy (share of
 // the mesh within 3 cm of the true surfaces), the Chamfer distance with
 // and without completion, and the adjusted Rand index of the sub-classes
-// against the true window kinds. One JSON object on stdout.
+// against the true window kinds; the same scores for the baseline, hole
+// filling by linear interpolation (core/completion/hole_filling.h) of the
+// window's entity on cells of --baseline-cell metres (default 0.1: twice
+// the ~5 cm spacing of these scans). One JSON object on stdout.
 //
 //   percept_completion_eval [--train 1,2,3] [--test 101,102,103]
 //                           [--param KEY=VALUE]... [--option KEY=VALUE]...
+//                           [--baseline-cell METRES]
 //
 // --param goes to the amn, --option to core/completion.
 #include <chrono>
@@ -29,6 +33,7 @@
 #include "core/amn/amn.h"
 #include "core/cloud/label_map.h"
 #include "core/completion/completion.h"
+#include "core/completion/hole_filling.h"
 #include "core/eval/confusion.h"
 #include "core/eval/surface_distance.h"
 #include "core/sim/labels.h"
@@ -62,6 +67,7 @@ double Since(Clock::time_point start) {
 struct Args {
   std::vector<uint64_t> train = {1, 2, 3}, test = {101, 102, 103};
   std::map<std::string, std::string> amn, completion;
+  double baseline_cell = 0.1;
 };
 
 std::vector<uint64_t> Seeds(const std::string& text) {
@@ -85,6 +91,9 @@ Args Parse(int argc, char** argv) {
       args.train = Seeds(value);
     } else if (flag == "--test") {
       args.test = Seeds(value);
+    } else if (flag == "--baseline-cell") {
+      if (!absl::SimpleAtod(value, &args.baseline_cell) || !(args.baseline_cell > 0))
+        Fail("--baseline-cell needs metres > 0");
     } else if ((flag == "--param" || flag == "--option") && eq != std::string::npos) {
       (flag == "--param" ? args.amn : args.completion)[value.substr(0, eq)] = value.substr(eq + 1);
     } else {
@@ -251,6 +260,16 @@ int main(int argc, char** argv) {
                           {"found", entity != nullptr},
                           {"completeness_observed", eval::ShareWithin(unoccluded, seen, kNear)},
                           {"chamfer_observed", eval::ChamferDistance(unoccluded, seen)}};
+      cloud::Points entity_points = seen;
+      if (entity) {
+        entity_points.clear();
+        for (uint32_t i : entity->indices) entity_points.push_back(occluded.points[i]);
+      }
+      const cloud::Points interpolated =
+          completion::FillHolesLinearly(entity_points, args.baseline_cell);
+      w["completeness_interpolated"] = eval::ShareWithin(unoccluded, interpolated, kNear);
+      w["accuracy_interpolated"] = eval::ShareWithin(interpolated, surface, kNear);
+      w["chamfer_interpolated"] = eval::ChamferDistance(unoccluded, interpolated);
       if (entity) {
         const cloud::Points mesh = result.meshes[entity->id].Sample(10000, seed);
         w["completeness"] = eval::ShareWithin(unoccluded, mesh, kNear);
@@ -274,11 +293,11 @@ int main(int argc, char** argv) {
       if (p == t) right += n;
     }
   }
-  double completeness = 0, accuracy = 0;
-  for (const auto& w : windows) {
-    completeness += w["completeness"].get<double>() / std::max<size_t>(1, windows.size());
-    accuracy += w["accuracy"].get<double>() / std::max<size_t>(1, windows.size());
-  }
+  const auto mean = [&](const char* key) {
+    double sum = 0;
+    for (const auto& w : windows) sum += w[key].get<double>();
+    return windows.empty() ? 0.0 : sum / windows.size();
+  };
   nlohmann::json out = {
       {"train_seeds", args.train},
       {"test_seeds", args.test},
@@ -287,8 +306,12 @@ int main(int argc, char** argv) {
       {"labeling", confusion.ToJson()},
       {"wall_window_gutter_accuracy", total ? static_cast<double>(right) / total : 0.0},
       {"occluded_windows", windows},
-      {"mean_completeness", completeness},
-      {"mean_accuracy", accuracy},
+      {"mean_completeness", mean("completeness")},
+      {"mean_accuracy", mean("accuracy")},
+      {"baseline_cell", args.baseline_cell},
+      {"mean_completeness_interpolated", mean("completeness_interpolated")},
+      {"mean_accuracy_interpolated", mean("accuracy_interpolated")},
+      {"mean_completeness_observed", mean("completeness_observed")},
       {"subclass_adjusted_rand",
        true_kind.size() > 1 ? AdjustedRand(true_kind, found_subclass) : 0.0},
       {"windows_matched", true_kind.size()},
