@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build ccache pkg-config git clang-format
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libpcl-dev libeigen3-dev libboost-graph-dev
-  libopencv-dev libdlib-dev libembree-dev
+  libopencv-dev libopencv-contrib-dev libdlib-dev libembree-dev coinor-libclp-dev
   libspdlog-dev libfmt-dev libcli11-dev nlohmann-json3-dev libssl-dev libcpp-httplib-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   python3 python3-grpcio python3-protobuf python3-numpy python3-yaml openssl clang libclang-rt-14-dev

@@ -1,0 +1,388 @@
+#include "core/rgbd/geometric.h"
+
+#include <algorithm>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <unordered_map>
+#include <utility>
+
+#include <pcl/features/normal_3d.h>
+#include <pcl/filters/statistical_outlier_removal.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+#include <pcl/segmentation/sac_segmentation.h>
+
+#include "absl/strings/str_cat.h"
+
+namespace percept::rgbd {
+namespace {
+
+using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+
+double Rad(double deg) { return deg * M_PI / 180.0; }
+
+struct KeyHash {
+  size_t operator()(const Eigen::Vector3i& k) const {
+    return (static_cast<size_t>(k.x()) * 73856093u) ^ (static_cast<size_t>(k.y()) * 19349663u) ^
+           (static_cast<size_t>(k.z()) * 83492791u);
+  }
+};
+struct KeyEq {
+  bool operator()(const Eigen::Vector3i& a, const Eigen::Vector3i& b) const { return a == b; }
+};
+using VoxelMap = std::unordered_map<Eigen::Vector3i, int, KeyHash, KeyEq>;
+
+Eigen::Vector3i KeyOf(const Eigen::Vector3f& p, double leaf) {
+  return (p.cast<double>() / leaf).array().floor().cast<int>();
+}
+
+// Voxel centroids of the world points of every pixel with depth; pixel_voxel[i] = voxel or -1.
+Cloud::Ptr Voxelize(const std::vector<Eigen::Vector3f>& world, double leaf,
+                    std::vector<int>* pixel_voxel) {
+  VoxelMap index;
+  std::vector<Eigen::Vector4d> sums;
+  pixel_voxel->assign(world.size(), -1);
+  for (size_t i = 0; i < world.size(); ++i) {
+    if (!world[i].allFinite()) continue;
+    auto [it, added] = index.try_emplace(KeyOf(world[i], leaf), static_cast<int>(sums.size()));
+    if (added) sums.emplace_back(Eigen::Vector4d::Zero());
+    sums[it->second] += Eigen::Vector4d(world[i].x(), world[i].y(), world[i].z(), 1);
+    (*pixel_voxel)[i] = it->second;
+  }
+  auto voxels = std::make_shared<Cloud>();
+  voxels->resize(sums.size());
+  for (size_t v = 0; v < sums.size(); ++v) {
+    const Eigen::Vector3d c = sums[v].head<3>() / sums[v].w();
+    (*voxels)[v].getVector3fMap() = c.cast<float>();
+  }
+  return voxels;
+}
+
+struct Plane {
+  Eigen::Vector3f n;
+  float d = 0;
+  float Distance(const Eigen::Vector3f& p) const { return n.dot(p) + d; }
+};
+
+// RANSAC on `indices` of `cloud` with a model constrained by `axis`; false when none.
+bool FitPlane(const Cloud::Ptr& cloud, const pcl::Indices& indices, int model,
+              const Eigen::Vector3f& axis, double angle_deg, double distance, Plane* plane,
+              pcl::Indices* inliers) {
+  if (indices.size() < 3) return false;
+  pcl::SACSegmentation<pcl::PointXYZ> seg;
+  seg.setOptimizeCoefficients(true);
+  seg.setModelType(model);
+  seg.setMethodType(pcl::SAC_RANSAC);
+  seg.setAxis(axis);
+  seg.setEpsAngle(Rad(angle_deg));
+  seg.setDistanceThreshold(distance);
+  seg.setMaxIterations(300);
+  seg.setInputCloud(cloud);
+  seg.setIndices(std::make_shared<pcl::Indices>(indices));
+  pcl::ModelCoefficients coefficients;
+  pcl::PointIndices found;
+  seg.segment(found, coefficients);
+  if (found.indices.size() < 3 || coefficients.values.size() != 4) return false;
+  Eigen::Vector4f c(coefficients.values[0], coefficients.values[1], coefficients.values[2],
+                    coefficients.values[3]);
+  const float norm = c.head<3>().norm();
+  if (!(norm > 0)) return false;
+  c /= norm;
+  plane->n = c.head<3>();
+  plane->d = c[3];
+  *inliers = std::move(found.indices);
+  return true;
+}
+
+// Euclidean clusters of `indices` of `cloud` in 3D.
+std::vector<pcl::Indices> Clusters(const Cloud::Ptr& cloud, const pcl::Indices& indices,
+                                   double tolerance) {
+  std::vector<pcl::Indices> groups;
+  if (indices.empty()) return groups;
+  auto shared = std::make_shared<pcl::Indices>(indices);
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(cloud, shared);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(tolerance);
+  ec.setMinClusterSize(1);
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(cloud);
+  ec.setIndices(shared);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  for (auto& c : clusters) groups.push_back(std::move(c.indices));
+  return groups;
+}
+
+// Euclidean clusters of `indices` on their projection onto the ground plane.
+std::vector<pcl::Indices> GroundClusters(const Cloud& voxels, const pcl::Indices& indices,
+                                         const Plane& ground, double tolerance) {
+  std::vector<pcl::Indices> groups;
+  if (indices.empty()) return groups;
+  auto projected = std::make_shared<Cloud>();
+  projected->resize(indices.size());
+  for (size_t k = 0; k < indices.size(); ++k) {
+    const Eigen::Vector3f p = voxels[indices[k]].getVector3fMap();
+    (*projected)[k].getVector3fMap() = p - ground.Distance(p) * ground.n;
+  }
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(projected);
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(tolerance);
+  ec.setMinClusterSize(1);
+  ec.setMaxClusterSize(std::numeric_limits<int>::max());
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(projected);
+  std::vector<pcl::PointIndices> clusters;
+  ec.extract(clusters);
+  for (const auto& c : clusters) {
+    pcl::Indices g;
+    for (int k : c.indices) g.push_back(indices[k]);
+    groups.push_back(std::move(g));
+  }
+  return groups;
+}
+
+// Segments of one object group: horizontal planes from the highest down,
+// the points above each grouped separately (section IV-B).
+std::vector<pcl::Indices> SplitOnSupports(const Cloud::Ptr& voxels, const pcl::Indices& group,
+                                          const Plane& ground, const GeometricOptions& o) {
+  std::vector<float> heights;
+  pcl::Indices rest = group;
+  for (int k = 0; k < 4 && static_cast<int>(rest.size()) >= o.min_plane_voxels; ++k) {
+    Plane plane;
+    pcl::Indices inliers;
+    if (!FitPlane(voxels, rest, pcl::SACMODEL_PERPENDICULAR_PLANE, ground.n, o.plane_angle_deg,
+                  o.plane_distance, &plane, &inliers) ||
+        static_cast<int>(inliers.size()) < o.min_plane_voxels) {
+      break;
+    }
+    float h = 0;
+    for (int i : inliers) h += ground.Distance((*voxels)[i].getVector3fMap());
+    h /= static_cast<float>(inliers.size());
+    if (h > 2 * o.ground_distance) heights.push_back(h);
+    std::sort(inliers.begin(), inliers.end());
+    pcl::Indices left;
+    std::set_difference(rest.begin(), rest.end(), inliers.begin(), inliers.end(),
+                        std::back_inserter(left));
+    rest = std::move(left);
+  }
+  std::sort(heights.rbegin(), heights.rend());
+  std::vector<pcl::Indices> segments;
+  pcl::Indices current = group;
+  for (float h : heights) {
+    pcl::Indices above, below;
+    for (int i : current) {
+      const float hi = ground.Distance((*voxels)[i].getVector3fMap());
+      (hi > h + o.plane_distance ? above : below).push_back(i);
+    }
+    for (auto& s : GroundClusters(*voxels, above, ground, o.cluster_tolerance)) {
+      segments.push_back(std::move(s));
+    }
+    current = std::move(below);
+  }
+  for (auto& s : GroundClusters(*voxels, current, ground, o.cluster_tolerance)) {
+    segments.push_back(std::move(s));
+  }
+  return segments;
+}
+
+}  // namespace
+
+absl::Status GeometricOptions::Validate() const {
+  if (!(voxel_size > 0)) return absl::InvalidArgumentError("voxel_size: must be > 0");
+  if (outlier_neighbours < 1) return absl::InvalidArgumentError("outlier_neighbours: must be >= 1");
+  if (!(outlier_stddev > 0)) return absl::InvalidArgumentError("outlier_stddev: must be > 0");
+  if (!ground_plane.allFinite() || !(ground_plane.head<3>().norm() > 0)) {
+    return absl::InvalidArgumentError("ground_plane: needs a finite non-zero normal");
+  }
+  if (!up.allFinite() || !(up.norm() > 0))
+    return absl::InvalidArgumentError("up: must be non-zero");
+  for (auto [name, v] : {std::pair{"ground_distance", ground_distance},
+                         {"normal_radius", normal_radius},
+                         {"wall_distance", wall_distance},
+                         {"wall_min_area", wall_min_area},
+                         {"wall_cluster_tolerance", wall_cluster_tolerance},
+                         {"cluster_tolerance", cluster_tolerance},
+                         {"plane_distance", plane_distance}}) {
+    if (!(v > 0)) return absl::InvalidArgumentError(absl::StrCat(name, ": must be > 0"));
+  }
+  for (auto [name, v] : {std::pair{"ground_search_deg", ground_search_deg},
+                         {"ground_normal_deg", ground_normal_deg},
+                         {"wall_angle_deg", wall_angle_deg},
+                         {"plane_angle_deg", plane_angle_deg}}) {
+    if (!(v > 0 && v < 90)) return absl::InvalidArgumentError(absl::StrCat(name, ": in (0, 90)"));
+  }
+  if (!(wall_behind_share >= 0))
+    return absl::InvalidArgumentError("wall_behind_share: must be >= 0");
+  if (max_walls < 0) return absl::InvalidArgumentError("max_walls: must be >= 0");
+  if (min_cluster_voxels < 1) return absl::InvalidArgumentError("min_cluster_voxels: must be >= 1");
+  if (min_plane_voxels < 3) return absl::InvalidArgumentError("min_plane_voxels: must be >= 3");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const GeometricOptions& o,
+                                                 const CancelToken& cancel) {
+  if (auto st = o.Validate(); !st.ok()) return st;
+  const size_t n = static_cast<size_t>(frame.width()) * frame.height();
+  if (n == 0 || frame.points.type() != CV_32FC3) {
+    return absl::InvalidArgumentError("frame: no points");
+  }
+  std::vector<Eigen::Vector3f> world(n);
+  const Eigen::Isometry3f to_world = frame.camera_to_world.cast<float>();
+  for (size_t i = 0; i < n; ++i) {
+    const cv::Vec3f p = frame.points.at<cv::Vec3f>(static_cast<int>(i / frame.width()),
+                                                   static_cast<int>(i % frame.width()));
+    world[i] = to_world * Eigen::Vector3f(p[0], p[1], p[2]);
+  }
+  std::vector<int> pixel_voxel;
+  Cloud::Ptr voxels = Voxelize(world, o.voxel_size, &pixel_voxel);
+  GeometricResult r;
+  r.voxels = static_cast<int>(voxels->size());
+  if (voxels->size() < 10) return absl::InvalidArgumentError("frame: too few points with depth");
+
+  // Outliers on the voxels.
+  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor(true);
+  sor.setInputCloud(voxels);
+  sor.setMeanK(o.outlier_neighbours);
+  sor.setStddevMulThresh(o.outlier_stddev);
+  pcl::Indices kept;
+  sor.filter(kept);
+  std::vector<char> is_kept(voxels->size(), 0);
+  for (int i : kept) is_kept[i] = 1;
+  r.outliers = static_cast<int>(voxels->size() - kept.size());
+  if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
+
+  // Normals of the kept voxels, towards the camera.
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(voxels, std::make_shared<pcl::Indices>(kept));
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setInputCloud(voxels);
+  ne.setIndices(std::make_shared<pcl::Indices>(kept));
+  ne.setSearchMethod(tree);
+  ne.setRadiusSearch(o.normal_radius);
+  const Eigen::Vector3f eye = frame.camera_to_world.translation().cast<float>();
+  ne.setViewPoint(eye.x(), eye.y(), eye.z());
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);  // One per kept index, in order.
+  std::vector<Eigen::Vector3f> normal(voxels->size(), Eigen::Vector3f::Zero());
+  for (size_t k = 0; k < kept.size(); ++k) {
+    const Eigen::Vector3f nk = normals[k].getNormalVector3fMap();
+    if (nk.allFinite()) normal[kept[k]] = nk;
+  }
+
+  // Ground.
+  Plane ground;
+  if (o.estimate_ground) {
+    pcl::Indices inliers;
+    if (!FitPlane(voxels, kept, pcl::SACMODEL_PERPENDICULAR_PLANE, o.up.normalized().cast<float>(),
+                  o.ground_search_deg, o.ground_distance, &ground, &inliers)) {
+      return absl::InvalidArgumentError("frame: no ground plane found (estimate_ground)");
+    }
+    if (ground.n.dot(o.up.cast<float>()) < 0) ground = {-ground.n, -ground.d};
+  } else {
+    const double norm = o.ground_plane.head<3>().norm();
+    ground = {(o.ground_plane.head<3>() / norm).cast<float>(),
+              static_cast<float>(o.ground_plane[3] / norm)};
+  }
+  r.ground_plane << ground.n.cast<double>(), ground.d;
+  std::vector<int32_t> voxel_class(voxels->size(), kObject), voxel_segment(voxels->size(), -1);
+  const float ground_cos = static_cast<float>(std::cos(Rad(o.ground_normal_deg)));
+  pcl::Indices rest;
+  for (int i : kept) {
+    const Eigen::Vector3f p = (*voxels)[i].getVector3fMap();
+    if (std::abs(ground.Distance(p)) < o.ground_distance && normal[i].dot(ground.n) > ground_cos) {
+      voxel_class[i] = kGround;
+      voxel_segment[i] = 0;
+    } else {
+      rest.push_back(i);
+    }
+  }
+  if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
+
+  // Walls, largest first: the connected pieces of a RANSAC plane that are
+  // large enough (coplanar furniture fronts are separate small pieces).
+  int next_segment = 1;
+  const double voxel_area = o.voxel_size * o.voxel_size;
+  pcl::Indices candidates = rest;  // Voxels RANSAC may still try.
+  for (int attempt = 0; attempt < 3 * o.max_walls && r.walls < o.max_walls; ++attempt) {
+    Plane wall;
+    pcl::Indices inliers;
+    if (!FitPlane(voxels, candidates, pcl::SACMODEL_PARALLEL_PLANE, ground.n, o.wall_angle_deg,
+                  o.wall_distance, &wall, &inliers) ||
+        static_cast<double>(inliers.size()) * voxel_area < o.wall_min_area) {
+      break;
+    }
+    std::vector<char> is_wall(voxels->size(), 0), tried(voxels->size(), 0);
+    for (int i : inliers) tried[i] = 1;
+    // A wall bounds the room: (almost) nothing lies behind it. A vertical
+    // slice through furniture fronts has the real wall behind it.
+    if (wall.Distance(eye) < 0) wall = {-wall.n, -wall.d};
+    size_t behind = 0;
+    for (int i : kept)
+      behind += wall.Distance((*voxels)[i].getVector3fMap()) < -2 * o.wall_distance;
+    bool found = false;
+    if (static_cast<double>(behind) <= o.wall_behind_share * static_cast<double>(inliers.size())) {
+      for (const auto& piece : Clusters(voxels, inliers, o.wall_cluster_tolerance)) {
+        if (static_cast<double>(piece.size()) * voxel_area < o.wall_min_area) continue;
+        for (int i : piece) is_wall[i] = 1;
+        found = true;
+      }
+    }
+    pcl::Indices left_candidates, left;
+    for (int i : candidates) {
+      if (!tried[i]) left_candidates.push_back(i);
+    }
+    candidates = std::move(left_candidates);
+    if (!found) continue;
+    for (int i : rest) {
+      if (is_wall[i]) {
+        voxel_class[i] = kWall;
+        voxel_segment[i] = next_segment;
+      } else {
+        left.push_back(i);
+      }
+    }
+    rest = std::move(left);
+    ++next_segment;
+    ++r.walls;
+    if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
+  }
+
+  // Objects: groups on the ground projection, split on their support planes.
+  for (const auto& group : GroundClusters(*voxels, rest, ground, o.cluster_tolerance)) {
+    if (static_cast<int>(group.size()) < o.min_cluster_voxels) continue;
+    for (const auto& segment : SplitOnSupports(voxels, group, ground, o)) {
+      for (int i : segment) voxel_segment[i] = next_segment;
+      ++next_segment;
+      ++r.objects;
+    }
+    if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
+  }
+
+  // Outlier voxels take the nearest kept voxel's class and segment.
+  if (!kept.empty()) {
+    pcl::Indices nearest(1);
+    std::vector<float> distance(1);
+    for (size_t i = 0; i < voxels->size(); ++i) {
+      if (is_kept[i] || tree->nearestKSearch((*voxels)[i], 1, nearest, distance) < 1) continue;
+      voxel_class[i] = voxel_class[nearest[0]];
+      voxel_segment[i] = voxel_segment[nearest[0]];
+    }
+  }
+  r.labels.assign(n, -1);
+  r.segments.assign(n, -1);
+  for (size_t i = 0; i < n; ++i) {
+    if (pixel_voxel[i] < 0) continue;
+    r.labels[i] = voxel_class[pixel_voxel[i]];
+    r.segments[i] = voxel_segment[pixel_voxel[i]];
+  }
+  return r;
+}
+
+}  // namespace percept::rgbd

@@ -1,0 +1,496 @@
+#include "core/rgbd/mrf.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "absl/strings/str_cat.h"
+
+namespace percept::rgbd {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+constexpr int kL = kNumClasses;
+
+// One frame up to the words: superpixels, features, positions, edges.
+struct Prepared {
+  Superpixels sp;
+  RegionFeatures features;
+  std::vector<int32_t> word_a, word_s;
+  std::vector<Eigen::Vector2d> position;
+  std::vector<std::pair<int, int>> edges;
+  std::vector<int> edge_bin;
+  std::vector<double> edge_dz;
+  StageSeconds seconds;
+};
+
+int EdgeBins(const MrfOptions& o) { return o.angle_bins * (o.height_edges ? 3 : 1); }
+
+absl::StatusOr<Prepared> Prepare(const Frame& frame, const MrfOptions& o,
+                                 const CancelToken& cancel) {
+  Prepared p;
+  auto t = Clock::now();
+  auto filled = FillDepthHoles(frame, o.holes);
+  if (!filled.ok()) return filled.status();
+  p.seconds.holes = Since(t);
+  if (cancel.Cancelled()) return absl::CancelledError("labeling cancelled");
+  t = Clock::now();
+  auto sp = Oversegment(filled->frame, o.slic);
+  if (!sp.ok()) return sp.status();
+  p.sp = *std::move(sp);
+  p.seconds.slic = Since(t);
+  if (cancel.Cancelled()) return absl::CancelledError("labeling cancelled");
+  t = Clock::now();
+  auto features = ComputeRegionFeatures(filled->frame, p.sp, o.features);
+  if (!features.ok()) return features.status();
+  p.features = *std::move(features);
+  p.seconds.features = Since(t);
+
+  t = Clock::now();
+  const auto& regions = p.sp.regions;
+  const Eigen::Vector3d up = o.up.normalized();
+  const Eigen::Vector3d eye = frame.camera_to_world.translation();
+  std::vector<double> height(regions.size());
+  std::vector<Eigen::Vector3d> world_normal(regions.size());
+  for (size_t i = 0; i < regions.size(); ++i) {
+    const Eigen::Vector3d w = frame.camera_to_world * regions[i].point.cast<double>();
+    world_normal[i] = frame.camera_to_world.linear() * regions[i].normal.cast<double>();
+    height[i] = up.dot(w);
+    if (o.world_positions) {
+      const Eigen::Vector3d d = w - eye;
+      p.position.emplace_back((d - up.dot(d) * up).norm(), height[i]);
+    } else {
+      p.position.emplace_back(std::abs(regions[i].centroid.x() - frame.width() / 2.0),
+                              regions[i].centroid.y());
+    }
+  }
+  p.edges = p.sp.edges;
+  if (o.neighbours_3d) {
+    auto near = RegionNeighbours3d(regions, o.neighbour_radius);
+    p.edges.insert(p.edges.end(), near.begin(), near.end());
+    std::sort(p.edges.begin(), p.edges.end());
+    p.edges.erase(std::unique(p.edges.begin(), p.edges.end()), p.edges.end());
+  }
+  for (const auto& [i, j] : p.edges) {
+    const double c = std::clamp(world_normal[i].dot(world_normal[j]), -1.0, 1.0);
+    int bin = std::min(o.angle_bins - 1, static_cast<int>(std::acos(c) / M_PI * o.angle_bins));
+    if (o.height_edges) {
+      const double dh = height[i] - height[j];
+      bin = bin * 3 + (dh > o.level_height ? 2 : dh < -o.level_height ? 0 : 1);
+    }
+    p.edge_bin.push_back(bin);
+    p.edge_dz.push_back(regions[i].depth - regions[j].depth);
+  }
+  p.seconds.energy += Since(t);
+  return p;
+}
+
+// The bin of the reversed edge (j, i).
+int ReverseBin(int bin, const MrfOptions& o) {
+  if (!o.height_edges) return bin;
+  return (bin / 3) * 3 + (2 - bin % 3);
+}
+
+// Pixels of each class inside each region.
+std::vector<std::array<int, kL>> RegionClassPixels(const Superpixels& sp,
+                                                   const std::vector<int32_t>& truth) {
+  std::vector<std::array<int, kL>> counts(sp.count, std::array<int, kL>{});
+  const int* labels = sp.labels.ptr<int>(0);
+  for (size_t i = 0; i < truth.size(); ++i) {
+    if (truth[i] >= 0 && truth[i] < kL) ++counts[labels[i]][truth[i]];
+  }
+  return counts;
+}
+
+std::vector<int32_t> Majority(const std::vector<std::array<int, kL>>& counts) {
+  std::vector<int32_t> out;
+  for (const auto& c : counts) {
+    const int best = static_cast<int>(std::max_element(c.begin(), c.end()) - c.begin());
+    out.push_back(c[best] > 0 ? best : -1);
+  }
+  return out;
+}
+
+double GaussianCost(const MrfModel& m, int l, const Eigen::Vector2d& g) {
+  const Eigen::Vector2d d = g - m.position_mean[l];
+  const Eigen::Matrix2d& s = m.position_cov[l];
+  return 0.5 * d.dot(s.inverse() * d) + 0.5 * std::log(s.determinant()) + std::log(2 * M_PI);
+}
+
+PairwiseEnergy BuildEnergy(const MrfModel& m, const MrfWeights& w, const Prepared& p) {
+  const MrfOptions& o = m.options;
+  const int words_a = m.appearance.words(), words_s = m.shape.words();
+  PairwiseEnergy e;
+  e.nodes = p.sp.count;
+  e.labels = kL;
+  e.unary.resize(static_cast<size_t>(e.nodes) * kL);
+  for (int i = 0; i < e.nodes; ++i) {
+    for (int l = 0; l < kL; ++l) {
+      e.unary[i * kL + l] = w.color * m.appearance_cost[l * words_a + p.word_a[i]] +
+                            w.shape * m.shape_cost[l * words_s + p.word_s[i]] +
+                            w.geom * GaussianCost(m, l, p.position[i]) + w.prior * m.prior_cost[l];
+    }
+  }
+  if (w.normals == 0 && w.depth == 0) return e;
+  e.edges = p.edges;
+  e.pairwise.resize(e.edges.size() * kL * kL);
+  const double inv = 1.0 / (2 * o.depth_sigma * o.depth_sigma);
+  for (size_t k = 0; k < e.edges.size(); ++k) {
+    const double ez = std::exp(-p.edge_dz[k] * p.edge_dz[k] * inv);
+    for (int a = 0; a < kL; ++a) {
+      for (int b = 0; b < kL; ++b) {
+        const double depth = a == b ? 1 - ez : o.depth_delta + ez;
+        e.pairwise[(k * kL + a) * kL + b] =
+            w.normals * m.pair_cost[(p.edge_bin[k] * kL + a) * kL + b] + w.depth * depth;
+      }
+    }
+  }
+  return e;
+}
+
+// Vocabularies and tables from prepared frames (features computed, truth per region).
+absl::Status FitModel(std::vector<Prepared>& frames,
+                      const std::vector<std::vector<std::array<int, kL>>>& pixels, MrfModel* m) {
+  const MrfOptions& o = m->options;
+  std::vector<cv::Mat> rows_a, rows_s;
+  std::vector<int32_t> classes;
+  std::vector<std::vector<int32_t>> region_class;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    region_class.push_back(Majority(pixels[f]));
+    for (int i = 0; i < frames[f].sp.count; ++i) {
+      if (region_class[f][i] < 0) continue;
+      rows_a.push_back(frames[f].features.appearance.row(i));
+      rows_s.push_back(frames[f].features.shape.row(i));
+      classes.push_back(region_class[f][i]);
+    }
+  }
+  if (classes.empty()) return absl::InvalidArgumentError("training: no labeled region");
+  std::array<int, kL> per_class{};
+  for (int32_t c : classes) ++per_class[c];
+  for (int l = 0; l < kL; ++l) {
+    if (per_class[l] < 2) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("training: fewer than 2 regions of class ", kClassNames[l]));
+    }
+  }
+  cv::Mat a, s;
+  cv::vconcat(rows_a, a);
+  cv::vconcat(rows_s, s);
+  auto va = TrainVocabulary(a, classes, kL, o.vocabulary);
+  if (!va.ok()) return va.status();
+  VocabularyOptions shape_options = o.vocabulary;
+  shape_options.seed += 1;
+  auto vs = TrainVocabulary(s, classes, kL, shape_options);
+  if (!vs.ok()) return vs.status();
+  m->appearance = *std::move(va);
+  m->shape = *std::move(vs);
+  m->regions_trained = static_cast<int>(classes.size());
+
+  const int ka = m->appearance.words(), ks = m->shape.words(), bins = EdgeBins(o);
+  std::vector<double> count_a(kL * ka, 0), count_s(kL * ks, 0), prior(kL, 0);
+  std::vector<double> pair(static_cast<size_t>(bins) * kL * kL, 0), bin_total(bins, 0);
+  std::vector<Eigen::Vector2d> sum(kL, Eigen::Vector2d::Zero());
+  std::vector<Eigen::Matrix2d> scatter(kL, Eigen::Matrix2d::Zero());
+  for (size_t f = 0; f < frames.size(); ++f) {
+    Prepared& p = frames[f];
+    p.word_a = Quantize(m->appearance, p.features.appearance);
+    p.word_s = Quantize(m->shape, p.features.shape);
+    const auto& rc = region_class[f];
+    for (int i = 0; i < p.sp.count; ++i) {
+      const int l = rc[i];
+      if (l < 0) continue;
+      ++count_a[l * ka + p.word_a[i]];
+      ++count_s[l * ks + p.word_s[i]];
+      ++prior[l];
+      sum[l] += p.position[i];
+      scatter[l] += p.position[i] * p.position[i].transpose();
+    }
+    for (size_t k = 0; k < p.edges.size(); ++k) {
+      const int li = rc[p.edges[k].first], lj = rc[p.edges[k].second];
+      if (li < 0 || lj < 0) continue;
+      const int b = p.edge_bin[k], r = ReverseBin(b, o);
+      ++pair[(b * kL + li) * kL + lj];
+      ++pair[(r * kL + lj) * kL + li];
+      ++bin_total[b];
+      ++bin_total[r];
+    }
+  }
+  const double alpha = o.laplace;
+  m->appearance_cost.resize(count_a.size());
+  m->shape_cost.resize(count_s.size());
+  m->prior_cost.resize(kL);
+  m->position_mean.resize(kL);
+  m->position_cov.resize(kL);
+  const double total = std::accumulate(prior.begin(), prior.end(), 0.0);
+  // Covariance floor: 1 px^2 in the image, 1 cm^2 in world metres.
+  const double floor = o.world_positions ? 1e-4 : 1.0;
+  for (int l = 0; l < kL; ++l) {
+    for (int w = 0; w < ka; ++w) {
+      m->appearance_cost[l * ka + w] =
+          -std::log((count_a[l * ka + w] + alpha) / (prior[l] + alpha * ka));
+    }
+    for (int w = 0; w < ks; ++w) {
+      m->shape_cost[l * ks + w] =
+          -std::log((count_s[l * ks + w] + alpha) / (prior[l] + alpha * ks));
+    }
+    m->prior_cost[l] = -std::log((prior[l] + alpha) / (total + alpha * kL));
+    const Eigen::Vector2d mean = sum[l] / prior[l];
+    m->position_mean[l] = mean;
+    m->position_cov[l] =
+        scatter[l] / prior[l] - mean * mean.transpose() + floor * Eigen::Matrix2d::Identity();
+  }
+  m->edge_bins = bins;
+  m->pair_cost.resize(pair.size());
+  for (int b = 0; b < bins; ++b) {
+    for (int k = 0; k < kL * kL; ++k) {
+      m->pair_cost[b * kL * kL + k] =
+          -std::log((pair[b * kL * kL + k] + alpha) / (bin_total[b] + alpha * kL * kL));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// Pixel accuracy of the weights on prepared validation frames.
+absl::StatusOr<double> Accuracy(const MrfModel& m, const MrfWeights& w,
+                                std::vector<Prepared>& frames,
+                                const std::vector<std::vector<std::array<int, kL>>>& pixels) {
+  double right = 0, all = 0;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    Prepared& p = frames[f];
+    p.word_a = Quantize(m.appearance, p.features.appearance);
+    p.word_s = Quantize(m.shape, p.features.shape);
+    auto r = SolveLpRelaxation(BuildEnergy(m, w, p));
+    if (!r.ok()) return r.status();
+    for (int i = 0; i < p.sp.count; ++i) {
+      for (int l = 0; l < kL; ++l) all += pixels[f][i][l];
+      right += pixels[f][i][r->labels[i]];
+    }
+  }
+  return all > 0 ? right / all : 0;
+}
+
+absl::StatusOr<MrfWeights> LearnWeights(const MrfModel& m, std::vector<Prepared>& frames,
+                                        const std::vector<std::vector<std::array<int, kL>>>& pixels,
+                                        const JobContext& job) {
+  MrfWeights best = m.options.weights;
+  auto score = Accuracy(m, best, frames, pixels);
+  if (!score.ok()) return score.status();
+  double best_score = *score;
+  const double grid[] = {0, 0.25, 0.5, 1, 2, 4};
+  double MrfWeights::*fields[] = {&MrfWeights::color, &MrfWeights::shape,   &MrfWeights::geom,
+                                  &MrfWeights::prior, &MrfWeights::normals, &MrfWeights::depth};
+  for (int pass = 0; pass < 2; ++pass) {
+    for (auto field : fields) {
+      for (double v : grid) {
+        if (job.cancel.Cancelled()) return absl::CancelledError("training cancelled");
+        MrfWeights trial = best;
+        trial.*field = v;
+        if (trial.*field == best.*field) continue;
+        auto s = Accuracy(m, trial, frames, pixels);
+        if (!s.ok()) return s.status();
+        if (*s > best_score + 1e-6) best_score = *s, best = trial;
+      }
+    }
+    job.Report("weights", 0.8 + 0.1 * pass, absl::StrCat("validation accuracy ", best_score));
+  }
+  return best;
+}
+
+}  // namespace
+
+absl::Status MrfOptions::Validate() const {
+  if (auto st = holes.Validate(); !st.ok()) return st;
+  if (auto st = slic.Validate(); !st.ok()) return st;
+  if (auto st = features.Validate(); !st.ok()) return st;
+  if (auto st = vocabulary.Validate(); !st.ok()) return st;
+  for (auto [name, v] : {std::pair{"weights.color", weights.color},
+                         {"weights.shape", weights.shape},
+                         {"weights.geom", weights.geom},
+                         {"weights.prior", weights.prior},
+                         {"weights.normals", weights.normals},
+                         {"weights.depth", weights.depth}}) {
+    if (!(v >= 0) || !std::isfinite(v)) {
+      return absl::InvalidArgumentError(absl::StrCat(name, ": must be finite and >= 0"));
+    }
+  }
+  if (!(depth_delta >= 0)) return absl::InvalidArgumentError("depth_delta: must be >= 0");
+  if (!(depth_sigma > 0)) return absl::InvalidArgumentError("depth_sigma: must be > 0");
+  if (angle_bins < 1 || angle_bins > 90) {
+    return absl::InvalidArgumentError("angle_bins: must be in [1, 90]");
+  }
+  if (!(laplace > 0)) return absl::InvalidArgumentError("laplace: must be > 0");
+  if (!(unknown_below >= 0 && unknown_below <= 1)) {
+    return absl::InvalidArgumentError("unknown_below: must be in [0, 1]");
+  }
+  if (!(neighbour_radius > 0)) return absl::InvalidArgumentError("neighbour_radius: must be > 0");
+  if (!up.allFinite() || !(up.norm() > 0))
+    return absl::InvalidArgumentError("up: must be non-zero");
+  if (!(level_height >= 0)) return absl::InvalidArgumentError("level_height: must be >= 0");
+  if (!(validation_share > 0 && validation_share < 1)) {
+    return absl::InvalidArgumentError("validation_share: must be in (0, 1)");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<MrfModel> TrainMrf(const std::vector<LabeledFrame>& frames, const MrfOptions& o,
+                                  const JobContext& job) {
+  if (auto st = o.Validate(); !st.ok()) return st;
+  if (frames.empty()) return absl::InvalidArgumentError("training: no frames");
+  std::vector<Prepared> prepared;
+  std::vector<std::vector<std::array<int, kL>>> pixels;
+  for (size_t f = 0; f < frames.size(); ++f) {
+    const auto& lf = frames[f];
+    const size_t n = static_cast<size_t>(lf.frame.width()) * lf.frame.height();
+    if (lf.truth.size() != n) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "training frame ", lf.source, ": ", lf.truth.size(), " labels for ", n, " pixels"));
+    }
+    auto p = Prepare(lf.frame, o, job.cancel);
+    if (!p.ok()) {
+      return absl::Status(p.status().code(),
+                          absl::StrCat("training frame ", lf.source, ": ", p.status().message()));
+    }
+    pixels.push_back(RegionClassPixels(p->sp, lf.truth));
+    prepared.push_back(*std::move(p));
+    job.Report("features", 0.6 * (f + 1) / frames.size());
+  }
+  MrfModel m;
+  m.options = o;
+  if (o.learn_weights && prepared.size() >= 2) {
+    const size_t validation =
+        std::clamp<size_t>(static_cast<size_t>(std::round(o.validation_share * prepared.size())), 1,
+                           prepared.size() - 1);
+    std::vector<Prepared> fit(prepared.begin(), prepared.end() - validation);
+    std::vector<Prepared> held(prepared.end() - validation, prepared.end());
+    std::vector<std::vector<std::array<int, kL>>> fit_px(pixels.begin(), pixels.end() - validation);
+    std::vector<std::vector<std::array<int, kL>>> held_px(pixels.end() - validation, pixels.end());
+    MrfModel partial;
+    partial.options = o;
+    if (auto st = FitModel(fit, fit_px, &partial); !st.ok()) return st;
+    job.Report("weights", 0.7, "coordinate search on the validation frames");
+    auto w = LearnWeights(partial, held, held_px, job);
+    if (!w.ok()) return w.status();
+    m.options.weights = *w;
+  }
+  if (auto st = FitModel(prepared, pixels, &m); !st.ok()) return st;
+  job.Report("done", 1.0);
+  return m;
+}
+
+namespace {
+
+absl::StatusOr<MrfLabeling> LabelPrepared(const MrfModel& m, const Prepared& p,
+                                          const MrfWeights& weights, const Frame& frame,
+                                          const CancelToken& cancel) {
+  MrfLabeling out;
+  out.seconds = p.seconds;
+  auto t = Clock::now();
+  const PairwiseEnergy energy = BuildEnergy(m, weights, p);
+  out.seconds.energy += Since(t);
+  if (cancel.Cancelled()) return absl::CancelledError("labeling cancelled");
+  t = Clock::now();
+  auto lp = SolveLpRelaxation(energy, cancel);
+  if (!lp.ok()) return lp.status();
+  out.seconds.inference = Since(t);
+  out.regions = p.sp.count;
+  out.integral = lp->integral;
+  out.lower_bound = lp->lower_bound;
+  out.energy = lp->energy;
+  std::vector<int32_t> region_label(out.regions);
+  std::vector<float> region_conf(out.regions);
+  for (int i = 0; i < out.regions; ++i) {
+    std::array<double, kL> phi;
+    for (int l = 0; l < kL; ++l) phi[l] = lp->marginals[i * kL + l];
+    out.region_confidence.push_back(phi);
+    const int best = lp->labels[i];
+    region_conf[i] = static_cast<float>(phi[best]);
+    region_label[i] = phi[best] < m.options.unknown_below ? -1 : best;
+  }
+  const size_t n = static_cast<size_t>(frame.width()) * frame.height();
+  out.labels.resize(n);
+  out.confidence.resize(n);
+  out.segments.resize(n);
+  const int* labels = p.sp.labels.ptr<int>(0);
+  for (size_t i = 0; i < n; ++i) {
+    out.segments[i] = labels[i];
+    out.labels[i] = region_label[labels[i]];
+    out.confidence[i] = region_conf[labels[i]];
+  }
+  return out;
+}
+
+absl::StatusOr<Prepared> PrepareWithWords(const MrfModel& m, const Frame& frame,
+                                          const CancelToken& cancel) {
+  if (auto st = ValidateModel(m); !st.ok()) return st;
+  auto p = Prepare(frame, m.options, cancel);
+  if (!p.ok()) return p.status();
+  const auto t = Clock::now();
+  p->word_a = Quantize(m.appearance, p->features.appearance);
+  p->word_s = Quantize(m.shape, p->features.shape);
+  if (p->word_a.size() != static_cast<size_t>(p->sp.count) ||
+      p->word_s.size() != static_cast<size_t>(p->sp.count)) {
+    return absl::InvalidArgumentError("model: vocabulary dimensions differ from the features");
+  }
+  p->seconds.words = Since(t);
+  return p;
+}
+
+}  // namespace
+
+absl::StatusOr<MrfLabeling> LabelMrf(const MrfModel& m, const Frame& frame,
+                                     const CancelToken& cancel, const MrfWeights* weights) {
+  auto p = PrepareWithWords(m, frame, cancel);
+  if (!p.ok()) return p.status();
+  return LabelPrepared(m, *p, weights ? *weights : m.options.weights, frame, cancel);
+}
+
+absl::StatusOr<std::vector<MrfLabeling>> LabelMrfSweep(const MrfModel& m, const Frame& frame,
+                                                       const std::vector<MrfWeights>& weights,
+                                                       const CancelToken& cancel) {
+  auto p = PrepareWithWords(m, frame, cancel);
+  if (!p.ok()) return p.status();
+  std::vector<MrfLabeling> out;
+  for (const auto& w : weights) {
+    auto r = LabelPrepared(m, *p, w, frame, cancel);
+    if (!r.ok()) return r.status();
+    out.push_back(*std::move(r));
+  }
+  return out;
+}
+
+absl::Status ValidateModel(const MrfModel& m) {
+  if (auto st = m.options.Validate(); !st.ok()) return st;
+  const int ka = m.appearance.words(), ks = m.shape.words();
+  if (ka < 1 || ks < 1 || m.appearance.dim() != kAppearanceDim || m.shape.dim() != kShapeDim ||
+      m.appearance.codebook.type() != CV_32F || m.shape.codebook.type() != CV_32F) {
+    return absl::InvalidArgumentError("model: vocabularies missing or of the wrong dimension");
+  }
+  if (m.appearance_cost.size() != static_cast<size_t>(kL) * ka ||
+      m.shape_cost.size() != static_cast<size_t>(kL) * ks || m.prior_cost.size() != kL ||
+      m.position_mean.size() != kL || m.position_cov.size() != kL ||
+      m.edge_bins != EdgeBins(m.options) ||
+      m.pair_cost.size() != static_cast<size_t>(m.edge_bins) * kL * kL) {
+    return absl::InvalidArgumentError("model: table sizes disagree with the options");
+  }
+  auto finite = [](const std::vector<double>& v) {
+    return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+  };
+  if (!finite(m.appearance_cost) || !finite(m.shape_cost) || !finite(m.prior_cost) ||
+      !finite(m.pair_cost)) {
+    return absl::InvalidArgumentError("model: non-finite cost");
+  }
+  for (int l = 0; l < kL; ++l) {
+    if (!m.position_mean[l].allFinite() || !m.position_cov[l].allFinite() ||
+        !(m.position_cov[l].determinant() > 0)) {
+      return absl::InvalidArgumentError("model: position Gaussian not positive definite");
+    }
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace percept::rgbd

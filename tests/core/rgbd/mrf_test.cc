@@ -1,0 +1,117 @@
+#include "core/rgbd/mrf.h"
+
+#include <gtest/gtest.h>
+
+#include "core/eval/confusion.h"
+#include "tests/core/rgbd/rgbd_data.h"
+#include "tests/core/rgbd/synthetic.h"
+
+namespace percept::rgbd {
+namespace {
+
+class MrfTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    for (uint64_t seed = 910001; seed <= 910006; ++seed) {
+      auto f = testing::SimRoom(seed);
+      ASSERT_TRUE(f.ok()) << f.status();
+      train_->push_back(*std::move(f));
+    }
+    MrfOptions o;
+    o.vocabulary.words = 60;
+    auto m = TrainMrf(*train_, o);
+    ASSERT_TRUE(m.ok()) << m.status();
+    model_ = new MrfModel(*std::move(m));
+  }
+  static void TearDownTestSuite() {
+    delete model_;
+    model_ = nullptr;
+  }
+  static inline std::vector<LabeledFrame>* train_ = new std::vector<LabeledFrame>;
+  static inline MrfModel* model_ = nullptr;
+};
+
+TEST_F(MrfTest, LabelsHeldOutRoomsWithNormalizedConfidences) {
+  ASSERT_NE(model_, nullptr);
+  EXPECT_TRUE(ValidateModel(*model_).ok());
+  EXPECT_EQ(model_->appearance.words(), 60);
+  EXPECT_EQ(model_->edge_bins, 6);
+  auto f = testing::SimRoom(910101);
+  ASSERT_TRUE(f.ok()) << f.status();
+  auto r = LabelMrf(*model_, f->frame);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const size_t n = f->truth.size();
+  ASSERT_EQ(r->labels.size(), n);
+  ASSERT_EQ(r->segments.size(), n);
+  EXPECT_GT(r->regions, 1000);  // 640 x 480 / 15^2 = 1365 seeds.
+  EXPECT_LE(r->lower_bound, r->energy + 1e-6);
+  for (const auto& phi : r->region_confidence) {
+    EXPECT_NEAR(phi[0] + phi[1] + phi[2], 1.0, 1e-9);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    ASSERT_GE(r->segments[i], 0);
+    ASSERT_LT(r->segments[i], r->regions);
+    const auto& phi = r->region_confidence[r->segments[i]];
+    if (r->labels[i] >= 0) {
+      EXPECT_FLOAT_EQ(r->confidence[i], phi[r->labels[i]]);
+    }
+  }
+  eval::ConfusionMatrix m({kClassNames.begin(), kClassNames.end()});
+  m.Add(f->truth, r->labels);
+  EXPECT_GT(m.OverallAccuracy(), 0.7);
+  EXPECT_GT(m.Scores(kWall).recall, 0.7);
+  EXPECT_GT(m.Scores(kGround).recall, 0.7);
+
+  // Everything below a confidence of 1 is unknown: only integral regions stay.
+  MrfModel strict = *model_;
+  strict.options.unknown_below = 1.0 - 1e-12;
+  auto s = LabelMrf(strict, f->frame);
+  ASSERT_TRUE(s.ok());
+  for (size_t i = 0; i < n; i += 97) {
+    const auto& phi = s->region_confidence[s->segments[i]];
+    const double best = std::max({phi[0], phi[1], phi[2]});
+    EXPECT_EQ(s->labels[i] < 0, best < 1.0 - 1e-12);
+  }
+}
+
+TEST_F(MrfTest, NoRegularizationIsTheUnaryArgmin) {
+  ASSERT_NE(model_, nullptr);
+  auto f = testing::SimRoom(910102);
+  ASSERT_TRUE(f.ok());
+  MrfWeights w = model_->options.weights;
+  w.normals = w.depth = 0;
+  auto r = LabelMrf(*model_, f->frame, {}, &w);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_TRUE(r->integral);  // Independent nodes: the LP is exact.
+}
+
+TEST_F(MrfTest, ClearErrors) {
+  ASSERT_NE(model_, nullptr);
+  const Frame empty = testing::SyntheticFrame(
+      64, 48, [](int, int) { return cv::Vec3b(1, 2, 3); },
+      [](int, int) { return std::numeric_limits<float>::quiet_NaN(); });
+  auto r = LabelMrf(*model_, empty);
+  ASSERT_EQ(r.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("no depth"), std::string::npos) << r.status();
+  // Truth of the wrong size names the frame.
+  std::vector<LabeledFrame> bad = {(*train_)[0]};
+  bad[0].truth.pop_back();
+  auto t = TrainMrf(bad, {});
+  ASSERT_EQ(t.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(t.status().message().find(bad[0].source), std::string::npos) << t.status();
+  // A model whose tables do not fit its options.
+  MrfModel broken = *model_;
+  broken.options.angle_bins = 4;
+  EXPECT_EQ(LabelMrf(broken, (*train_)[0].frame).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  MrfOptions o;
+  o.weights.depth = -1;
+  EXPECT_EQ(TrainMrf(*train_, o).status().code(), absl::StatusCode::kInvalidArgument);
+  CancelToken cancel;
+  cancel.Cancel();
+  EXPECT_EQ(LabelMrf(*model_, (*train_)[0].frame, cancel).status().code(),
+            absl::StatusCode::kCancelled);
+}
+
+}  // namespace
+}  // namespace percept::rgbd
