@@ -27,7 +27,8 @@ void AddCompleteCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalTabletopCommand(CLI::App& eval, const Globals& globals, Action& action);
 
-// Local tools: no server involved.
+// Local tools: no server involved. `percept eval rgbd` (rgbd_command.cc).
+void AddEvalRgbdCommand(CLI::App& eval, Action& action);
 void AddRenderCommand(CLI::App& app, Action& action);
 void AddSimCommand(CLI::App& app, Action& action);
 

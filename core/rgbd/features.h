@@ -1,7 +1,7 @@
 // Region features of the rgbd-mrf paper (section III-E), one row per
 // superpixel:
 //   appearance (131-D): the 128-D SIFT descriptor (OpenCV) at the region's
-//     morphological centre, upright, of diameter sift_size pixels, scaled to
+//     morphological centre, upright, of keypoint size sift_size, scaled to
 //     unit length, then the region's mean L, a, b divided by 100 and
 //     multiplied by lab_weight;
 //   shape (33-D): PCL's FPFH (fast point feature histogram, Rusu 2009) at
@@ -23,7 +23,9 @@ constexpr int kAppearanceDim = 131;
 constexpr int kShapeDim = 33;
 
 struct FeatureOptions {
-  double sift_size = 24;       // Keypoint diameter, pixels.
+  // OpenCV keypoint size, pixels: the descriptor spans 4 x 4 cells of
+  // 1.5 * sift_size pixels (48 px for 8), about three regions across.
+  double sift_size = 8;
   double lab_weight = 1;       // Weight of the mean Lab against the unit SIFT vector.
   double shape_radius = 0.08;  // FPFH radius, metres.
   int surface_stride = 4;      // Pixel stride of the FPFH search surface.

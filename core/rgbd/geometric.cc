@@ -7,14 +7,14 @@
 #include <unordered_map>
 #include <utility>
 
-#include <pcl/features/normal_3d.h>
+#include <pcl/features/integral_image_normal.h>
 #include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/search/kdtree.h>
-#include <pcl/segmentation/extract_clusters.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <opencv2/imgproc.hpp>
 
 #include "absl/strings/str_cat.h"
 
@@ -62,6 +62,42 @@ Cloud::Ptr Voxelize(const std::vector<Eigen::Vector3f>& world, double leaf,
   return voxels;
 }
 
+std::vector<Eigen::Vector3f> VoxelNormals(const Frame& frame, const std::vector<int>& pixel_voxel,
+                                          size_t voxels, double smoothing) {
+  auto organized = std::make_shared<Cloud>();
+  organized->width = static_cast<uint32_t>(frame.width());
+  organized->height = static_cast<uint32_t>(frame.height());
+  organized->is_dense = false;
+  organized->resize(pixel_voxel.size());
+  for (size_t i = 0; i < pixel_voxel.size(); ++i) {
+    const cv::Vec3f p = frame.points.at<cv::Vec3f>(static_cast<int>(i / frame.width()),
+                                                   static_cast<int>(i % frame.width()));
+    (*organized)[i].getVector3fMap() = Eigen::Vector3f(p[0], p[1], p[2]);
+  }
+  pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
+  ne.setMaxDepthChangeFactor(0.03f);
+  ne.setNormalSmoothingSize(static_cast<float>(smoothing));
+  ne.setInputCloud(organized);
+  pcl::PointCloud<pcl::Normal> normals;
+  ne.compute(normals);
+  const Eigen::Matrix3f rotation = frame.camera_to_world.linear().cast<float>();
+  std::vector<Eigen::Vector3f> sum(voxels, Eigen::Vector3f::Zero());
+  for (size_t i = 0; i < pixel_voxel.size(); ++i) {
+    if (pixel_voxel[i] < 0) continue;
+    Eigen::Vector3f n = normals[i].getNormalVector3fMap();
+    if (!n.allFinite()) continue;
+    // Towards the camera (the optical centre is the origin of the camera frame).
+    if (n.dot((*organized)[i].getVector3fMap()) > 0) n = -n;
+    sum[pixel_voxel[i]] += rotation * n;
+  }
+  for (auto& n : sum) {
+    const float norm = n.norm();
+    n = norm > 0 ? Eigen::Vector3f(n / norm) : Eigen::Vector3f::Zero();
+  }
+  return sum;
+}
+
 struct Plane {
   Eigen::Vector3f n;
   float d = 0;
@@ -98,52 +134,36 @@ bool FitPlane(const Cloud::Ptr& cloud, const pcl::Indices& indices, int model,
   return true;
 }
 
-// Euclidean clusters of `indices` of `cloud` in 3D.
-std::vector<pcl::Indices> Clusters(const Cloud::Ptr& cloud, const pcl::Indices& indices,
-                                   double tolerance) {
+// Region growing on a plane: the points of `indices` projected onto the
+// plane with unit normal `n` fall into square cells of `cell` metres; the
+// 8-connected components of occupied cells are the groups.
+std::vector<pcl::Indices> PlaneGroups(const Cloud& cloud, const pcl::Indices& indices,
+                                      const Eigen::Vector3f& n, double cell) {
   std::vector<pcl::Indices> groups;
   if (indices.empty()) return groups;
-  auto shared = std::make_shared<pcl::Indices>(indices);
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(cloud, shared);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(tolerance);
-  ec.setMinClusterSize(1);
-  ec.setMaxClusterSize(std::numeric_limits<int>::max());
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(cloud);
-  ec.setIndices(shared);
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);
-  for (auto& c : clusters) groups.push_back(std::move(c.indices));
-  return groups;
-}
-
-// Euclidean clusters of `indices` on their projection onto the ground plane.
-std::vector<pcl::Indices> GroundClusters(const Cloud& voxels, const pcl::Indices& indices,
-                                         const Plane& ground, double tolerance) {
-  std::vector<pcl::Indices> groups;
-  if (indices.empty()) return groups;
-  auto projected = std::make_shared<Cloud>();
-  projected->resize(indices.size());
+  const Eigen::Vector3f e1 = n.unitOrthogonal(), e2 = n.cross(e1);
+  std::vector<Eigen::Vector2i> at(indices.size());
+  Eigen::Vector2i lo = Eigen::Vector2i::Constant(std::numeric_limits<int>::max());
+  Eigen::Vector2i hi = Eigen::Vector2i::Constant(std::numeric_limits<int>::min());
   for (size_t k = 0; k < indices.size(); ++k) {
-    const Eigen::Vector3f p = voxels[indices[k]].getVector3fMap();
-    (*projected)[k].getVector3fMap() = p - ground.Distance(p) * ground.n;
+    const Eigen::Vector3f p = cloud[indices[k]].getVector3fMap();
+    at[k] = Eigen::Vector2i(static_cast<int>(std::floor(p.dot(e1) / cell)),
+                            static_cast<int>(std::floor(p.dot(e2) / cell)));
+    lo = lo.cwiseMin(at[k]);
+    hi = hi.cwiseMax(at[k]);
   }
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(projected);
-  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
-  ec.setClusterTolerance(tolerance);
-  ec.setMinClusterSize(1);
-  ec.setMaxClusterSize(std::numeric_limits<int>::max());
-  ec.setSearchMethod(tree);
-  ec.setInputCloud(projected);
-  std::vector<pcl::PointIndices> clusters;
-  ec.extract(clusters);
-  for (const auto& c : clusters) {
-    pcl::Indices g;
-    for (int k : c.indices) g.push_back(indices[k]);
-    groups.push_back(std::move(g));
+  const Eigen::Vector2i size = hi - lo + Eigen::Vector2i::Ones();
+  if (static_cast<int64_t>(size.x()) * size.y() > (int64_t{64} << 20)) {  // Absurd extent.
+    groups.push_back(indices);
+    return groups;
+  }
+  cv::Mat occupied = cv::Mat::zeros(size.y() + 2, size.x() + 2, CV_8U), component;
+  for (const auto& c : at) occupied.at<uint8_t>(c.y() - lo.y() + 1, c.x() - lo.x() + 1) = 255;
+  const int count = cv::connectedComponents(occupied, component, 8, CV_32S);
+  groups.resize(count > 0 ? count - 1 : 0);
+  for (size_t k = 0; k < indices.size(); ++k) {
+    const int id = component.at<int>(at[k].y() - lo.y() + 1, at[k].x() - lo.x() + 1);
+    groups[id - 1].push_back(indices[k]);
   }
   return groups;
 }
@@ -181,12 +201,12 @@ std::vector<pcl::Indices> SplitOnSupports(const Cloud::Ptr& voxels, const pcl::I
       const float hi = ground.Distance((*voxels)[i].getVector3fMap());
       (hi > h + o.plane_distance ? above : below).push_back(i);
     }
-    for (auto& s : GroundClusters(*voxels, above, ground, o.cluster_tolerance)) {
+    for (auto& s : PlaneGroups(*voxels, above, ground.n, o.cluster_tolerance)) {
       segments.push_back(std::move(s));
     }
     current = std::move(below);
   }
-  for (auto& s : GroundClusters(*voxels, current, ground, o.cluster_tolerance)) {
+  for (auto& s : PlaneGroups(*voxels, current, ground.n, o.cluster_tolerance)) {
     segments.push_back(std::move(s));
   }
   return segments;
@@ -204,7 +224,7 @@ absl::Status GeometricOptions::Validate() const {
   if (!up.allFinite() || !(up.norm() > 0))
     return absl::InvalidArgumentError("up: must be non-zero");
   for (auto [name, v] : {std::pair{"ground_distance", ground_distance},
-                         {"normal_radius", normal_radius},
+                         {"normal_smoothing", normal_smoothing},
                          {"wall_distance", wall_distance},
                          {"wall_min_area", wall_min_area},
                          {"wall_cluster_tolerance", wall_cluster_tolerance},
@@ -258,23 +278,13 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
   r.outliers = static_cast<int>(voxels->size() - kept.size());
   if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
 
-  // Normals of the kept voxels, towards the camera.
+  // Normals: integral-image normals of the organized frame (camera frame),
+  // turned to the world and averaged per voxel.
+  const std::vector<Eigen::Vector3f> normal =
+      VoxelNormals(frame, pixel_voxel, voxels->size(), o.normal_smoothing);
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   tree->setInputCloud(voxels, std::make_shared<pcl::Indices>(kept));
-  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
-  ne.setInputCloud(voxels);
-  ne.setIndices(std::make_shared<pcl::Indices>(kept));
-  ne.setSearchMethod(tree);
-  ne.setRadiusSearch(o.normal_radius);
   const Eigen::Vector3f eye = frame.camera_to_world.translation().cast<float>();
-  ne.setViewPoint(eye.x(), eye.y(), eye.z());
-  pcl::PointCloud<pcl::Normal> normals;
-  ne.compute(normals);  // One per kept index, in order.
-  std::vector<Eigen::Vector3f> normal(voxels->size(), Eigen::Vector3f::Zero());
-  for (size_t k = 0; k < kept.size(); ++k) {
-    const Eigen::Vector3f nk = normals[k].getNormalVector3fMap();
-    if (nk.allFinite()) normal[kept[k]] = nk;
-  }
 
   // Ground.
   Plane ground;
@@ -328,7 +338,7 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
       behind += wall.Distance((*voxels)[i].getVector3fMap()) < -2 * o.wall_distance;
     bool found = false;
     if (static_cast<double>(behind) <= o.wall_behind_share * static_cast<double>(inliers.size())) {
-      for (const auto& piece : Clusters(voxels, inliers, o.wall_cluster_tolerance)) {
+      for (const auto& piece : PlaneGroups(*voxels, inliers, wall.n, o.wall_cluster_tolerance)) {
         if (static_cast<double>(piece.size()) * voxel_area < o.wall_min_area) continue;
         for (int i : piece) is_wall[i] = 1;
         found = true;
@@ -355,7 +365,7 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
   }
 
   // Objects: groups on the ground projection, split on their support planes.
-  for (const auto& group : GroundClusters(*voxels, rest, ground, o.cluster_tolerance)) {
+  for (const auto& group : PlaneGroups(*voxels, rest, ground.n, o.cluster_tolerance)) {
     if (static_cast<int>(group.size()) < o.min_cluster_voxels) continue;
     for (const auto& segment : SplitOnSupports(voxels, group, ground, o)) {
       for (int i : segment) voxel_segment[i] = next_segment;

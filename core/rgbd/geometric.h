@@ -15,6 +15,9 @@
 //      Euclidean region growing (cluster_tolerance); inside each group
 //      horizontal planes are found and processed from the highest down, the
 //      points above each plane grouped again into separate segments.
+// Normals come from the organized frame (PCL integral-image normals,
+// averaged per voxel); groups are 8-connected cells of cluster_tolerance
+// (wall pieces: wall_cluster_tolerance) on the ground (wall) plane.
 // Every pixel with depth takes its voxel's class (outlier voxels the class
 // of the nearest kept voxel). Furniture belongs to the object class (the
 // paper's database: desks, shelves and suitcases objects stand on are
@@ -49,7 +52,7 @@ struct GeometricOptions {
   double ground_search_deg = 60;
   double ground_distance = 0.04;  // Metres from the plane.
   double ground_normal_deg = 30;  // Normal to plane normal.
-  double normal_radius = 0.06;    // Metres, normal estimation on the voxels.
+  double normal_smoothing = 10;   // Integral-image normal smoothing window, pixels.
   double wall_distance = 0.04;    // RANSAC inlier distance and removal band, metres.
   double wall_angle_deg = 8;      // Wall normal off horizontal, at most.
   // A plane with more voxels behind it (seen from the camera, beyond twice

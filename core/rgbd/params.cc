@@ -1,6 +1,7 @@
 #include "core/rgbd/params.h"
 
 #include <cstdio>
+#include <cstdlib>
 
 #include "absl/strings/str_cat.h"
 #include "core/sim/params.h"
@@ -61,7 +62,7 @@ sim::ParamList GeometricParams(GeometricOptions& o) {
           {"ground_search_deg", &o.ground_search_deg},
           {"ground_distance", &o.ground_distance},
           {"ground_normal_deg", &o.ground_normal_deg},
-          {"normal_radius", &o.normal_radius},
+          {"normal_smoothing", &o.normal_smoothing},
           {"wall_distance", &o.wall_distance},
           {"wall_angle_deg", &o.wall_angle_deg},
           {"wall_behind_share", &o.wall_behind_share},
@@ -90,8 +91,10 @@ absl::Status Apply(const sim::ParamList& params, const OptionMap& values) {
 std::string Format(const sim::Param& p) {
   struct Visitor {
     std::string operator()(double* v) const {
+      // The shortest of %.15g / %.17g that reads back exactly.
       char buffer[32];
-      std::snprintf(buffer, sizeof buffer, "%.17g", *v);
+      std::snprintf(buffer, sizeof buffer, "%.15g", *v);
+      if (std::strtod(buffer, nullptr) != *v) std::snprintf(buffer, sizeof buffer, "%.17g", *v);
       return buffer;
     }
     std::string operator()(int* v) const { return std::to_string(*v); }

@@ -10,7 +10,7 @@
 //     learn_weights validation_share seed
 //   geometric: voxel_size outlier_neighbours outlier_stddev ground_a
 //     ground_b ground_c ground_d estimate_ground up_x up_y up_z
-//     ground_search_deg ground_distance ground_normal_deg normal_radius
+//     ground_search_deg ground_distance ground_normal_deg normal_smoothing
 //     wall_distance wall_angle_deg wall_behind_share wall_min_area wall_cluster_tolerance max_walls
 //     cluster_tolerance min_cluster_voxels plane_distance plane_angle_deg
 //     min_plane_voxels

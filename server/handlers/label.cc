@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <memory>
 
@@ -112,6 +113,37 @@ absl::StatusOr<cloud::PointCloud> ReadCloudSource(const v1::CloudSource& source,
   return ReadCloudSource(Services{.data_roots = &roots}, source, field);
 }
 
+namespace {
+
+// One Segment per segment id (ascending), with its points and the label of
+// its first labeled point (the rgbd kinds label segments uniformly).
+void AddSegments(const std::vector<int32_t>& ids, const std::vector<int32_t>& labels,
+                 v1::LabelResponse* response) {
+  int32_t max_id = -1;
+  for (int32_t id : ids) max_id = std::max(max_id, id);
+  if (max_id < 0) return;
+  std::vector<v1::Segment*> by_id(static_cast<size_t>(max_id) + 1, nullptr);
+  std::vector<uint32_t> count(by_id.size(), 0);
+  for (int32_t id : ids) {
+    if (id >= 0) ++count[id];
+  }
+  for (size_t id = 0; id < by_id.size(); ++id) {
+    if (count[id] == 0) continue;
+    by_id[id] = response->add_segments();
+    by_id[id]->set_id(static_cast<uint32_t>(id));
+    by_id[id]->set_label(-1);
+    by_id[id]->mutable_point_indices()->Reserve(static_cast<int>(count[id]));
+  }
+  for (size_t i = 0; i < ids.size(); ++i) {
+    if (ids[i] < 0) continue;
+    v1::Segment* s = by_id[ids[i]];
+    s->add_point_indices(static_cast<uint32_t>(i));
+    if (s->label() < 0 && labels[i] >= 0) s->set_label(labels[i]);
+  }
+}
+
+}  // namespace
+
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
                    CallScope& call) {
   const Stopwatch total;
@@ -151,12 +183,18 @@ absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::Label
                                             " returned ", labeling->labels.size(), " labels for ",
                                             (*cloud)->size(), " points"));
   }
+  if (!labeling->segments.empty() && labeling->segments.size() != (*cloud)->size()) {
+    return absl::InternalError(absl::StrCat("model kind ", kinds::KindName(info.kind()),
+                                            " returned ", labeling->segments.size(),
+                                            " segment ids for ", (*cloud)->size(), " points"));
+  }
   const double label_s = label.Seconds();
 
   *response->mutable_model() = info;
   *response->mutable_class_names() = info.class_names();
   response->mutable_labels()->Assign(labeling->labels.begin(), labeling->labels.end());
   response->mutable_confidence()->Assign(labeling->confidence.begin(), labeling->confidence.end());
+  AddSegments(labeling->segments, labeling->labels, response);
   auto& seconds = *response->mutable_timing()->mutable_seconds();
   seconds["decode"] = decode_s;
   seconds["label"] = label_s;

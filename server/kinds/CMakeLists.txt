@@ -1,1 +1,2 @@
-target_sources(percept_server PRIVATE kind.cc pointwise_kind.cc amn_kind.cc bln_kind.cc)
+target_sources(percept_server PRIVATE kind.cc pointwise_kind.cc amn_kind.cc bln_kind.cc
+               rgbd_kind.cc)

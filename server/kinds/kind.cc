@@ -39,6 +39,10 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
       return &AmnKind();
     case v1::BLN:
       return &BlnKind();
+    case v1::RGBD_MRF:
+      return &RgbdMrfKind();
+    case v1::GEOMETRIC:
+      return &GeometricKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

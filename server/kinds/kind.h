@@ -30,6 +30,9 @@ using Parameters = std::map<std::string, std::string>;
 struct Labeling {
   std::vector<int32_t> labels;    // Class index into the model's class_names; -1: unlabeled.
   std::vector<float> confidence;  // In [0, 1].
+  // Per point: the segment (superpixel, plane, object group) it belongs to,
+  // -1 none; empty for kinds without segments (LabelResponse.segments).
+  std::vector<int32_t> segments;
 };
 
 // The parsed, immutable form of one stored model version, built once when
@@ -64,7 +67,7 @@ class LabelingRuntime final : public Runtime {
                                  const CancelToken& cancel) const override {
     auto result = CoreLabel(model_, cloud, cancel);
     if (!result.ok()) return result.status();
-    return Labeling{std::move(result->labels), std::move(result->confidence)};
+    return Labeling{std::move(result->labels), std::move(result->confidence), {}};
   }
 
  private:
@@ -111,5 +114,8 @@ const Kind& PointwiseKind();
 const Kind& AmnKind();
 // The adapter of BLN (bln_kind.cc).
 const Kind& BlnKind();
+// The adapters of RGBD_MRF and GEOMETRIC (rgbd_kind.cc).
+const Kind& RgbdMrfKind();
+const Kind& GeometricKind();
 
 }  // namespace percept::server::kinds

@@ -64,3 +64,12 @@ target_link_libraries(percept_bench_service PRIVATE percept_server percept_warni
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
                            PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+
+# rgbd (rgbd-mrf paper): each stage of the MRF and the geometric baseline on
+# one 640 x 480 simulated room frame (percept_bench_rgbd); Table I comes
+# from `percept eval rgbd`.
+add_executable(percept_bench_rgbd rgbd_bench.cc)
+target_link_libraries(percept_bench_rgbd PRIVATE percept_core percept_warnings benchmark::benchmark)
+# Pictures of both methods on the real frames of ../shared/data/rgbd and mOSD (docs/images).
+add_executable(percept_rgbd_render rgbd_render.cc)
+target_link_libraries(percept_rgbd_render PRIVATE percept_core percept_warnings opencv_imgcodecs)

@@ -6,6 +6,7 @@ target_link_libraries(percept_server_test_util PUBLIC percept_server GTest::gtes
 
 percept_add_test(server_base_test base_test.cc LIBS percept_server_test_util)
 percept_add_test(server_model_store_test model_store_test.cc LIBS percept_server_test_util)
+percept_add_test(server_rgbd_kind_test rgbd_kind_test.cc LIBS percept_server_test_util)
 percept_add_test(server_jobs_test job_manager_test.cc training_test.cc
                  LIBS percept_server_test_util)
 percept_add_test(server_grpc_test grpc_test.cc LIBS percept_server_test_util)

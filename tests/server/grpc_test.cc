@@ -433,7 +433,8 @@ TEST_F(GrpcTest, TrainRejectsBadInputWithExactCodes) {
     return TrainCode(request);
   };
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::MODEL_KIND_UNSPECIFIED); }), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::RGBD_MRF); }), grpc::UNIMPLEMENTED);
+  // RGBD_MRF is implemented; the pointwise parameter max_iterations is not one of its options.
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::RGBD_MRF); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::CASCADE); }), grpc::UNIMPLEMENTED);
   EXPECT_EQ(with([](auto& r) { r.set_model_name("a/b"); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { r.set_model_name(std::string(65, 'a')); }), grpc::INVALID_ARGUMENT);
@@ -618,7 +619,8 @@ TEST_F(GrpcTest, ExportImportRoundTripInChunks) {
   EXPECT_EQ(import("", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("../x", bytes, &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("x", amn.SerializeAsString(), &imported).error_code(), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(import("x", mrf.SerializeAsString(), &imported).error_code(), grpc::UNIMPLEMENTED);
+  // An RGBD_MRF model carrying pointwise parameters.
+  EXPECT_EQ(import("x", mrf.SerializeAsString(), &imported).error_code(), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("x", no_params.SerializeAsString(), &imported).error_code(),
             grpc::INVALID_ARGUMENT);
   EXPECT_EQ(import("x", std::string(5 << 20, 'x'), &imported).error_code(),

@@ -238,8 +238,8 @@ TEST_F(ModelStoreTest, RejectsBadNamesAndUnloadableModels) {
   v1::Model mrf = TinyPointwiseModel();
   mrf.mutable_info()->set_kind(v1::RGBD_MRF);
   const auto status = store->Commit("oak", mrf).status();
-  EXPECT_EQ(status.code(), absl::StatusCode::kUnimplemented);
-  EXPECT_EQ(status.message(), "model kind RGBD_MRF is not implemented yet");
+  EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);  // Pointwise parameters.
+  EXPECT_EQ(status.message(), "rgbd_mrf: an RGBD_MRF model needs rgbd_mrf parameters");
   v1::Model unspecified = TinyPointwiseModel();
   unspecified.mutable_info()->set_kind(v1::MODEL_KIND_UNSPECIFIED);
   EXPECT_EQ(store->Commit("oak", unspecified).status().code(), absl::StatusCode::kInvalidArgument);

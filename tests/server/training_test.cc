@@ -72,9 +72,8 @@ TEST_F(TrainingTest, RejectsBadRequestsAtOnceNamingTheField) {
   EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
   bad.set_kind(static_cast<v1::ModelKind>(42));
   EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
-  bad.set_kind(v1::RGBD_MRF);
-  EXPECT_EQ(PlanTraining(bad, roots_).status(),
-            absl::UnimplementedError("model kind RGBD_MRF is not implemented yet"));
+  bad.set_kind(v1::RGBD_MRF);  // Implemented; max_iterations is a pointwise parameter.
+  EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
 
   bad = request;
   bad.set_model_name("../planes");

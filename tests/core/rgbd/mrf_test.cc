@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "core/eval/confusion.h"
+#include "core/rgbd/model_proto.h"
+#include "core/rgbd/params.h"
 #include "tests/core/rgbd/rgbd_data.h"
 #include "tests/core/rgbd/synthetic.h"
 
@@ -111,6 +113,50 @@ TEST_F(MrfTest, ClearErrors) {
   cancel.Cancel();
   EXPECT_EQ(LabelMrf(*model_, (*train_)[0].frame, cancel).status().code(),
             absl::StatusCode::kCancelled);
+}
+
+TEST_F(MrfTest, ProtoRoundTripLabelsIdentically) {
+  ASSERT_NE(model_, nullptr);
+  v1::RgbdMrfParams message;
+  MrfToProto(*model_, &message);
+  v1::RgbdMrfParams parsed;
+  ASSERT_TRUE(parsed.ParseFromString(message.SerializeAsString()));
+  auto back = MrfFromProto(parsed);
+  ASSERT_TRUE(back.ok()) << back.status();
+  EXPECT_EQ(MrfOptionsMap(back->options), MrfOptionsMap(model_->options));
+  const Frame& f = (*train_)[1].frame;
+  auto a = LabelMrf(*model_, f), b = LabelMrf(*back, f);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(a->labels, b->labels);
+  v1::RgbdMrfParams bad = parsed;
+  bad.mutable_appearance()->mutable_codebook()->RemoveLast();
+  EXPECT_EQ(MrfFromProto(bad).status().code(), absl::StatusCode::kInvalidArgument);
+  bad = parsed;
+  (*bad.mutable_options())["angle_bins"] = "7";
+  EXPECT_EQ(MrfFromProto(bad).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(MrfParams, KeysRoundTripAndUnknownKeysAreNamed) {
+  MrfOptions o;
+  ASSERT_TRUE(SetMrfOptions({{"regularization", "1"}, {"words", "50"}, {"up_y", "-1"}}, &o).ok());
+  EXPECT_EQ(o.weights.normals, 1.0);
+  EXPECT_EQ(o.weights.depth, 1.0);
+  EXPECT_EQ(o.vocabulary.words, 50);
+  EXPECT_EQ(o.up.y(), -1.0);
+  MrfOptions copy;
+  ASSERT_TRUE(SetMrfOptions(MrfOptionsMap(o), &copy).ok());
+  EXPECT_EQ(MrfOptionsMap(copy), MrfOptionsMap(o));
+  EXPECT_EQ(MrfOptionsMap(o).at("depth_sigma"), "0.05");
+  auto st = SetMrfOptions({{"nope", "1"}}, &o);
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_NE(st.message().find("nope"), std::string::npos);
+  EXPECT_EQ(SetMrfOptions({{"words", "many"}}, &o).code(), absl::StatusCode::kInvalidArgument);
+  GeometricOptions g;
+  EXPECT_EQ(SetGeometricOptions({{"voxel_size", "0"}}, &g).code(),
+            absl::StatusCode::kInvalidArgument);
+  GeometricOptions fresh;
+  ASSERT_TRUE(SetGeometricOptions({{"estimate_ground", "true"}}, &fresh).ok());
+  EXPECT_TRUE(fresh.estimate_ground);
 }
 
 }  // namespace

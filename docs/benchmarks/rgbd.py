@@ -1,0 +1,74 @@
+"""The rgbd section: docs/benchmarks/rgbd.sh's runs -> markdown."""
+import argparse
+import json
+
+from common import provenance, runs
+
+# Table I of the paper (percent): precision walls, ground, objects; recall; overall.
+PAPER = [("Baseline (paper)", 93.3, 97.8, 65.0, 87.7, 91.2, 98.1, 94.9),
+         ("MRF strong regul. (paper)", 96.4, 89.5, 46.8, 77.6, 79.5, 41.6, 76.0),
+         ("MRF weak regul. (paper)", 94.7, 89.4, 88.1, 82.8, 80.4, 23.5, 77.86),
+         ("MRF no regul. (paper)", 94.7, 88.8, 64.8, 81.1, 78.5, 32.1, 76.8)]
+CLASSES = ("wall", "ground", "object")
+
+
+def table(rows, paper=()):
+    out = ["| algorithm | P walls | P ground | P objects | R walls | R ground | R objects | overall |",
+           "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        cells = [100 * r["precision"][c] for c in CLASSES] + [100 * r["recall"][c] for c in CLASSES]
+        out.append(f"| {r['name']} | " + " | ".join(f"{v:.1f}" for v in cells) +
+                   f" | **{100 * r['overall']:.1f}** |")
+    for p in paper:
+        out.append(f"| *{p[0]}* | " + " | ".join(f"*{v:.1f}*" for v in p[1:7]) + f" | *{p[7]:.1f}* |")
+    return out
+
+
+def main():
+    p = argparse.ArgumentParser()
+    for flag in ("--eval", "--bench", "--load"):
+        p.add_argument(flag, required=True)
+    a = p.parse_args()
+    ev = json.load(open(a.eval))
+    bench = runs(a.bench)
+    lines = ["## RGB-D semantic segmentation (rgbd-mrf paper)", "",
+             provenance("docs/benchmarks/rgbd.sh", a.load), ""]
+    s = ev["sim"]
+    lines += [f"### Table I on simulated rooms ({s['frames']} frames, seeds {s['first_seed']}..)", "",
+              "Pixel-wise precision (P) and recall (R) in percent and the overall pixel accuracy; "
+              "pixels without depth are not scored, `unknown` MRF pixels count as wrong. "
+              f"MRF rows: {s['folds']}-fold cross-validation (each fold labeled by a model trained "
+              "on the other frames); the geometric baseline needs no training. Furniture counts as "
+              "object (the paper's database labels desks and shelves as objects). Rows starting "
+              "with + are the paper's default MRF (regularization 0.2) with one improvement of "
+              "section V; the paper's figures (its own CAROTTE database) in italics.", ""]
+    lines += table(s["rows"], PAPER) + [""]
+    m = ev.get("mosd")
+    if m:
+        lines += [f"### mOSD ({m['frames']} real Kinect tabletop scenes; table = ground)", "",
+                  "No walls in these scenes. Baseline: the ground plane estimated per frame "
+                  f"(RANSAC, normal near the camera's up); MRF: {m['folds']}-fold cross-validation "
+                  "over the scenes.", ""]
+        lines += table(m["rows"]) + [""]
+    lines += ["### Time per 640 x 480 frame", "",
+              "One simulated room (Google Benchmark, mean of its iterations; MRF trained on 8 "
+              "other rooms). Stage columns are the MRF's own timers.", "",
+              "| benchmark | ms | hole filling | SLIC | features | words | energy | LP inference |",
+              "|---|---|---|---|---|---|---|---|"]
+    for name, r in bench.items():
+        ms = r["real_time"] if r["time_unit"] == "ms" else r["real_time"] / 1e6
+        stages = ["holes_s", "slic_s", "features_s", "words_s", "energy_s", "inference_s"]
+        cells = [f"{1000 * r[k]:.0f}" if k in r else "" for k in stages]
+        lines.append(f"| {name} | {ms:.0f} | " + " | ".join(cells) + " |")
+    lines += ["", "### Pictures", "",
+              "Colour, geometric baseline, MRF (wall blue, ground green, object red, unknown grey, "
+              "no depth black). Real frames without labels; the MRF of these is trained on "
+              "simulated rooms.", ""]
+    for name in ("NYU", "SUN", "TUM", "OpenCV", "office1", "five_people",
+                 "region_growing_rgb_tutorial", "mosd"):
+        lines.append(f"![{name}](images/rgbd_{name}.png)")
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()

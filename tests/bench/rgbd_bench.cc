@@ -1,0 +1,106 @@
+// Stages of the rgbd-mrf paper's two methods on one simulated 640 x 480
+// room frame (seed 700001; the MRF trained on 8 other rooms): hole filling,
+// depth-aware SLIC, region features, the whole MRF labeling (with the time
+// of each stage as counters: words, energy, LP inference) and the geometric
+// baseline.
+#include <benchmark/benchmark.h>
+
+#include <cstdlib>
+#include <iostream>
+
+#include "core/rgbd/datasets.h"
+#include "core/rgbd/geometric.h"
+#include "core/rgbd/mrf.h"
+
+namespace percept::rgbd {
+namespace {
+
+const LabeledFrame& TestFrame() {
+  static const LabeledFrame f = [] {
+    auto r = SimRoomFrame(700001);
+    if (!r.ok()) {
+      std::cerr << r.status() << "\n";
+      std::exit(1);
+    }
+    return *std::move(r);
+  }();
+  return f;
+}
+
+const MrfModel& Model() {
+  static const MrfModel m = [] {
+    std::vector<LabeledFrame> train;
+    for (uint64_t seed = 710001; seed <= 710008; ++seed) train.push_back(*SimRoomFrame(seed));
+    auto r = TrainMrf(train, {});
+    if (!r.ok()) {
+      std::cerr << r.status() << "\n";
+      std::exit(1);
+    }
+    return *std::move(r);
+  }();
+  return m;
+}
+
+void BM_HoleFilling(benchmark::State& state) {
+  const Frame& f = TestFrame().frame;
+  for (auto _ : state) benchmark::DoNotOptimize(FillDepthHoles(f, {}));
+}
+BENCHMARK(BM_HoleFilling)->Unit(benchmark::kMillisecond);
+
+void BM_Slic(benchmark::State& state) {
+  const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
+  SlicOptions o;
+  o.metric = state.range(0) != 0;
+  for (auto _ : state) benchmark::DoNotOptimize(Oversegment(filled.frame, o));
+}
+BENCHMARK(BM_Slic)->Arg(0)->Arg(1)->ArgName("metric")->Unit(benchmark::kMillisecond);
+
+void BM_Features(benchmark::State& state) {
+  const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
+  const Superpixels sp = *Oversegment(filled.frame, {});
+  for (auto _ : state) benchmark::DoNotOptimize(ComputeRegionFeatures(filled.frame, sp, {}));
+  state.counters["regions"] = sp.count;
+}
+BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond);
+
+// The whole MRF labeling; counters: mean seconds of each stage.
+void BM_MrfFrame(benchmark::State& state) {
+  const MrfModel& m = Model();
+  MrfWeights w = m.options.weights;
+  w.normals = w.depth = state.range(0) / 10.0;
+  StageSeconds sum;
+  int n = 0;
+  for (auto _ : state) {
+    auto r = LabelMrf(m, TestFrame().frame, {}, &w);
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      return;
+    }
+    sum.holes += r->seconds.holes, sum.slic += r->seconds.slic;
+    sum.features += r->seconds.features, sum.words += r->seconds.words;
+    sum.energy += r->seconds.energy, sum.inference += r->seconds.inference;
+    ++n;
+  }
+  state.counters["holes_s"] = sum.holes / n;
+  state.counters["slic_s"] = sum.slic / n;
+  state.counters["features_s"] = sum.features / n;
+  state.counters["words_s"] = sum.words / n;
+  state.counters["energy_s"] = sum.energy / n;
+  state.counters["inference_s"] = sum.inference / n;
+}
+BENCHMARK(BM_MrfFrame)
+    ->Arg(0)
+    ->Arg(2)
+    ->Arg(10)
+    ->ArgName("regul_x10")
+    ->Unit(benchmark::kMillisecond);
+
+void BM_Geometric(benchmark::State& state) {
+  for (auto _ : state) benchmark::DoNotOptimize(SegmentGeometric(TestFrame().frame, {}));
+}
+BENCHMARK(BM_Geometric)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace percept::rgbd
+
+BENCHMARK_MAIN();
