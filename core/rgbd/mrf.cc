@@ -281,10 +281,10 @@ absl::StatusOr<MrfWeights> LearnWeights(const MrfModel& m, std::vector<Prepared>
   auto score = Accuracy(m, best, frames, pixels);
   if (!score.ok()) return score.status();
   double best_score = *score;
-  const double grid[] = {0, 0.25, 0.5, 1, 2, 4};
+  const double grid[] = {0, 0.5, 1, 2};
   double MrfWeights::*fields[] = {&MrfWeights::color, &MrfWeights::shape,   &MrfWeights::geom,
                                   &MrfWeights::prior, &MrfWeights::normals, &MrfWeights::depth};
-  for (int pass = 0; pass < 2; ++pass) {
+  for (int pass = 0; pass < 1; ++pass) {
     for (auto field : fields) {
       for (double v : grid) {
         if (job.cancel.Cancelled()) return absl::CancelledError("training cancelled");

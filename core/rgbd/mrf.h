@@ -22,9 +22,10 @@
 //                     along `up`) in world metres instead of pixels;
 //   height_edges      richer edge potentials: P(x_i, x_j | angle bin,
 //                     vertical order of i and j: below / level / above);
-//   learn_weights     the six lambdas chosen by coordinate search on a
-//                     validation share of the training frames (pixel
-//                     accuracy), then the tables retrained on all frames.
+//   learn_weights     the six lambdas chosen by one pass of coordinate
+//                     search over {0, 0.5, 1, 2} on a validation share of
+//                     the training frames (pixel accuracy), then the tables
+//                     retrained on all frames.
 #pragma once
 
 #include <array>
