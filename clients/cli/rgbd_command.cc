@@ -46,7 +46,6 @@ std::vector<Variant> Improvements(const rgbd::MrfOptions& base) {
   add("+ 3D neighbourhoods", [](auto& o) { o.neighbours_3d = true; });
   add("+ world positions", [](auto& o) { o.world_positions = true; });
   add("+ height-aware edges", [](auto& o) { o.height_edges = true; });
-  add("+ learned weights", [](auto& o) { o.learn_weights = true; });
   add("MRF, all improvements", [](auto& o) {
     o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
   });

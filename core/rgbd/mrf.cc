@@ -170,14 +170,6 @@ absl::Status FitModel(std::vector<Prepared>& frames,
     }
   }
   if (classes.empty()) return absl::InvalidArgumentError("training: no labeled region");
-  std::array<int, kL> per_class{};
-  for (int32_t c : classes) ++per_class[c];
-  for (int l = 0; l < kL; ++l) {
-    if (per_class[l] < 2) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("training: fewer than 2 regions of class ", kClassNames[l]));
-    }
-  }
   cv::Mat a, s;
   cv::vconcat(rows_a, a);
   cv::vconcat(rows_s, s);
@@ -239,10 +231,16 @@ absl::Status FitModel(std::vector<Prepared>& frames,
           -std::log((count_s[l * ks + w] + alpha) / (prior[l] + alpha * ks));
     }
     m->prior_cost[l] = -std::log((prior[l] + alpha) / (total + alpha * kL));
-    const Eigen::Vector2d mean = sum[l] / prior[l];
+    // A class with fewer than 2 training regions (e.g. no walls on a
+    // tabletop) takes the pooled position Gaussian; its prior keeps it rare.
+    const bool own = prior[l] >= 2;
+    const double n = own ? prior[l] : total;
+    const Eigen::Vector2d s1 = own ? sum[l] : Eigen::Vector2d(sum[0] + sum[1] + sum[2]);
+    const Eigen::Matrix2d s2 =
+        own ? scatter[l] : Eigen::Matrix2d(scatter[0] + scatter[1] + scatter[2]);
+    const Eigen::Vector2d mean = s1 / n;
     m->position_mean[l] = mean;
-    m->position_cov[l] =
-        scatter[l] / prior[l] - mean * mean.transpose() + floor * Eigen::Matrix2d::Identity();
+    m->position_cov[l] = s2 / n - mean * mean.transpose() + floor * Eigen::Matrix2d::Identity();
   }
   m->edge_bins = bins;
   m->pair_cost.resize(pair.size());

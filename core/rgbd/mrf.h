@@ -105,7 +105,9 @@ struct MrfLabeling {
 
 // Learns vocabularies and tables from frames with pixel truth (-1 ignored).
 // INVALID_ARGUMENT for bad options, a frame without depth or a truth vector
-// of the wrong size (naming the frame), or no labeled region of a class.
+// of the wrong size (naming the frame), or no labeled region at all. A class
+// without training regions keeps Laplace-smoothed tables and the pooled
+// position Gaussian.
 absl::StatusOr<MrfModel> TrainMrf(const std::vector<LabeledFrame>& frames,
                                   const MrfOptions& options, const JobContext& job = {});
 

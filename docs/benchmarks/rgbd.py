@@ -26,10 +26,13 @@ def table(rows, paper=()):
 
 def main():
     p = argparse.ArgumentParser()
-    for flag in ("--eval", "--bench", "--load"):
+    p.add_argument("--eval", required=True, nargs="+")
+    for flag in ("--bench", "--load"):
         p.add_argument(flag, required=True)
     a = p.parse_args()
-    ev = json.load(open(a.eval))
+    ev = {}
+    for path in a.eval:
+        ev.update(json.load(open(path)))
     bench = runs(a.bench)
     lines = ["## RGB-D semantic segmentation (rgbd-mrf paper)", "",
              provenance("docs/benchmarks/rgbd.sh", a.load), ""]

@@ -10,16 +10,17 @@ root="$(cd "$here/../.." && pwd)"
 build="${PERCEPT_BUILD_DIR:-$root/build}"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
-sim="${RGBD_SIM_FRAMES:-30}"
+sim="${RGBD_SIM_FRAMES:-15}"
 
 cmake --build "$build" --target percept percept_bench_rgbd percept_rgbd_render >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "rgbd: stage benchmarks (load average $load) ..." >&2
 "$build/tests/bench/percept_bench_rgbd" --benchmark_format=json >"$out/bench.json"
 echo "rgbd: Table I on $sim simulated rooms and mOSD ..." >&2
-"$build/bin/percept" eval rgbd --sim "$sim" --folds 5 --mosd "$PERCEPT_SHARED_DATA/mosd" \
-  --improved --json >"$out/eval.json"
+"$build/bin/percept" eval rgbd --sim "$sim" --folds 5 --improved --json >"$out/sim.json"
+"$build/bin/percept" eval rgbd --sim 0 --folds 5 --mosd "$PERCEPT_SHARED_DATA/mosd" --json \
+  >"$out/mosd.json"
 echo "rgbd: pictures of the real frames ..." >&2
 "$build/tests/bench/percept_rgbd_render" "$root/docs/images" 2>"$out/render.log"
 
-/usr/bin/python3 "$here/rgbd.py" --eval "$out/eval.json" --bench "$out/bench.json" --load "$load"
+/usr/bin/python3 "$here/rgbd.py" --eval "$out/sim.json" "$out/mosd.json" --bench "$out/bench.json" --load "$load"
