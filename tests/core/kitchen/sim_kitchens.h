@@ -1,0 +1,94 @@
+// Simulated kitchen scans for the kitchen tests and evaluation: core/sim's
+// kitchen family seen by the tilting laser from several poses whose clouds,
+// already in the world frame, are concatenated - the paper's input is a
+// registered set of scans (16 in its kitchen, section IV-A), resampled and
+// "partially noiseless" (section III), so range noise is 3 mm. Several
+// poses matter: the 4 mm gaps between coplanar 2 cm fronts are only seen
+// through within about 11 degrees of their normal (ScanPlan).
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include <Eigen/Geometry>
+
+#include "absl/status/statusor.h"
+#include "core/sim/laser.h"
+#include "core/sim/ray_caster.h"
+#include "core/sim/scenes.h"
+
+namespace percept::kitchen::testing {
+
+struct KitchenScan {
+  sim::Scene scene;
+  cloud::PointCloud cloud;  // x y z reflectance label instance artifact, world frame.
+};
+
+inline Eigen::Isometry3d FacingPlusY(const Eigen::Vector3d& eye) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = eye;
+  pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return pose;
+}
+
+struct ScanPose {
+  Eigen::Isometry3d pose;
+  double fov_deg, pitch_min_deg, pitch_max_deg, step_deg;
+};
+
+// The scan plan: a close sweep (30 degrees wide, fine steps) at every
+// joint between units along the counter at knee height - the only views
+// through the gaps - plus a wide low and a wide high scan.
+inline std::vector<ScanPose> ScanPlan(const sim::Scene& scene, const sim::KitchenOptions& options,
+                                      double fine_step_deg, double wide_step_deg) {
+  const Eigen::Vector3d eye = scene.laser_pose.translation();
+  const double row = (options.units + 1) * 0.6;
+  std::vector<ScanPose> plan;
+  for (int k = 0; k <= options.units + 1; ++k) {
+    plan.push_back({FacingPlusY({-row / 2 + 0.6 * k, eye.y(), 0.55}), 30, -20, 45, fine_step_deg});
+  }
+  plan.push_back({FacingPlusY({eye.x(), eye.y(), 0.55}), 180, -30, 50, wide_step_deg});
+  plan.push_back({scene.laser_pose, 180, -40, 40, wide_step_deg});
+  return plan;
+}
+
+// fine_step_deg 0.14 and wide_step_deg 0.3 give about 1.1 M points for 6 units.
+inline absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_step_deg = 0.14,
+                                                   double wide_step_deg = 0.3,
+                                                   const sim::KitchenOptions& options = {}) {
+  auto scene = sim::MakeKitchen(options, seed);
+  if (!scene.ok()) return scene.status();
+  KitchenScan scan{*std::move(scene), {}};
+  auto caster = sim::RayCaster::Create(scan.scene);
+  if (!caster.ok()) return caster.status();
+  const std::vector<ScanPose> plan = ScanPlan(scan.scene, options, fine_step_deg, wide_step_deg);
+  for (size_t k = 0; k < plan.size(); ++k) {
+    sim::LaserOptions laser;
+    laser.fov_deg = plan[k].fov_deg;
+    laser.angular_step_deg = laser.pitch_step_deg = plan[k].step_deg;
+    laser.pitch_min_deg = plan[k].pitch_min_deg;
+    laser.pitch_max_deg = plan[k].pitch_max_deg;
+    laser.range_sigma = 0.003;
+    laser.organized = false;
+    laser.seed = seed * 131 + k;
+    laser.threads = 2;
+    auto out = sim::ScanLaser(**caster, plan[k].pose, laser);
+    if (!out.ok()) return out.status();
+    cloud::PointCloud& c = out->cloud;
+    if (k == 0) {
+      scan.cloud = c;
+      continue;
+    }
+    scan.cloud.data.insert(scan.cloud.data.end(), c.data.begin(), c.data.end());
+    scan.cloud.width += c.width;
+    scan.cloud.row_step = scan.cloud.width * scan.cloud.point_step;
+  }
+  scan.cloud.height = 1;
+  scan.cloud.sensor_origin = scan.scene.laser_pose;
+  return scan;
+}
+
+}  // namespace percept::kitchen::testing
