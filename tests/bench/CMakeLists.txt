@@ -64,3 +64,11 @@ target_link_libraries(percept_bench_service PRIVATE percept_server percept_warni
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
                            PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+
+# kitchen (kitchen CRF paper): Table IV, fixtures, hinges, multi-LoD vs
+# RANSAC and the whole map's time on simulated kitchens, as JSON
+# (percept_kitchen_eval, for docs/BENCHMARKS.md).
+add_executable(percept_kitchen_eval kitchen_eval.cc)
+target_link_libraries(percept_kitchen_eval PRIVATE percept_core percept_warnings)
+add_executable(percept_kitchen_dev kitchen_dev.cc)
+target_link_libraries(percept_kitchen_dev PRIVATE percept_core percept_warnings)

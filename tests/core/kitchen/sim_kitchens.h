@@ -16,6 +16,9 @@
 #include <Eigen/Geometry>
 
 #include "absl/status/statusor.h"
+#include "core/cloud/point_cloud.h"
+#include "core/kitchen/semantic_map.h"
+#include "core/sim/labels.h"
 #include "core/sim/laser.h"
 #include "core/sim/ray_caster.h"
 #include "core/sim/scenes.h"
@@ -89,6 +92,37 @@ inline absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_st
   scan.cloud.height = 1;
   scan.cloud.sensor_origin = scan.scene.laser_pose;
   return scan;
+}
+
+// The map class (MapClasses index) of a kitchen label id (labels.h), as
+// data/label_maps/sim_kitchen.txt groups them; -1 for none.
+inline int32_t MapClassOf(int32_t label) {
+  namespace k = sim::labels::kitchen;
+  switch (label) {
+    case k::kFloor: return MapClassIndex("floor");
+    case k::kCeiling: return MapClassIndex("ceiling");
+    case k::kWall: return MapClassIndex("wall");
+    case k::kTable: case k::kCounter: case k::kShelf: return MapClassIndex("table");
+    case k::kCupboard: return MapClassIndex("cupboard");
+    case k::kDrawer: return MapClassIndex("drawer");
+    case k::kOven: case k::kDishwasher: case k::kFridge: return MapClassIndex("appliance");
+    case k::kSide: return MapClassIndex("side");
+    case k::kHandle: return MapClassIndex("handle");
+    case k::kKnob: return MapClassIndex("knob");
+    default: return -1;
+  }
+}
+
+// A scan as training data (points and map classes).
+inline absl::StatusOr<TrainingScan> ToTrainingScan(const KitchenScan& scan, std::string source) {
+  auto points = cloud::ReadPoints(scan.cloud);
+  if (!points.ok()) return points.status();
+  auto labels = cloud::ReadIntField(scan.cloud, "label");
+  if (!labels.ok()) return labels.status();
+  TrainingScan t{*std::move(points), {}, std::move(source)};
+  t.classes.reserve(labels->size());
+  for (int32_t l : *labels) t.classes.push_back(MapClassOf(l));
+  return t;
 }
 
 }  // namespace percept::kitchen::testing

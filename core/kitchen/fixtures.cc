@@ -1,0 +1,209 @@
+#include "core/kitchen/fixtures.h"
+
+#include <algorithm>
+#include <cmath>
+#include <memory>
+#include <optional>
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/rmsac.h>
+#include <pcl/sample_consensus/sac_model_circle3d.h>
+#include <pcl/sample_consensus/sac_model_line.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/extract_clusters.h>
+
+namespace percept::kitchen {
+namespace {
+
+using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
+
+struct Candidate {
+  DetectedFixture fixture;
+  bool ok = false;
+};
+
+// RMSAC then refinement on a model; returns inliers and coefficients.
+template <typename Model>
+bool Fit(const std::shared_ptr<Model>& model, double threshold, Eigen::VectorXf* coefficients,
+         pcl::Indices* inliers) {
+  pcl::RandomizedMEstimatorSampleConsensus<pcl::PointXYZ> rmsac(model, threshold);
+  rmsac.setMaxIterations(200);
+  if (!rmsac.computeModel()) return false;
+  Eigen::VectorXf raw;
+  rmsac.getModelCoefficients(raw);
+  rmsac.getInliers(*inliers);
+  if (inliers->size() < 3) return false;
+  model->optimizeModelCoefficients(*inliers, raw, *coefficients);
+  model->selectWithinDistance(*coefficients, threshold, *inliers);
+  return true;
+}
+
+double MeanDistance(const std::vector<double>& d) {
+  double s = 0;
+  for (double x : d) s += std::abs(x);
+  return d.empty() ? 1e9 : s / static_cast<double>(d.size());
+}
+
+Candidate TryHandle(const PclCloud::Ptr& cluster, const FixtureOptions& o) {
+  Candidate c;
+  auto model = std::make_shared<pcl::SampleConsensusModelLine<pcl::PointXYZ>>(cluster);
+  Eigen::VectorXf k;
+  pcl::Indices inliers;
+  if (!Fit(model, o.line_distance, &k, &inliers)) return c;
+  if (inliers.size() < o.min_inlier_share * static_cast<double>(cluster->size())) return c;
+  const Eigen::Vector3f p0 = k.head<3>(), dir = k.segment<3>(3).normalized();
+  float lo = 1e9f, hi = -1e9f;
+  for (auto i : inliers) {
+    const float t = dir.dot((*cluster)[i].getVector3fMap() - p0);
+    lo = std::min(lo, t);
+    hi = std::max(hi, t);
+  }
+  const float length = hi - lo;
+  if (length < o.min_handle_length || length > o.max_handle_length) return c;
+  std::vector<double> d;
+  model->getDistancesToModel(k, d);
+  c.fixture.kind = DetectedFixture::Kind::kHandle;
+  c.fixture.position = p0 + dir * (lo + hi) / 2;
+  c.fixture.axis = dir;
+  c.fixture.size = length;
+  c.fixture.error = MeanDistance(d);
+  c.ok = true;
+  return c;
+}
+
+// A knob: the circle of its outline, fitted to the cluster projected onto
+// the face (its front disc and visible side seen along the normal).
+Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
+                  const Eigen::Vector3f& normal, const FixtureOptions& o) {
+  Candidate c;
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();
+  for (const auto& p : *cluster) mean += p.getVector3fMap();
+  mean /= static_cast<float>(cluster->size());
+  const float offset = normal.dot(mean);
+  // Outline: the projected points farthest from the projected centre.
+  auto projected = std::make_shared<PclCloud>();
+  std::vector<float> radius;
+  for (const auto& p : *cluster) {
+    const Eigen::Vector3f q = p.getVector3fMap() - normal * (normal.dot(p.getVector3fMap()) - offset);
+    projected->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
+    radius.push_back((q - (mean - normal * (normal.dot(mean) - offset))).norm());
+  }
+  std::vector<float> sorted = radius;
+  std::sort(sorted.begin(), sorted.end());
+  const float cut = 0.6f * sorted[sorted.size() * 9 / 10];
+  auto outline = std::make_shared<PclCloud>();
+  for (size_t i = 0; i < projected->size(); ++i) {
+    if (radius[i] >= cut) outline->push_back((*projected)[i]);
+  }
+  if (outline->size() < 6) return c;
+  auto model = std::make_shared<pcl::SampleConsensusModelCircle3D<pcl::PointXYZ>>(outline);
+  model->setRadiusLimits(o.min_knob_radius, o.max_knob_radius);
+  Eigen::VectorXf k;
+  pcl::Indices inliers;
+  if (!Fit(model, o.circle_distance, &k, &inliers)) return c;
+  if (inliers.size() < o.min_inlier_share * static_cast<double>(outline->size())) return c;
+  const float r = k[3];
+  if (r < o.min_knob_radius || r > o.max_knob_radius) return c;
+  std::vector<double> d;
+  model->getDistancesToModel(k, d);
+  c.fixture.kind = DetectedFixture::Kind::kKnob;
+  c.fixture.position = k.head<3>();
+  c.fixture.axis = normal;
+  c.fixture.size = 2 * r;
+  c.fixture.error = MeanDistance(d);
+  c.ok = true;
+  (void)g;
+  return c;
+}
+
+}  // namespace
+
+absl::Status FixtureOptions::Validate() const {
+  if (!(min_offset >= 0 && min_offset < max_offset))
+    return absl::InvalidArgumentError("fixture min_offset: needs 0 <= min_offset < max_offset");
+  if (!(margin >= 0)) return absl::InvalidArgumentError("fixture margin: must be >= 0");
+  if (!(cluster_tolerance > 0))
+    return absl::InvalidArgumentError("fixture cluster_tolerance: must be > 0");
+  if (min_points < 3 || max_points < min_points)
+    return absl::InvalidArgumentError("fixture min_points: needs 3 <= min_points <= max_points");
+  if (!(line_distance > 0 && circle_distance > 0))
+    return absl::InvalidArgumentError("fixture line_distance/circle_distance: must be > 0");
+  if (!(min_handle_length > 0 && min_handle_length < max_handle_length))
+    return absl::InvalidArgumentError("fixture min_handle_length: needs 0 < min < max");
+  if (!(min_knob_radius > 0 && min_knob_radius < max_knob_radius))
+    return absl::InvalidArgumentError("fixture min_knob_radius: needs 0 < min < max");
+  if (!(min_inlier_share > 0 && min_inlier_share <= 1))
+    return absl::InvalidArgumentError("fixture min_inlier_share: must be in (0, 1]");
+  return absl::OkStatus();
+}
+
+std::vector<uint32_t> OffPlanePoints(const cloud::Points& points, const PlaneDecomposition& planes) {
+  std::vector<uint32_t> out;
+  for (size_t i = 0; i < points.size() && i < planes.plane_of_point.size(); ++i) {
+    if (planes.plane_of_point[i] < 0 && points[i].allFinite()) out.push_back(static_cast<uint32_t>(i));
+  }
+  return out;
+}
+
+std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
+                                          const std::vector<uint32_t>& off_plane,
+                                          const Region& face, const RegionGeometry& g,
+                                          int region_index, const FixtureOptions& o) {
+  std::vector<DetectedFixture> out;
+  const Eigen::Vector3f n = face.normal;
+  auto candidates = std::make_shared<PclCloud>();
+  std::vector<uint32_t> index;
+  for (uint32_t i : off_plane) {
+    const Eigen::Vector3f& p = points[i];
+    const float offset = n.dot(p) + face.d;
+    if (offset < o.min_offset || offset > o.max_offset) continue;
+    const float a = g.u.dot(p), b = g.v.dot(p);
+    if (a < g.u_min - o.margin || a > g.u_max + o.margin || b < g.v_min - o.margin ||
+        b > g.v_max + o.margin)
+      continue;
+    candidates->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    index.push_back(i);
+  }
+  if (static_cast<int>(candidates->size()) < o.min_points) return out;
+  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+  tree->setInputCloud(candidates);
+  std::vector<pcl::PointIndices> clusters;
+  pcl::EuclideanClusterExtraction<pcl::PointXYZ> ec;
+  ec.setClusterTolerance(o.cluster_tolerance);
+  ec.setMinClusterSize(o.min_points);
+  ec.setMaxClusterSize(200000);
+  ec.setSearchMethod(tree);
+  ec.setInputCloud(candidates);
+  ec.extract(clusters);
+  for (const auto& cluster : clusters) {
+    if (static_cast<int>(cluster.indices.size()) > o.max_points) continue;
+    auto c = std::make_shared<PclCloud>();
+    float a0 = 1e9f, a1 = -1e9f, b0 = 1e9f, b1 = -1e9f;
+    for (auto i : cluster.indices) {
+      const auto& p = (*candidates)[i];
+      c->push_back(p);
+      const float a = g.u.dot(p.getVector3fMap()), b = g.v.dot(p.getVector3fMap());
+      a0 = std::min(a0, a);
+      a1 = std::max(a1, a);
+      b0 = std::min(b0, b);
+      b1 = std::max(b1, b);
+    }
+    // Size gates before any model fitting.
+    const double major = std::max(a1 - a0, b1 - b0);
+    Candidate handle, knob;
+    if (major >= 0.8 * o.min_handle_length && major <= 1.2 * o.max_handle_length)
+      handle = TryHandle(c, o);
+    if (major <= 3 * o.max_knob_radius) knob = TryKnob(c, g, n, o);
+    std::optional<DetectedFixture> best;
+    if (handle.ok && (!knob.ok || handle.fixture.error <= knob.fixture.error)) best = handle.fixture;
+    if (knob.ok && (!handle.ok || knob.fixture.error < handle.fixture.error)) best = knob.fixture;
+    if (!best) continue;
+    best->region = region_index;
+    for (auto i : cluster.indices) best->points.push_back(index[i]);
+    out.push_back(*std::move(best));
+  }
+  return out;
+}
+
+}  // namespace percept::kitchen

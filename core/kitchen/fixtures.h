@@ -1,0 +1,61 @@
+// Fixture segmentation on furniture faces (kitchen CRF paper, section V-A):
+// the face's rectangle (its extents along the two in-plane directions), the
+// points on that rectangle in front of the face that belong to no plane,
+// grouped into Euclidean clusters (PCL); each cluster is tried as a 3D line
+// (a handle bar) and as a 3D circle (a knob seen from the front) by RMSAC,
+// refined (PCL's model optimization: least squares for lines,
+// Levenberg-Marquardt for circles), and the candidate with the smaller mean
+// Euclidean error among those with plausible sizes is kept.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/status.h"
+#include "core/cloud/point_cloud.h"
+#include "core/kitchen/features.h"
+#include "core/kitchen/planes.h"
+#include "core/kitchen/regions.h"
+
+namespace percept::kitchen {
+
+struct FixtureOptions {
+  double min_offset = 0.012;  // In front of the face, metres.
+  double max_offset = 0.08;
+  double margin = 0.01;            // Outside the rectangle still counted, metres.
+  double cluster_tolerance = 0.015;  // Euclidean clusters, metres.
+  int min_points = 12;             // A fixture has at least this many points,
+  int max_points = 5000;           // and at most this many.
+  double line_distance = 0.008;    // RMSAC inlier distances, metres.
+  double circle_distance = 0.005;
+  double min_handle_length = 0.06;  // Metres.
+  double max_handle_length = 0.7;
+  double min_knob_radius = 0.008;
+  double max_knob_radius = 0.04;
+  double min_inlier_share = 0.6;
+  absl::Status Validate() const;
+};
+
+struct DetectedFixture {
+  enum class Kind { kHandle, kKnob };
+  Kind kind = Kind::kHandle;
+  int region = -1;                                     // Index of the face's region.
+  Eigen::Vector3f position = Eigen::Vector3f::Zero();  // Bar midpoint or knob centre.
+  Eigen::Vector3f axis = Eigen::Vector3f::UnitZ();     // Bar direction or knob normal.
+  float size = 0;                                      // Bar length or knob diameter.
+  double error = 0;                                    // Mean distance to the model, metres.
+  std::vector<uint32_t> points;                        // Cloud indices of the cluster.
+};
+
+// The points no plane took (plane_of_point < 0), for FindFixtures.
+std::vector<uint32_t> OffPlanePoints(const cloud::Points& points, const PlaneDecomposition& planes);
+
+// Fixtures on one face. `off_plane`: OffPlanePoints.
+std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
+                                          const std::vector<uint32_t>& off_plane,
+                                          const Region& face, const RegionGeometry& geometry,
+                                          int region_index, const FixtureOptions& options);
+
+}  // namespace percept::kitchen

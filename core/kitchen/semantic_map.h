@@ -1,0 +1,129 @@
+// The Semantic 3D Object Map of a kitchen scan (kitchen CRF paper, Fig. 4):
+// planar decomposition (planes.h), region growing (regions.h), level-1
+// features and two CRFs (horizontal: floor / table / ceiling; vertical:
+// wall / furniture, using the classified floor and ceiling), fixtures on
+// the furniture faces (fixtures.h), level-2 features and the furniture CRF
+// (cupboard / drawer / appliance / side), hinges (hinges.h). The model of
+// the server's KITCHEN_CRF kind holds the three CRFs and the map options.
+//
+// Input: a registered cloud in metres with Z up. A scan without a floor or
+// a ceiling cannot give the vertical features: its vertical regions stay
+// unlabeled and SemanticMap::warnings says why.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "core/base/job_context.h"
+#include "core/cloud/point_cloud.h"
+#include "core/kitchen/crf.h"
+#include "core/kitchen/features.h"
+#include "core/kitchen/fixtures.h"
+#include "core/kitchen/hinges.h"
+#include "core/kitchen/planes.h"
+#include "core/kitchen/regions.h"
+#include "percept/v1/model.pb.h"
+
+namespace percept::kitchen {
+
+// The map's classes, in this order (point labels index it): floor, table,
+// ceiling, wall, cupboard, drawer, appliance, side, handle, knob.
+const std::vector<std::string>& MapClasses();
+int MapClassIndex(const std::string& name);  // -1 when unknown.
+// Labels of the three CRFs.
+const std::vector<std::string>& HorizontalLabels();  // floor table ceiling
+const std::vector<std::string>& VerticalLabels();    // wall furniture
+const std::vector<std::string>& FurnitureLabels();   // cupboard drawer appliance side
+
+struct MapOptions {
+  PlaneOptions planes;
+  RegionOptions regions;
+  FixtureOptions fixtures;
+  CrfOptions crf;
+  double neighbour_gap = 0.05;  // Regions whose boxes are this close are CRF neighbours, metres.
+  double hinge_depth = 0.02;    // Hinge axes behind the door face, metres.
+  double no_fixture_distance = 1.0;  // D_m of a face without fixtures, metres.
+  absl::Status Validate() const;
+  // KEY=VALUE form (planes.coarse_cell, regions.stopper_radius, crf.l2, ...).
+  std::map<std::string, std::string> ToParameters() const;
+  static absl::StatusOr<MapOptions> FromParameters(const std::map<std::string, std::string>& p);
+};
+
+enum class Level : uint8_t { kHorizontal = 0, kVertical = 1, kFurniture = 2 };
+
+struct MapRegion {
+  Region region;
+  RegionGeometry geometry;
+  Level level = Level::kHorizontal;  // kFurniture once the vertical CRF says furniture.
+  std::vector<double> features;      // Of its last level.
+  std::string label;                 // Empty when unlabeled.
+  double confidence = 0;
+  std::vector<int> fixtures;  // Indices into SemanticMap::fixtures.
+  int hinge = -1;             // Index into SemanticMap::hinges.
+};
+
+struct SemanticMap {
+  std::vector<MapRegion> regions;
+  std::vector<DetectedFixture> fixtures;
+  std::vector<DetectedHinge> hinges;
+  std::vector<int32_t> point_labels;  // Per cloud point: MapClasses index or -1.
+  std::vector<float> point_confidence;
+  std::vector<std::string> warnings;
+  std::map<std::string, double> seconds;  // Stage -> wall seconds.
+  PlaneDecomposition planes;
+};
+
+class KitchenModel {
+ public:
+  KitchenModel() = default;
+  KitchenModel(Crf horizontal, Crf vertical, Crf furniture, MapOptions options)
+      : horizontal_(std::move(horizontal)),
+        vertical_(std::move(vertical)),
+        furniture_(std::move(furniture)),
+        options_(std::move(options)) {}
+  const Crf& horizontal() const { return horizontal_; }
+  const Crf& vertical() const { return vertical_; }
+  const Crf& furniture() const { return furniture_; }
+  const MapOptions& options() const { return options_; }
+  int training_scans = 0, training_regions = 0;
+
+  void ToProto(v1::KitchenCrfParams* proto) const;
+  static absl::StatusOr<KitchenModel> FromProto(const v1::KitchenCrfParams& proto);
+
+ private:
+  Crf horizontal_, vertical_, furniture_;
+  MapOptions options_;
+};
+
+// A training scan: points with a MapClasses index (or -1) per point.
+struct TrainingScan {
+  cloud::Points points;
+  std::vector<int32_t> classes;
+  std::string source;
+};
+
+// The geometric stages only (planes, regions, their geometry), shared by
+// training and mapping.
+struct Segmentation {
+  PlaneDecomposition planes;
+  std::vector<Region> regions;
+  std::vector<RegionGeometry> geometry;
+  std::vector<uint32_t> off_plane;
+  std::map<std::string, double> seconds;
+};
+absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptions& options,
+                                     const CancelToken& cancel = {});
+
+// The majority MapClasses index of a region's points (-1 when none is labeled).
+int MajorityClass(const Region& region, const std::vector<int32_t>& classes);
+
+absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
+                                        const MapOptions& options, const JobContext& job = {});
+
+absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Points& points,
+                                     const CancelToken& cancel = {});
+
+}  // namespace percept::kitchen
