@@ -152,7 +152,8 @@ absl::StatusOr<Crf> Crf::Train(std::vector<std::string> labels, const std::vecto
         sq.assign(features, 0);
       }
       if (g.labels[i] >= static_cast<int>(labels.size()))
-        return absl::InvalidArgumentError(absl::StrCat("crf: label ", g.labels[i], " out of range"));
+        return absl::InvalidArgumentError(
+            absl::StrCat("crf: label ", g.labels[i], " out of range"));
       if (g.labels[i] < 0) continue;
       ++count;
       if (static_cast<int>(g.features[i].size()) != features)
@@ -279,7 +280,8 @@ absl::StatusOr<Crf::Result> Crf::Infer(const CrfGraph& graph, const CrfOptions& 
     }
     // Loopy sum-product belief propagation in the log domain.
     r.exact = false;
-    std::map<std::pair<int, int>, std::vector<double>> msg;  // (from, to) -> log message over to's labels
+    std::map<std::pair<int, int>, std::vector<double>>
+        msg;  // (from, to) -> log message over to's labels
     for (int i : members) {
       for (int j : adj[i]) msg[{i, j}] = std::vector<double>(L, 0.0);
     }

@@ -34,12 +34,12 @@ struct CrfGraph {
 };
 
 struct CrfOptions {
-  double l2 = 0.1;            // Weight of the L2 penalty on all weights, >= 0.
-  int max_iterations = 500;   // L-BFGS iterations.
-  double tolerance = 1e-7;    // Relative objective change that stops L-BFGS.
+  double l2 = 0.1;           // Weight of the L2 penalty on all weights, >= 0.
+  int max_iterations = 500;  // L-BFGS iterations.
+  double tolerance = 1e-7;   // Relative objective change that stops L-BFGS.
   int max_exact_states = 1 << 16;
   int bp_iterations = 50;
-  double bp_damping = 0.5;    // In [0, 1).
+  double bp_damping = 0.5;  // In [0, 1).
   absl::Status Validate() const;
 };
 

@@ -81,39 +81,53 @@ Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
   for (const auto& p : *cluster) mean += p.getVector3fMap();
   mean /= static_cast<float>(cluster->size());
   const float offset = normal.dot(mean);
-  // Outline: the projected points farthest from the projected centre.
-  auto projected = std::make_shared<PclCloud>();
-  std::vector<float> radius;
+  // Outline (the cluster's boundary seen along the normal): the farthest
+  // projected point from the centre in each of 24 angular sectors.
+  const Eigen::Vector3f centre = mean;
+  constexpr int kSectors = 24;
+  std::vector<int> far(kSectors, -1);
+  std::vector<float> far_r(kSectors, 0);
+  std::vector<Eigen::Vector3f> projected;
   for (const auto& p : *cluster) {
-    const Eigen::Vector3f q = p.getVector3fMap() - normal * (normal.dot(p.getVector3fMap()) - offset);
-    projected->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
-    radius.push_back((q - (mean - normal * (normal.dot(mean) - offset))).norm());
+    const Eigen::Vector3f q =
+        p.getVector3fMap() - normal * (normal.dot(p.getVector3fMap()) - offset);
+    const Eigen::Vector3f d = q - centre;
+    const float angle = std::atan2(g.v.dot(d), g.u.dot(d));
+    const int sector =
+        std::clamp(static_cast<int>((angle + M_PI) / (2 * M_PI) * kSectors), 0, kSectors - 1);
+    if (d.norm() > far_r[sector]) {
+      far_r[sector] = d.norm();
+      far[sector] = static_cast<int>(projected.size());
+    }
+    projected.push_back(q);
   }
-  std::vector<float> sorted = radius;
-  std::sort(sorted.begin(), sorted.end());
-  const float cut = 0.6f * sorted[sorted.size() * 9 / 10];
+  // In centimetres about the centre: PCL's circle model rejects samples
+  // whose squared cross product is below 1e-5, i.e. any knob-sized
+  // triangle in metres.
+  constexpr float kScale = 100;
   auto outline = std::make_shared<PclCloud>();
-  for (size_t i = 0; i < projected->size(); ++i) {
-    if (radius[i] >= cut) outline->push_back((*projected)[i]);
+  for (int k : far) {
+    if (k < 0) continue;
+    const Eigen::Vector3f q = (projected[k] - centre) * kScale;
+    outline->push_back(pcl::PointXYZ(q.x(), q.y(), q.z()));
   }
-  if (outline->size() < 6) return c;
+  if (outline->size() < kSectors / 2) return c;
   auto model = std::make_shared<pcl::SampleConsensusModelCircle3D<pcl::PointXYZ>>(outline);
-  model->setRadiusLimits(o.min_knob_radius, o.max_knob_radius);
+  model->setRadiusLimits(o.min_knob_radius * kScale, o.max_knob_radius * kScale);
   Eigen::VectorXf k;
   pcl::Indices inliers;
-  if (!Fit(model, o.circle_distance, &k, &inliers)) return c;
+  if (!Fit(model, o.circle_distance * kScale, &k, &inliers)) return c;
   if (inliers.size() < o.min_inlier_share * static_cast<double>(outline->size())) return c;
-  const float r = k[3];
+  const float r = k[3] / kScale;
   if (r < o.min_knob_radius || r > o.max_knob_radius) return c;
   std::vector<double> d;
   model->getDistancesToModel(k, d);
   c.fixture.kind = DetectedFixture::Kind::kKnob;
-  c.fixture.position = k.head<3>();
+  c.fixture.position = centre + k.head<3>() / kScale;
   c.fixture.axis = normal;
   c.fixture.size = 2 * r;
-  c.fixture.error = MeanDistance(d);
+  c.fixture.error = MeanDistance(d) / kScale;
   c.ok = true;
-  (void)g;
   return c;
 }
 
@@ -122,7 +136,8 @@ Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
 absl::Status FixtureOptions::Validate() const {
   if (!(min_offset >= 0 && min_offset < max_offset))
     return absl::InvalidArgumentError("fixture min_offset: needs 0 <= min_offset < max_offset");
-  if (!(margin >= 0)) return absl::InvalidArgumentError("fixture margin: must be >= 0");
+  if (!(margin >= 0 && edge_inset >= 0))
+    return absl::InvalidArgumentError("fixture margin/edge_inset: must be >= 0");
   if (!(cluster_tolerance > 0))
     return absl::InvalidArgumentError("fixture cluster_tolerance: must be > 0");
   if (min_points < 3 || max_points < min_points)
@@ -138,10 +153,12 @@ absl::Status FixtureOptions::Validate() const {
   return absl::OkStatus();
 }
 
-std::vector<uint32_t> OffPlanePoints(const cloud::Points& points, const PlaneDecomposition& planes) {
+std::vector<uint32_t> OffPlanePoints(const cloud::Points& points,
+                                     const PlaneDecomposition& planes) {
   std::vector<uint32_t> out;
   for (size_t i = 0; i < points.size() && i < planes.plane_of_point.size(); ++i) {
-    if (planes.plane_of_point[i] < 0 && points[i].allFinite()) out.push_back(static_cast<uint32_t>(i));
+    if (planes.plane_of_point[i] < 0 && points[i].allFinite())
+      out.push_back(static_cast<uint32_t>(i));
   }
   return out;
 }
@@ -189,6 +206,12 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
       b0 = std::min(b0, b);
       b1 = std::max(b1, b);
     }
+    // A fixture's centre lies inside its face, off the edges (what lines the
+    // edges - the floor before a plinth, a neighbour's edge - is not one).
+    const float ca = (a0 + a1) / 2, cb = (b0 + b1) / 2;
+    if (ca < g.u_min + o.edge_inset || ca > g.u_max - o.edge_inset || cb < g.v_min + o.edge_inset ||
+        cb > g.v_max - o.edge_inset)
+      continue;
     // Size gates before any model fitting.
     const double major = std::max(a1 - a0, b1 - b0);
     Candidate handle, knob;
@@ -196,7 +219,8 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
       handle = TryHandle(c, o);
     if (major <= 3 * o.max_knob_radius) knob = TryKnob(c, g, n, o);
     std::optional<DetectedFixture> best;
-    if (handle.ok && (!knob.ok || handle.fixture.error <= knob.fixture.error)) best = handle.fixture;
+    if (handle.ok && (!knob.ok || handle.fixture.error <= knob.fixture.error))
+      best = handle.fixture;
     if (knob.ok && (!handle.ok || knob.fixture.error < handle.fixture.error)) best = knob.fixture;
     if (!best) continue;
     best->region = region_index;

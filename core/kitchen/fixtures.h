@@ -24,11 +24,12 @@ namespace percept::kitchen {
 struct FixtureOptions {
   double min_offset = 0.012;  // In front of the face, metres.
   double max_offset = 0.08;
-  double margin = 0.01;            // Outside the rectangle still counted, metres.
+  double margin = 0.01;              // Points this far outside the rectangle still count, metres,
+  double edge_inset = 0.02;          // but a fixture's centre lies this far inside it.
   double cluster_tolerance = 0.015;  // Euclidean clusters, metres.
-  int min_points = 12;             // A fixture has at least this many points,
-  int max_points = 5000;           // and at most this many.
-  double line_distance = 0.008;    // RMSAC inlier distances, metres.
+  int min_points = 12;               // A fixture has at least this many points,
+  int max_points = 5000;             // and at most this many.
+  double line_distance = 0.008;      // RMSAC inlier distances, metres.
   double circle_distance = 0.005;
   double min_handle_length = 0.06;  // Metres.
   double max_handle_length = 0.7;

@@ -5,12 +5,14 @@
 
 namespace percept::kitchen {
 
-std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face, const Eigen::Vector3f& normal,
+std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face,
+                                           const Eigen::Vector3f& normal,
                                            const std::vector<const DetectedFixture*>& fixtures,
                                            int region_index, double depth) {
   const DetectedFixture* handle = nullptr;
   for (const auto* f : fixtures) {
-    if (f->kind == DetectedFixture::Kind::kHandle && (!handle || f->size > handle->size)) handle = f;
+    if (f->kind == DetectedFixture::Kind::kHandle && (!handle || f->size > handle->size))
+      handle = f;
   }
   if (!handle) return std::nullopt;
   const float a = face.u.dot(handle->position), b = face.v.dot(handle->position);

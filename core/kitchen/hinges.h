@@ -24,7 +24,8 @@ struct DetectedHinge {
 
 // The hinge of a door face with `fixtures` on it (its handles; knobs are not
 // used); nullopt without a handle.
-std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face, const Eigen::Vector3f& normal,
+std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face,
+                                           const Eigen::Vector3f& normal,
                                            const std::vector<const DetectedFixture*>& fixtures,
                                            int region_index, double depth = 0.02);
 

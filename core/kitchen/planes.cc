@@ -96,6 +96,8 @@ class Rmsac final : public pcl::RandomizedMEstimatorSampleConsensus<pcl::PointXY
 struct PlaneFit {
   Eigen::Vector3f normal;
   float d;
+  Eigen::Vector3f mean = Eigen::Vector3f::Zero();  // A point on the plane (after FitPca).
+  bool has_mean = false;
 };
 
 // Least-squares plane (PCA) of weighted points.
@@ -115,32 +117,35 @@ bool FitPca(size_t n, Get get, PlaneFit* fit) {
   Eigen::Vector3f normal = eig.eigenvectors().col(0).cast<float>();
   if (normal.dot(fit->normal) < 0) normal = -normal;
   fit->normal = normal.normalized();
-  fit->d = -fit->normal.dot(mean.cast<float>());
+  fit->mean = mean.cast<float>();
+  fit->has_mean = true;
+  fit->d = -fit->normal.dot(fit->mean);
   return true;
 }
 
-// Horizontal / vertical / neither; orients the normal (+Z, or towards
-// `inside` for vertical planes).
+// Horizontal / vertical / neither; snaps the normal to Z or to the XY plane
+// (about the fit's mean point, or the point nearest the origin) and orients
+// it (+Z, or towards `inside` for vertical planes).
 bool Classify(const PlaneOptions& o, const Eigen::Vector3f& inside, PlaneFit* fit,
               Orientation* orientation) {
   const float z = std::abs(fit->normal.z());
+  const Eigen::Vector3f on = fit->has_mean ? fit->mean : Eigen::Vector3f(-fit->d * fit->normal);
   if (z >= std::cos(o.orientation_tolerance_deg * kDegree)) {
     *orientation = Orientation::kHorizontal;
-    if (fit->normal.z() < 0) {
-      fit->normal = -fit->normal;
-      fit->d = -fit->d;
-    }
-    return true;
-  }
-  if (z <= std::sin(o.orientation_tolerance_deg * kDegree)) {
+    fit->normal = Eigen::Vector3f::UnitZ();
+  } else if (z <= std::sin(o.orientation_tolerance_deg * kDegree)) {
     *orientation = Orientation::kVertical;
-    if (fit->normal.dot(inside) + fit->d < 0) {
-      fit->normal = -fit->normal;
-      fit->d = -fit->d;
-    }
-    return true;
+    fit->normal.z() = 0;
+    fit->normal.normalize();
+  } else {
+    return false;
   }
-  return false;
+  fit->d = -fit->normal.dot(on);
+  if (*orientation == Orientation::kVertical && fit->normal.dot(inside) + fit->d < 0) {
+    fit->normal = -fit->normal;
+    fit->d = -fit->d;
+  }
+  return true;
 }
 
 struct CoarsePlane {
@@ -230,6 +235,19 @@ void RefineOnLevel(const std::vector<LodCell>& cells, const PlaneOptions& o, Pla
   }
 }
 
+// The earlier plane (index < count) that `fit` repeats: normals within 3
+// degrees and offsets within point_distance; -1 when none.
+int SamePlane(const std::vector<Plane>& planes, size_t count, const PlaneFit& fit,
+              const PlaneOptions& o) {
+  for (size_t k = 0; k < count; ++k) {
+    const float c = planes[k].normal.dot(fit.normal);
+    if (std::abs(c) < std::cos(3 * kDegree)) continue;
+    const float d = c > 0 ? fit.d : -fit.d;
+    if (std::abs(d - planes[k].d) <= o.point_distance) return static_cast<int>(k);
+  }
+  return -1;
+}
+
 absl::StatusOr<std::vector<uint32_t>> Finite(const cloud::Points& points, const PlaneOptions& o) {
   if (auto s = o.Validate(); !s.ok()) return s;
   std::vector<uint32_t> finite = cloud::FiniteIndices(points);
@@ -301,6 +319,18 @@ absl::StatusOr<PlaneDecomposition> DecomposePlanes(const cloud::Points& points,
       const std::vector<LodCell> finer = tree.LevelOfDetail(points, level, keep);
       for (auto& p : planes) RefineOnLevel(finer, o, &p.fit);
     }
+    // RMSAC can find one plane twice when its first pass left cells behind.
+    std::vector<CoarsePlane> distinct;
+    for (const CoarsePlane& p : planes) {
+      bool repeat = false;
+      for (const CoarsePlane& q : distinct) {
+        const float c = p.fit.normal.dot(q.fit.normal);
+        repeat = repeat || (std::abs(c) >= std::cos(3 * kDegree) &&
+                            std::abs((c > 0 ? p.fit.d : -p.fit.d) - q.fit.d) <= o.point_distance);
+      }
+      if (!repeat) distinct.push_back(p);
+    }
+    planes = std::move(distinct);
     // Points: the nearest plane within point_distance whose normal agrees
     // with the point's finest cell.
     const std::vector<LodCell> fine = tree.LevelOfDetail(points, depth, keep);
@@ -324,6 +354,20 @@ absl::StatusOr<PlaneDecomposition> DecomposePlanes(const cloud::Points& points,
       }
     }
     for (size_t k = 0; k < planes.size(); ++k) {
+      // A later round's plane that repeats an earlier one joins it.
+      if (round > 0) {
+        const int same = SamePlane(out.planes, first, planes[k].fit, o);
+        if (same >= 0) {
+          for (uint32_t i : members[k]) {
+            keep[i] = 0;
+            out.plane_of_point[i] = same;
+          }
+          auto& inliers = out.planes[same].inliers;
+          inliers.insert(inliers.end(), members[k].begin(), members[k].end());
+          std::sort(inliers.begin(), inliers.end());
+          continue;
+        }
+      }
       if (static_cast<int>(members[k].size()) < o.min_plane_points) continue;
       PlaneFit fit = planes[k].fit;
       FitPca(

@@ -13,7 +13,9 @@ namespace percept::kitchen {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 int IndexOf(const std::vector<std::string>& names, const std::string& name) {
   const auto it = std::find(names.begin(), names.end(), name);
@@ -68,7 +70,8 @@ std::optional<double> LevelOf(const std::vector<Region>& regions,
   int best = -1;
   for (size_t r = 0; r < regions.size(); ++r) {
     if (regions[r].orientation != Orientation::kHorizontal || label_of(r) != label) continue;
-    if (best < 0 || regions[r].points.size() > regions[best].points.size()) best = static_cast<int>(r);
+    if (best < 0 || regions[r].points.size() > regions[best].points.size())
+      best = static_cast<int>(r);
   }
   if (best < 0) return std::nullopt;
   return geometry[best].centroid.z();
@@ -86,8 +89,7 @@ FaceFixtures FixturesOf(const cloud::Points& points, const Segmentation& seg, in
   int handles = 0, knobs = 0;
   double nearest = o.no_fixture_distance;
   const RegionGeometry& g = seg.geometry[r];
-  const Eigen::Vector3f centre =
-      g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
+  const Eigen::Vector3f centre = g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
   for (const auto& x : f.fixtures) {
     (x.kind == DetectedFixture::Kind::kHandle ? handles : knobs)++;
     const Eigen::Vector3f d = x.position - centre;
@@ -146,8 +148,8 @@ absl::StatusOr<MapOptions> MapOptions::FromParameters(const std::map<std::string
   MapOptions o;
   auto fields = Fields(&o);
   for (const auto& [key, value] : p) {
-    const auto it = std::find_if(fields.begin(), fields.end(),
-                                 [&](const auto& f) { return f.first == key; });
+    const auto it =
+        std::find_if(fields.begin(), fields.end(), [&](const auto& f) { return f.first == key; });
     if (it == fields.end()) {
       std::string known;
       for (const auto& f : fields) absl::StrAppend(&known, known.empty() ? "" : ", ", f.first);
@@ -184,9 +186,11 @@ void KitchenModel::ToProto(v1::KitchenCrfParams* proto) const {
 
 absl::StatusOr<KitchenModel> KitchenModel::FromProto(const v1::KitchenCrfParams& proto) {
   if (proto.version() != 1)
-    return absl::InvalidArgumentError(absl::StrCat("kitchen crf: unknown version ", proto.version()));
+    return absl::InvalidArgumentError(
+        absl::StrCat("kitchen crf: unknown version ", proto.version()));
   auto h = Crf::FromProto(proto.horizontal());
-  if (!h.ok()) return absl::InvalidArgumentError(absl::StrCat("horizontal: ", h.status().message()));
+  if (!h.ok())
+    return absl::InvalidArgumentError(absl::StrCat("horizontal: ", h.status().message()));
   auto v = Crf::FromProto(proto.vertical());
   if (!v.ok()) return absl::InvalidArgumentError(absl::StrCat("vertical: ", v.status().message()));
   auto f = Crf::FromProto(proto.furniture());
@@ -250,11 +254,13 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
   for (size_t k = 0; k < scans.size(); ++k) {
     const TrainingScan& scan = scans[k];
     if (scan.classes.size() != scan.points.size()) {
-      return absl::InvalidArgumentError(absl::StrCat(scan.source, ": ", scan.classes.size(),
-                                                     " labels for ", scan.points.size(), " points"));
+      return absl::InvalidArgumentError(absl::StrCat(
+          scan.source, ": ", scan.classes.size(), " labels for ", scan.points.size(), " points"));
     }
     auto seg = Segment(scan.points, options, job.cancel);
-    if (!seg.ok()) return absl::Status(seg.status().code(), absl::StrCat(scan.source, ": ", seg.status().message()));
+    if (!seg.ok())
+      return absl::Status(seg.status().code(),
+                          absl::StrCat(scan.source, ": ", seg.status().message()));
     std::vector<std::string> truth(seg->regions.size());
     for (size_t r = 0; r < seg->regions.size(); ++r) {
       const int c = MajorityClass(seg->regions[r], scan.classes);
@@ -263,7 +269,8 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
     regions += static_cast<int>(seg->regions.size());
     std::vector<int> h, v;
     for (size_t r = 0; r < seg->regions.size(); ++r) {
-      (seg->regions[r].orientation == Orientation::kHorizontal ? h : v).push_back(static_cast<int>(r));
+      (seg->regions[r].orientation == Orientation::kHorizontal ? h : v)
+          .push_back(static_cast<int>(r));
     }
     Stage hs = MakeStage(h, seg->geometry, options.neighbour_gap);
     for (int r : h) {
@@ -297,11 +304,14 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
     return absl::InvalidArgumentError(
         "kitchen: no training scan has both a floor and a ceiling region");
   auto h = Crf::Train(HorizontalLabels(), horizontal, options.crf, job.cancel);
-  if (!h.ok()) return absl::Status(h.status().code(), absl::StrCat("horizontal: ", h.status().message()));
+  if (!h.ok())
+    return absl::Status(h.status().code(), absl::StrCat("horizontal: ", h.status().message()));
   auto v = Crf::Train(VerticalLabels(), vertical, options.crf, job.cancel);
-  if (!v.ok()) return absl::Status(v.status().code(), absl::StrCat("vertical: ", v.status().message()));
+  if (!v.ok())
+    return absl::Status(v.status().code(), absl::StrCat("vertical: ", v.status().message()));
   auto f = Crf::Train(FurnitureLabels(), furniture, options.crf, job.cancel);
-  if (!f.ok()) return absl::Status(f.status().code(), absl::StrCat("furniture: ", f.status().message()));
+  if (!f.ok())
+    return absl::Status(f.status().code(), absl::StrCat("furniture: ", f.status().message()));
   job.Report("training", 1.0);
   KitchenModel model(*std::move(h), *std::move(v), *std::move(f), options);
   model.training_scans = static_cast<int>(scans.size());
@@ -321,14 +331,16 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
     MapRegion m;
     m.region = seg->regions[r];
     m.geometry = seg->geometry[r];
-    m.level = m.region.orientation == Orientation::kHorizontal ? Level::kHorizontal : Level::kVertical;
+    m.level =
+        m.region.orientation == Orientation::kHorizontal ? Level::kHorizontal : Level::kVertical;
     map.regions.push_back(std::move(m));
   }
   std::vector<int> h, v;
   for (size_t r = 0; r < map.regions.size(); ++r) {
     (map.regions[r].level == Level::kHorizontal ? h : v).push_back(static_cast<int>(r));
   }
-  auto run = [&](Stage& stage, const Crf& crf, const std::vector<std::string>& labels) -> absl::Status {
+  auto run = [&](Stage& stage, const Crf& crf,
+                 const std::vector<std::string>& labels) -> absl::Status {
     if (stage.items.empty()) return absl::OkStatus();
     auto result = crf.Infer(stage.graph, o.crf);
     if (!result.ok()) return result.status();
@@ -347,13 +359,14 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
   const auto floor_z = LevelOf(seg->regions, seg->geometry, "floor", label_of);
   const auto ceiling_z = LevelOf(seg->regions, seg->geometry, "ceiling", label_of);
   if (!floor_z || !ceiling_z) {
-    map.warnings.push_back(absl::StrCat(
-        "no ", !floor_z ? "floor" : "ceiling", " among the ", h.size(),
-        " horizontal regions: the vertical features (Table II) need both, so the ", v.size(),
-        " vertical regions are left unlabeled"));
+    map.warnings.push_back(
+        absl::StrCat("no ", !floor_z ? "floor" : "ceiling", " among the ", h.size(),
+                     " horizontal regions: the vertical features (Table II) need both, so the ",
+                     v.size(), " vertical regions are left unlabeled"));
   } else {
     Stage vs = MakeStage(v, seg->geometry, o.neighbour_gap);
-    for (int r : v) vs.graph.features.push_back(VerticalFeatures(seg->geometry[r], *floor_z, *ceiling_z));
+    for (int r : v)
+      vs.graph.features.push_back(VerticalFeatures(seg->geometry[r], *floor_z, *ceiling_z));
     if (auto s = run(vs, model.vertical(), VerticalLabels()); !s.ok()) return s;
     std::vector<int> faces;
     for (int r : v) {

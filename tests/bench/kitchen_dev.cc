@@ -1,49 +1,44 @@
+#include <pcl/console/print.h>
 #include <cstdio>
 #include <map>
-#include "core/kitchen/planes.h"
-#include "core/kitchen/regions.h"
-#include <chrono>
+#include "core/kitchen/semantic_map.h"
 #include "tests/core/kitchen/sim_kitchens.h"
 using namespace percept;
+using namespace percept::kitchen;
 int main(int argc, char** argv) {
+  pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   uint64_t seed = argc > 1 ? atoi(argv[1]) : 1;
-  double step = argc > 2 ? atof(argv[2]) : 0.14;
-  auto sim = kitchen::testing::SimulateKitchen(seed, step);
-  if (!sim.ok()) { printf("%s\n", sim.status().ToString().c_str()); return 1; }
-  auto pts = *cloud::ReadPoints(sim->cloud);
-  auto lab = *cloud::ReadIntField(sim->cloud, "label");
-  printf("points %zu\n", pts.size());
-  kitchen::PlaneOptions o;
-  auto d = kitchen::DecomposePlanes(pts, o);
-  if (!d.ok()) { printf("%s\n", d.status().ToString().c_str()); return 1; }
-  printf("multi-lod %.3f s, %zu planes, %d it\n", d->seconds, d->planes.size(), d->iterations);
-  for (auto& p : d->planes) {
-    std::map<int,int> h; for (auto i : p.inliers) h[lab[i]]++;
-    printf("  %s n=(%.3f %.3f %.3f) d=%.3f pts=%zu :", p.orientation == kitchen::Orientation::kHorizontal ? "H" : "V", p.normal.x(), p.normal.y(), p.normal.z(), p.d, p.inliers.size());
-    for (auto [l, c] : h) printf(" %d:%d", l, c);
+  auto scan = testing::SimulateKitchen(seed);
+  auto data = *testing::ToTrainingScan(*scan, "x");
+  auto lab = *cloud::ReadIntField(scan->cloud, "label");
+  MapOptions o;
+  auto seg = *Segment(data.points, o);
+  {
+    std::vector<uint8_t> off(data.points.size(), 0);
+    for (auto i : seg.off_plane) off[i] = 1;
+    int total = 0, offc = 0; std::map<int,int> planeof;
+    for (size_t i = 0; i < lab.size(); ++i) if (lab[i] == 21) { total++; offc += off[i]; planeof[seg.planes.plane_of_point[i]]++; }
+    printf("knob points %d, off-plane %d; planes:", total, offc);
+    for (auto [p, n] : planeof) printf(" %d:%d", p, n);
     printf("\n");
+    for (auto& f : scan->scene.fixtures) if (f.kind == sim::Fixture::Kind::kKnob) printf("knob at %.3f %.3f %.3f\n", f.position.x(), f.position.y(), f.position.z());
   }
-  for (size_t pi = 0; pi < d->planes.size(); ++pi) {
-    auto& pl = d->planes[pi];
-    if (pl.inliers.size() < 20000 || pl.orientation != kitchen::Orientation::kVertical) continue;
-    std::map<int,int> h; int c = 0;
-    for (size_t i = 0; i < pts.size(); ++i) { if (!pts[i].allFinite() || d->plane_of_point[i]==(int)pi) continue; float dd = pl.Distance(pts[i]); if (dd < -0.012 && dd > -0.05) { c++; h[lab[i]]++; } }
-    printf("plane %zu stoppers %d:", pi, c); for (auto [l,n]:h) printf(" %d:%d", l, n); printf("\n");
-  }
-  auto t0 = std::chrono::steady_clock::now();
-  kitchen::RegionStats st;
-  auto regs = kitchen::GrowRegions(pts, *d, {}, {}, &st);
-  printf("regions %.3f s: %zu (grown %d bad %d small %d)\n", std::chrono::duration<double>(std::chrono::steady_clock::now()-t0).count(), regs->size(), st.grown, st.removed_bad, st.removed_small);
-  auto inst = *cloud::ReadIntField(sim->cloud, "instance");
-  for (auto& r : *regs) {
-    std::map<int,int> h; for (auto i : r.points) h[inst[i]]++;
-    int best=0, bi=0; for (auto [k,c]:h) if (c>best) {best=c; bi=k;}
-    printf("  plane %d %s pts=%zu bnd=%zu inst=%d purity=%.2f label=%d\n", r.plane, r.orientation == kitchen::Orientation::kHorizontal ? "H" : "V", r.points.size(), r.boundary.size(), bi, double(best)/r.points.size(), lab[r.points[0]]);
-  }
-  if (argc > 3) {
-    auto r = kitchen::DecomposePlanesRansac(pts, o);
-    printf("ransac %.3f s, %zu planes\n", r->seconds, r->planes.size());
-    auto m = kitchen::MatchPlanes(*d, *r, 5000); auto m2 = kitchen::MatchPlanes(*r, *d, 5000);
-    printf("match lod->ransac %d/%d ransac->lod %d/%d\n", m.matched, m.compared, m2.matched, m2.compared);
+  for (size_t r = 0; r < seg.regions.size(); ++r) {
+    int c = MajorityClass(seg.regions[r], data.classes);
+    if (c < 4 || c > 7) continue;
+    {
+      int k = 0; auto& g = seg.geometry[r]; auto& f = seg.regions[r];
+      for (auto i : seg.off_plane) { if (lab[i] != 21) continue; auto& p = data.points[i]; float off = f.normal.dot(p) + f.d; float a = g.u.dot(p), b = g.v.dot(p);
+        if (off > 0.012 && off < 0.08 && a > g.u_min - 0.01 && a < g.u_max + 0.01 && b > g.v_min - 0.01 && b < g.v_max+0.01) k++; }
+      if (k) printf("  region %zu knob candidates %d (v %.3f..%.3f)\n", r, k, g.v_min, g.v_max);
+    }
+    auto fx = FindFixtures(data.points, seg.off_plane, seg.regions[r], seg.geometry[r], r, o.fixtures);
+    printf("plane %d n=(%.2f %.2f) d=%.3f region %zu %s pts=%zu W=%.2f H=%.2f fixtures=%zu\n", seg.regions[r].plane, seg.regions[r].normal.x(), seg.regions[r].normal.y(), seg.regions[r].d, r, MapClasses()[c].c_str(), seg.regions[r].points.size(), seg.geometry[r].Width(), seg.geometry[r].Height(), fx.size());
+    for (auto& f : fx) {
+      std::map<int,int> h; for (auto i : f.points) h[lab[i]]++;
+      printf("   %s size=%.3f err=%.4f n=%zu :", f.kind == DetectedFixture::Kind::kHandle ? "handle" : "knob", f.size, f.error, f.points.size());
+      for (auto [l, n] : h) printf(" %d:%d", l, n);
+      printf("\n");
+    }
   }
 }

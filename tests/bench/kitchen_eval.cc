@@ -33,7 +33,9 @@ namespace percept::kitchen {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 int IndexIn(const std::vector<std::string>& v, const std::string& s) {
   auto it = std::find(v.begin(), v.end(), s);
@@ -190,12 +192,17 @@ int Main(int argc, char** argv) {
   std::string model_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--train" && i + 1 < argc) train = std::atoi(argv[++i]);
-    else if (a == "--test" && i + 1 < argc) test = std::atoi(argv[++i]);
-    else if (a == "--no-speed") speed = false;
-    else if (a == "--model-out" && i + 1 < argc) model_out = argv[++i];
+    if (a == "--train" && i + 1 < argc)
+      train = std::atoi(argv[++i]);
+    else if (a == "--test" && i + 1 < argc)
+      test = std::atoi(argv[++i]);
+    else if (a == "--no-speed")
+      speed = false;
+    else if (a == "--model-out" && i + 1 < argc)
+      model_out = argv[++i];
     else {
-      std::cerr << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE]\n";
+      std::cerr
+          << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE]\n";
       return 2;
     }
   }
@@ -245,8 +252,10 @@ int Main(int argc, char** argv) {
     ScoreScan(*scan, *data, *map, &scores);
   }
   out["test"] = Report(scores);
-  std::cerr << "horizontal\n" << scores.horizontal.ToTable() << "vertical\n"
-            << scores.vertical.ToTable() << "furniture\n" << scores.furniture.ToTable();
+  std::cerr << "horizontal\n"
+            << scores.horizontal.ToTable() << "vertical\n"
+            << scores.vertical.ToTable() << "furniture\n"
+            << scores.furniture.ToTable();
   if (speed) {
     auto scan = testing::SimulateKitchen(2001);
     auto points = *cloud::ReadPoints(scan->cloud);

@@ -99,17 +99,32 @@ inline absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_st
 inline int32_t MapClassOf(int32_t label) {
   namespace k = sim::labels::kitchen;
   switch (label) {
-    case k::kFloor: return MapClassIndex("floor");
-    case k::kCeiling: return MapClassIndex("ceiling");
-    case k::kWall: return MapClassIndex("wall");
-    case k::kTable: case k::kCounter: case k::kShelf: return MapClassIndex("table");
-    case k::kCupboard: return MapClassIndex("cupboard");
-    case k::kDrawer: return MapClassIndex("drawer");
-    case k::kOven: case k::kDishwasher: case k::kFridge: return MapClassIndex("appliance");
-    case k::kSide: return MapClassIndex("side");
-    case k::kHandle: return MapClassIndex("handle");
-    case k::kKnob: return MapClassIndex("knob");
-    default: return -1;
+    case k::kFloor:
+      return MapClassIndex("floor");
+    case k::kCeiling:
+      return MapClassIndex("ceiling");
+    case k::kWall:
+      return MapClassIndex("wall");
+    case k::kTable:
+    case k::kCounter:
+    case k::kShelf:
+      return MapClassIndex("table");
+    case k::kCupboard:
+      return MapClassIndex("cupboard");
+    case k::kDrawer:
+      return MapClassIndex("drawer");
+    case k::kOven:
+    case k::kDishwasher:
+    case k::kFridge:
+      return MapClassIndex("appliance");
+    case k::kSide:
+      return MapClassIndex("side");
+    case k::kHandle:
+      return MapClassIndex("handle");
+    case k::kKnob:
+      return MapClassIndex("knob");
+    default:
+      return -1;
   }
 }
 
