@@ -99,6 +99,11 @@ double Crf::Objective(const std::vector<CrfGraph>& scaled, const std::vector<dou
   double value = 0;
   if (gradient) gradient->assign(w.size(), 0.0);
   std::vector<double> score(L), p(L);
+  double items = 0;
+  for (const CrfGraph& g : scaled) {
+    for (int y : g.labels) items += y >= 0;
+  }
+  const double per_item = items > 0 ? 1.0 / items : 1.0;
   for (const CrfGraph& g : scaled) {
     const auto adj = Adjacency(g);
     for (size_t i = 0; i < g.features.size(); ++i) {
@@ -112,11 +117,11 @@ double Crf::Objective(const std::vector<CrfGraph>& scaled, const std::vector<dou
         }
       }
       const double z = LogSumExp(score);
-      value -= score[y] - z;
+      value -= (score[y] - z) * per_item;
       if (!gradient) continue;
       for (int l = 0; l < L; ++l) p[l] = std::exp(score[l] - z);
       for (int l = 0; l < L; ++l) {
-        const double coef = p[l] - (l == y ? 1.0 : 0.0);
+        const double coef = (p[l] - (l == y ? 1.0 : 0.0)) * per_item;
         double* gn = &(*gradient)[l * F1];
         for (int f = 0; f < F1; ++f) gn[f] += coef * xi[f];
         double* ge = &(*gradient)[(L + l) * F1];

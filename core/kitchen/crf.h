@@ -64,7 +64,7 @@ class Crf {
                                    const std::vector<CrfGraph>& graphs, const CrfOptions& options,
                                    const CancelToken& cancel = {});
 
-  // Negative log pseudo-likelihood plus penalty and its gradient, at
+  // Mean negative log pseudo-likelihood per labeled item plus penalty and its gradient, at
   // `weights`, over scaled graphs (exposed for the gradient test).
   double Objective(const std::vector<CrfGraph>& scaled, const std::vector<double>& weights,
                    double l2, std::vector<double>* gradient) const;

@@ -1,0 +1,122 @@
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "core/kitchen/fixtures.h"
+#include "core/kitchen/hinges.h"
+#include "core/kitchen/semantic_map.h"
+#include "tests/core/kitchen/synthetic.h"
+
+namespace percept::kitchen {
+namespace {
+
+// A 0.6 x 0.7 m door on y = 0 facing -y with a vertical handle bar 5 cm
+// from its right edge (3.5 cm proud) and a knob near its top left.
+cloud::Points Door(std::mt19937& rng) {
+  cloud::Points p;
+  testing::AddRectangle({0, 0, 0}, {0.6f, 0, 0}, {0, 0, 0.7f}, 0.005f, 0.001f, rng, &p);
+  std::normal_distribution<float> n(0, 0.001f);
+  for (float z = 0.3f; z <= 0.45f; z += 0.004f) {
+    for (float a = 0; a < 3.1f; a += 0.4f) {
+      p.emplace_back(0.55f + 0.008f * std::cos(a) + n(rng), -0.035f - 0.008f * std::sin(a), z);
+    }
+  }
+  for (float r = 0; r <= 0.02f; r += 0.003f) {
+    for (float a = 0; a < 6.28f; a += 0.3f) {
+      p.emplace_back(0.1f + r * std::cos(a), -0.025f, 0.6f + r * std::sin(a));
+    }
+  }
+  testing::AddRectangle({0, -2, 0}, {1, 0, 0}, {0, 0, 0.3f}, 0.05f, 0, rng, &p);
+  return p;
+}
+
+TEST(Fixtures, FindsTheHandleAndTheKnobAndTheHingeOppositeTheHandle) {
+  std::mt19937 rng(1);
+  const cloud::Points points = Door(rng);
+  PlaneOptions po;
+  po.min_plane_points = 500;
+  auto planes = DecomposePlanes(points, po);
+  ASSERT_TRUE(planes.ok());
+  auto regions = GrowRegions(points, *planes, RegionOptions{});
+  ASSERT_TRUE(regions.ok());
+  ASSERT_EQ(regions->size(), 1u);
+  const Region& door = (*regions)[0];
+  const RegionGeometry g = Describe(points, door);
+  auto fixtures =
+      FindFixtures(points, OffPlanePoints(points, *planes), door, g, 0, FixtureOptions{});
+  ASSERT_EQ(fixtures.size(), 2u);
+  const DetectedFixture* handle = nullptr;
+  const DetectedFixture* knob = nullptr;
+  for (const auto& f : fixtures) (f.kind == DetectedFixture::Kind::kHandle ? handle : knob) = &f;
+  ASSERT_TRUE(handle && knob);
+  EXPECT_NEAR(handle->position.x(), 0.55, 0.01);
+  EXPECT_NEAR(handle->position.z(), 0.375, 0.01);
+  EXPECT_NEAR(handle->size, 0.15, 0.01);
+  EXPECT_GT(std::abs(handle->axis.z()), 0.99);
+  EXPECT_NEAR(knob->position.x(), 0.1, 0.005);
+  EXPECT_NEAR(knob->position.z(), 0.6, 0.005);
+  EXPECT_NEAR(knob->size, 0.04, 0.006);
+  auto hinge = EstimateHinge(g, door.normal, {handle}, 0, 0.02);
+  ASSERT_TRUE(hinge.has_value());
+  EXPECT_EQ(hinge->side, "left");  // Handle on the viewer's right.
+  EXPECT_NEAR(hinge->point.x(), 0.0, 0.01);
+  EXPECT_NEAR(hinge->point.y(), 0.02, 0.005);
+  EXPECT_GT(std::abs(hinge->axis.z()), 0.99);
+  EXPECT_FALSE(EstimateHinge(g, door.normal, {knob}, 0).has_value());
+}
+
+// A model with all weights zero: every horizontal region is a floor (the
+// first label wins ties), so a scan has a floor and never a ceiling.
+KitchenModel ZeroModel() {
+  return KitchenModel(Crf(HorizontalLabels(), kHorizontalFeatures),
+                      Crf(VerticalLabels(), kVerticalFeatures),
+                      Crf(FurnitureLabels(), kFurnitureFeatures), MapOptions{});
+}
+
+TEST(BuildMap, WithoutACeilingLeavesVerticalRegionsUnlabeledAndSaysWhy) {
+  const cloud::Points room = testing::BoxRoom({4, 3, 2.5f}, 0.02f, 0.002f, 2, true, false);
+  auto map = BuildMap(ZeroModel(), room);
+  ASSERT_TRUE(map.ok()) << map.status();
+  ASSERT_EQ(map->warnings.size(), 1u);
+  EXPECT_NE(map->warnings[0].find("no ceiling"), std::string::npos) << map->warnings[0];
+  int vertical = 0;
+  for (const auto& r : map->regions) {
+    if (r.region.orientation == Orientation::kVertical) {
+      ++vertical;
+      EXPECT_TRUE(r.label.empty());
+    }
+  }
+  EXPECT_EQ(vertical, 4);
+  // Vertical points carry no label; floor points are floor.
+  int floor = 0, unlabeled = 0;
+  for (int32_t l : map->point_labels) (l == MapClassIndex("floor") ? floor : unlabeled) += l >= -1;
+  EXPECT_GT(floor, 20000);
+  EXPECT_GT(unlabeled, 4 * 20000);
+}
+
+TEST(MapOptions, ParametersRoundTripAndNameBadKeys) {
+  MapOptions o;
+  o.planes.coarse_cell = 0.07;
+  o.crf.l2 = 0.5;
+  auto back = MapOptions::FromParameters(o.ToParameters());
+  ASSERT_TRUE(back.ok());
+  EXPECT_EQ(back->planes.coarse_cell, 0.07);
+  EXPECT_EQ(back->crf.l2, 0.5);
+  auto bad = MapOptions::FromParameters({{"planes.nope", "1"}});
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("planes.nope"), std::string::npos);
+  EXPECT_FALSE(MapOptions::FromParameters({{"crf.l2", "-1"}}).ok());
+  EXPECT_FALSE(MapOptions::FromParameters({{"crf.l2", "x"}}).ok());
+}
+
+TEST(TrainModel, RejectsMismatchedLabelsAndScansWithoutFloorAndCeiling) {
+  TrainingScan scan{testing::BoxRoom({4, 3, 2.5f}, 0.03f, 0.002f, 3), {}, "room"};
+  EXPECT_EQ(TrainModel({scan}, MapOptions{}).status().code(), absl::StatusCode::kInvalidArgument);
+  scan.classes.assign(scan.points.size(), MapClassIndex("wall"));
+  auto model = TrainModel({scan}, MapOptions{});
+  ASSERT_FALSE(model.ok());
+  EXPECT_NE(model.status().message().find("floor and a ceiling"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace percept::kitchen
