@@ -157,6 +157,7 @@ absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::Label
   *response->mutable_class_names() = info.class_names();
   response->mutable_labels()->Assign(labeling->labels.begin(), labeling->labels.end());
   response->mutable_confidence()->Assign(labeling->confidence.begin(), labeling->confidence.end());
+  if (labeling->semantic_map) *response->mutable_semantic_map() = *labeling->semantic_map;
   auto& seconds = *response->mutable_timing()->mutable_seconds();
   seconds["decode"] = decode_s;
   seconds["label"] = label_s;

@@ -1,1 +1,1 @@
-target_sources(percept_server PRIVATE kind.cc pointwise_kind.cc amn_kind.cc bln_kind.cc)
+target_sources(percept_server PRIVATE kind.cc pointwise_kind.cc amn_kind.cc bln_kind.cc kitchen_kind.cc)

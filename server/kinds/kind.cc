@@ -39,6 +39,8 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
       return &AmnKind();
     case v1::BLN:
       return &BlnKind();
+    case v1::KITCHEN_CRF:
+      return &KitchenKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

@@ -17,6 +17,7 @@
 #include "core/cloud/label_map.h"
 #include "core/cloud/point_cloud.h"
 #include "percept/v1/model.pb.h"
+#include "percept/v1/perception.pb.h"
 
 namespace percept::tabletop {
 class Categorizer;
@@ -30,6 +31,8 @@ using Parameters = std::map<std::string, std::string>;
 struct Labeling {
   std::vector<int32_t> labels;    // Class index into the model's class_names; -1: unlabeled.
   std::vector<float> confidence;  // In [0, 1].
+  // The semantic map of a KITCHEN_CRF model (LabelResponse.semantic_map); null otherwise.
+  std::shared_ptr<const v1::SemanticMap> semantic_map;
 };
 
 // The parsed, immutable form of one stored model version, built once when
@@ -64,7 +67,7 @@ class LabelingRuntime final : public Runtime {
                                  const CancelToken& cancel) const override {
     auto result = CoreLabel(model_, cloud, cancel);
     if (!result.ok()) return result.status();
-    return Labeling{std::move(result->labels), std::move(result->confidence)};
+    return Labeling{std::move(result->labels), std::move(result->confidence), nullptr};
   }
 
  private:
@@ -111,5 +114,7 @@ const Kind& PointwiseKind();
 const Kind& AmnKind();
 // The adapter of BLN (bln_kind.cc).
 const Kind& BlnKind();
+// The adapter of KITCHEN_CRF (kitchen_kind.cc).
+const Kind& KitchenKind();
 
 }  // namespace percept::server::kinds

@@ -1,0 +1,32 @@
+// The semantic map's outside forms (kitchen CRF paper, sections III and
+// VII): the wire message (regions with plane and oriented box, fixtures,
+// hinges, one decoupled triangle mesh per region - the Triangulated Surface
+// Map), JSON, and an SDF model a simulator (Gazebo) loads: the static
+// structure (floor, walls, ceiling, tables, sides) as one base link of
+// boxes, every door a link on a revolute joint at its hinge, every drawer a
+// link on a prismatic joint along its normal.
+//
+// Meshes: each region's occupied leaves (regions.h) on its plane, two
+// triangles per leaf, corners shared.
+#pragma once
+
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "absl/status/status.h"
+#include "core/kitchen/semantic_map.h"
+#include "percept/v1/perception.pb.h"
+
+namespace percept::kitchen {
+
+v1::Mesh RegionMesh(const MapRegion& region, const cloud::Points& points);
+void ToProto(const SemanticMap& map, const cloud::Points& points, v1::SemanticMap* proto);
+nlohmann::json ToJson(const SemanticMap& map);
+std::string ToSdf(const SemanticMap& map, const std::string& model_name);
+
+// Writes DIR/map.json, DIR/map.sdf and DIR/meshes/region_<i>_<label>.ply
+// (ASCII PLY); creates DIR.
+absl::Status WriteMap(const SemanticMap& map, const cloud::Points& points, const std::string& dir);
+
+}  // namespace percept::kitchen
