@@ -26,6 +26,8 @@ void AddCompleteCommand(CLI::App& app, const Globals& globals, Action& action);
 // (categorize_command.cc).
 void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalTabletopCommand(CLI::App& eval, const Globals& globals, Action& action);
+// percept map: a kitchen semantic map to JSON, SDF and PLY (map_command.cc).
+void AddMapCommand(CLI::App& app, const Globals& globals, Action& action);
 
 // Local tools: no server involved.
 void AddRenderCommand(CLI::App& app, Action& action);

@@ -43,6 +43,7 @@ int main(int argc, char** argv) {
   AddTrainCommand(app, globals, action);
   AddJobsCommand(app, globals, action);
   AddLabelCommand(app, globals, action);
+  AddMapCommand(app, globals, action);
   AddEvalCommand(app, globals, action);
   AddCompleteCommand(app, globals, action);
   AddCategorizeCommand(app, globals, action);

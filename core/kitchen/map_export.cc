@@ -33,10 +33,6 @@ Eigen::Quaternionf FaceRotation(const RegionGeometry& g) {
   return Eigen::Quaternionf(r).normalized();
 }
 
-std::string Name(const MapRegion& m, size_t i) {
-  return absl::StrCat(m.label.empty() ? "unlabeled" : m.label, "_", i);
-}
-
 std::string Pose(const Eigen::Vector3f& p, const Eigen::Quaternionf& q) {
   const Eigen::Vector3f rpy = q.toRotationMatrix().eulerAngles(2, 1, 0).reverse();
   std::ostringstream s;
@@ -119,88 +115,101 @@ void ToProto(const SemanticMap& map, const cloud::Points& points, v1::SemanticMa
   }
 }
 
-nlohmann::json ToJson(const SemanticMap& map) {
-  auto vec = [](const Eigen::Vector3f& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
+namespace {
+
+Eigen::Vector3f Vec(const v1::Vector3& v) {
+  return {static_cast<float>(v.x()), static_cast<float>(v.y()), static_cast<float>(v.z())};
+}
+
+std::string LabelName(const v1::Segment& s, const std::vector<std::string>& classes) {
+  return s.label() >= 0 && s.label() < static_cast<int>(classes.size()) ? classes[s.label()]
+                                                                        : "unlabeled";
+}
+
+Eigen::Quaternionf Rotation(const v1::Box& b) {
+  return Eigen::Quaternionf(static_cast<float>(b.orientation().w()),
+                            static_cast<float>(b.orientation().x()),
+                            static_cast<float>(b.orientation().y()),
+                            static_cast<float>(b.orientation().z()));
+}
+
+}  // namespace
+
+nlohmann::json ToJson(const v1::SemanticMap& map, const std::vector<std::string>& classes) {
+  auto vec = [](const v1::Vector3& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); };
   nlohmann::json j;
   j["regions"] = nlohmann::json::array();
-  for (size_t i = 0; i < map.regions.size(); ++i) {
-    const MapRegion& m = map.regions[i];
-    j["regions"].push_back(
-        {{"id", i},
-         {"label", m.label},
-         {"confidence", m.confidence},
-         {"orientation",
-          m.region.orientation == Orientation::kHorizontal ? "horizontal" : "vertical"},
-         {"points", m.region.points.size()},
-         {"plane", {{"normal", vec(m.region.normal)}, {"d", m.region.d}}},
-         {"centre", vec(Centre(m.geometry))},
-         {"width", m.geometry.Width()},
-         {"height", m.geometry.Height()},
-         {"features", m.features},
-         {"fixtures", m.fixtures},
-         {"hinge", m.hinge}});
+  for (const v1::Segment& s : map.regions()) {
+    const auto& q = s.box().orientation();
+    j["regions"].push_back({{"id", s.id()},
+                            {"label", LabelName(s, classes)},
+                            {"points", s.point_indices_size()},
+                            {"plane", {{"normal", vec(s.plane().normal())}, {"d", s.plane().d()}}},
+                            {"box",
+                             {{"center", vec(s.box().center())},
+                              {"half_extents", vec(s.box().half_extents())},
+                              {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
+                            {"mesh", absl::StrCat("meshes/region_", s.id(), "_",
+                                                  LabelName(s, classes), ".ply")}});
   }
   j["fixtures"] = nlohmann::json::array();
-  for (const DetectedFixture& f : map.fixtures) {
-    j["fixtures"].push_back({{"type", f.kind == DetectedFixture::Kind::kHandle ? "handle" : "knob"},
-                             {"region", f.region},
-                             {"position", vec(f.position)},
-                             {"axis", vec(f.axis)},
-                             {"size", f.size},
-                             {"error", f.error}});
+  for (const v1::Fixture& f : map.fixtures()) {
+    j["fixtures"].push_back({{"type", f.type() == v1::Fixture::HANDLE ? "handle" : "knob"},
+                             {"region", f.segment_id()},
+                             {"position", vec(f.position())}});
   }
   j["hinges"] = nlohmann::json::array();
-  for (const DetectedHinge& h : map.hinges) {
-    j["hinges"].push_back(
-        {{"region", h.region}, {"side", h.side}, {"point", vec(h.point)}, {"axis", vec(h.axis)}});
+  for (const v1::Hinge& h : map.hinges()) {
+    j["hinges"].push_back({{"region", h.segment_id()},
+                           {"point", vec(h.axis_point())},
+                           {"axis", vec(h.axis_direction())}});
   }
-  j["warnings"] = map.warnings;
-  j["seconds"] = map.seconds;
   return j;
 }
 
-std::string ToSdf(const SemanticMap& map, const std::string& model_name) {
+std::string ToSdf(const v1::SemanticMap& map, const std::vector<std::string>& classes,
+                  const std::string& model_name) {
+  std::map<uint32_t, const v1::Hinge*> hinge_of;
+  for (const v1::Hinge& h : map.hinges()) hinge_of[h.segment_id()] = &h;
   std::ostringstream s;
   s << "<?xml version=\"1.0\"?>\n<sdf version=\"1.6\">\n<model name=\"" << model_name << "\">\n"
     << "  <static>false</static>\n  <link name=\"structure\">\n";
-  std::vector<size_t> movable;
-  for (size_t i = 0; i < map.regions.size(); ++i) {
-    const MapRegion& m = map.regions[i];
-    if (m.label.empty()) continue;
-    if (m.label == "drawer" || m.hinge >= 0) {
-      movable.push_back(i);
+  std::vector<const v1::Segment*> movable;
+  for (const v1::Segment& r : map.regions()) {
+    const std::string label = LabelName(r, classes);
+    if (label == "unlabeled") continue;
+    if (label == "drawer" || hinge_of.count(r.id())) {
+      movable.push_back(&r);
       continue;
     }
-    const float t = m.region.orientation == Orientation::kHorizontal ? 0.03f : 0.02f;
-    s << "    <collision name=\"" << Name(m, i) << "\"><pose>"
-      << Pose(Centre(m.geometry), FaceRotation(m.geometry)) << "</pose>"
-      << BoxGeometry(m.geometry.Width(), m.geometry.Height(), t) << "</collision>\n";
+    const Eigen::Vector3f half = Vec(r.box().half_extents());
+    s << "    <collision name=\"" << label << "_" << r.id() << "\"><pose>"
+      << Pose(Vec(r.box().center()), Rotation(r.box())) << "</pose>"
+      << BoxGeometry(2 * half.x(), 2 * half.y(), 2 * half.z()) << "</collision>\n";
   }
   s << "  </link>\n";
-  for (size_t i : movable) {
-    const MapRegion& m = map.regions[i];
-    const std::string link = Name(m, i);
-    const std::string box = BoxGeometry(m.geometry.Width(), m.geometry.Height(), 0.02f);
-    s << "  <link name=\"" << link << "\"><pose>"
-      << Pose(Centre(m.geometry), FaceRotation(m.geometry))
+  for (const v1::Segment* r : movable) {
+    const std::string link = absl::StrCat(LabelName(*r, classes), "_", r->id());
+    const Eigen::Vector3f half = Vec(r->box().half_extents()), centre = Vec(r->box().center());
+    const std::string box = BoxGeometry(2 * half.x(), 2 * half.y(), 2 * half.z());
+    s << "  <link name=\"" << link << "\"><pose>" << Pose(centre, Rotation(r->box()))
       << "</pose><inertial><mass>2</mass></inertial><collision name=\"c\">" << box
       << "</collision><visual name=\"v\">" << box << "</visual></link>\n";
-    if (m.hinge >= 0) {
-      const DetectedHinge& h = map.hinges[m.hinge];
-      // Joint pose is in the child link frame; the axis in the model frame.
+    const auto hinge = hinge_of.find(r->id());
+    if (hinge != hinge_of.end()) {
+      // The joint pose is in the child link's frame; the axis in the model's.
       const Eigen::Vector3f local =
-          FaceRotation(m.geometry).conjugate() * (h.point - Centre(m.geometry));
-      s << "  <joint name=\"" << link
-        << "_hinge\" type=\"revolute\"><parent>structure</parent><child>" << link
-        << "</child><pose>" << local.x() << " " << local.y() << " " << local.z()
-        << " 0 0 0</pose><axis><xyz>" << h.axis.x() << " " << h.axis.y() << " " << h.axis.z()
-        << "</xyz><use_parent_model_frame>true</use_parent_model_frame><limit><lower>-1.7</lower>"
-        << "<upper>1.7</upper></limit></axis></joint>\n";
+          Rotation(r->box()).conjugate() * (Vec(hinge->second->axis_point()) - centre);
+      const Eigen::Vector3f axis = Vec(hinge->second->axis_direction());
+      s << "  <joint name=\"" << link << "_hinge\" type=\"revolute\"><parent>structure</parent>"
+        << "<child>" << link << "</child><pose>" << local.x() << " " << local.y() << " "
+        << local.z() << " 0 0 0</pose><axis><xyz>" << axis.x() << " " << axis.y() << " "
+        << axis.z() << "</xyz><use_parent_model_frame>true</use_parent_model_frame><limit>"
+        << "<lower>-1.7</lower><upper>1.7</upper></limit></axis></joint>\n";
     } else {
-      const Eigen::Vector3f n = m.region.normal;
-      s << "  <joint name=\"" << link
-        << "_slide\" type=\"prismatic\"><parent>structure</parent><child>" << link
-        << "</child><axis><xyz>" << n.x() << " " << n.y() << " " << n.z()
+      const Eigen::Vector3f n = Vec(r->plane().normal());
+      s << "  <joint name=\"" << link << "_slide\" type=\"prismatic\"><parent>structure</parent>"
+        << "<child>" << link << "</child><axis><xyz>" << n.x() << " " << n.y() << " " << n.z()
         << "</xyz><use_parent_model_frame>true</use_parent_model_frame><limit><lower>0</lower>"
         << "<upper>0.45</upper></limit></axis></joint>\n";
     }
@@ -209,24 +218,23 @@ std::string ToSdf(const SemanticMap& map, const std::string& model_name) {
   return s.str();
 }
 
-absl::Status WriteMap(const SemanticMap& map, const cloud::Points& points, const std::string& dir) {
+absl::Status WriteMap(const v1::SemanticMap& map, const std::vector<std::string>& classes,
+                      const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(dir) / "meshes", ec);
-  if (ec)
-    return absl::InvalidArgumentError(absl::StrCat("cannot create ", dir, ": ", ec.message()));
+  if (ec) return absl::InvalidArgumentError(absl::StrCat("cannot create ", dir, ": ", ec.message()));
   {
     std::ofstream json(std::filesystem::path(dir) / "map.json");
-    json << ToJson(map).dump(2) << "\n";
+    json << ToJson(map, classes).dump(2) << "\n";
     std::ofstream sdf(std::filesystem::path(dir) / "map.sdf");
-    sdf << ToSdf(map, "kitchen");
+    sdf << ToSdf(map, classes, "kitchen");
     if (!json || !sdf) return absl::InternalError(absl::StrCat("cannot write into ", dir));
   }
-  for (size_t i = 0; i < map.regions.size(); ++i) {
-    const MapRegion& m = map.regions[i];
-    const v1::Mesh mesh = RegionMesh(m, points);
-    std::ofstream ply(
-        std::filesystem::path(dir) / "meshes" /
-        (absl::StrCat("region_", i, "_", m.label.empty() ? "unlabeled" : m.label, ".ply")));
+  for (int i = 0; i < map.regions_size() && i < map.surfaces_size(); ++i) {
+    const v1::Segment& r = map.regions(i);
+    const v1::Mesh& mesh = map.surfaces(i);
+    std::ofstream ply(std::filesystem::path(dir) / "meshes" /
+                      absl::StrCat("region_", r.id(), "_", LabelName(r, classes), ".ply"));
     ply << "ply\nformat ascii 1.0\nelement vertex " << mesh.vertices_size() / 3
         << "\nproperty float x\nproperty float y\nproperty float z\nelement face "
         << mesh.triangles_size() / 3 << "\nproperty list uchar int vertex_indices\nend_header\n";

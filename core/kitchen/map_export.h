@@ -11,6 +11,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -21,12 +22,17 @@
 namespace percept::kitchen {
 
 v1::Mesh RegionMesh(const MapRegion& region, const cloud::Points& points);
+// The wire form; region ids are indices into map.regions, labels MapClasses
+// indices (-1: unlabeled).
 void ToProto(const SemanticMap& map, const cloud::Points& points, v1::SemanticMap* proto);
-nlohmann::json ToJson(const SemanticMap& map);
-std::string ToSdf(const SemanticMap& map, const std::string& model_name);
 
-// Writes DIR/map.json, DIR/map.sdf and DIR/meshes/region_<i>_<label>.ply
-// (ASCII PLY); creates DIR.
-absl::Status WriteMap(const SemanticMap& map, const cloud::Points& points, const std::string& dir);
+// From the wire form, with the model's class names: JSON (regions without
+// their point indices), SDF, and a folder DIR/map.json, DIR/map.sdf,
+// DIR/meshes/region_<id>_<label>.ply (ASCII PLY); DIR is created.
+nlohmann::json ToJson(const v1::SemanticMap& map, const std::vector<std::string>& classes);
+std::string ToSdf(const v1::SemanticMap& map, const std::vector<std::string>& classes,
+                  const std::string& model_name);
+absl::Status WriteMap(const v1::SemanticMap& map, const std::vector<std::string>& classes,
+                      const std::string& dir);
 
 }  // namespace percept::kitchen
