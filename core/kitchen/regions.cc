@@ -45,11 +45,11 @@ std::pair<int32_t, int32_t> CellOf(const Eigen::Vector2f& q, double cell) {
           static_cast<int32_t>(std::floor(q.y() / cell))};
 }
 
-// The leaf size: the smallest of 1, 1.5, 2, 3, 4 x min_leaf whose occupied
+// The leaf size: the smallest of 1, 1.5, 2, 3, 4, 6, 8, 12, 16 x min_leaf whose occupied
 // leaves hold at least min_leaf_points points at the median.
 double LeafSize(const std::vector<Eigen::Vector2f>& q, const RegionOptions& o) {
   double cell = o.min_leaf;
-  for (double f : {1.0, 1.5, 2.0, 3.0, 4.0}) {
+  for (double f : {1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0}) {
     cell = o.min_leaf * f;
     std::unordered_map<uint64_t, int> count;
     for (const auto& p : q) {

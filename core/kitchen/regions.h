@@ -28,7 +28,7 @@
 namespace percept::kitchen {
 
 struct RegionOptions {
-  // Leaf edge: the smallest of 1, 1.5, 2, 3, 4 x min_leaf (metres) whose
+  // Leaf edge: the smallest of 1, 1.5, 2, 3, 4, 6, 8, 12, 16 x min_leaf (metres) whose
   // median occupied leaf holds min_leaf_points points (adapts to the scan).
   double min_leaf = 0.01;
   int min_leaf_points = 3;

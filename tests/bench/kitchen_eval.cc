@@ -23,9 +23,13 @@
 #include <set>
 #include <string>
 
+#include <Eigen/Eigenvalues>
 #include <nlohmann/json.hpp>
 
+#include "clients/cli/render.h"
+#include "core/cloud/io.h"
 #include "core/eval/confusion.h"
+#include "core/kitchen/map_export.h"
 #include "core/kitchen/semantic_map.h"
 #include "tests/core/kitchen/sim_kitchens.h"
 
@@ -185,11 +189,105 @@ nlohmann::json Report(const Scores& s) {
   return j;
 }
 
+// Per-point classes of a map for the renderer.
+render::Classes MapColours(const SemanticMap& map) {
+  return {map.point_labels, MapClasses()};
+}
+
+absl::Status Picture(const cloud::Points& points, const SemanticMap& map, const std::string& path) {
+  const render::Classes classes = MapColours(map);
+  auto image = render::Render(points, &classes);
+  if (!image.ok()) return image.status();
+  return render::WritePng(*image, path);
+}
+
+// The paper's world frame for a real scan: Z up, the origin on the floor.
+// `level`: the scan is in its sensor frame; rotate the largest plane's
+// normal onto +Z first (a tabletop view). Then z is shifted so that the
+// lowest 0.5 % of the points lie below 0.
+cloud::Points ToWorldFrame(cloud::Points points, bool level) {
+  if (level) {
+    PlaneOptions o;
+    o.orientation_tolerance_deg = 44.9;
+    o.min_plane_points = 200;
+    o.rounds = 1;
+    auto d = DecomposePlanes(points, o);
+    if (d.ok() && !d->planes.empty()) {
+      const auto largest = std::max_element(
+          d->planes.begin(), d->planes.end(),
+          [](const Plane& a, const Plane& b) { return a.inliers.size() < b.inliers.size(); });
+      // The plane's unsnapped normal: PCA of its inliers.
+      Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+      for (uint32_t i : largest->inliers) mean += points[i].cast<double>();
+      mean /= static_cast<double>(largest->inliers.size());
+      Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+      for (uint32_t i : largest->inliers) {
+        const Eigen::Vector3d q = points[i].cast<double>() - mean;
+        cov += q * q.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(cov);
+      Eigen::Vector3d n = eig.eigenvectors().col(0);
+      // Up is the side the sensor (the origin) is on.
+      if (n.dot(-mean) < 0) n = -n;
+      const Eigen::Matrix3f r =
+          Eigen::Quaterniond::FromTwoVectors(n, Eigen::Vector3d::UnitZ()).toRotationMatrix().cast<float>();
+      for (auto& p : points) p = r * p;
+    }
+  }
+  std::vector<float> z;
+  for (const auto& p : points) {
+    if (p.allFinite()) z.push_back(p.z());
+  }
+  if (z.empty()) return points;
+  std::nth_element(z.begin(), z.begin() + z.size() / 200, z.end());
+  const float floor = z[z.size() / 200];
+  for (auto& p : points) p.z() -= floor;
+  return points;
+}
+
+nlohmann::json RealScan(const KitchenModel& model, const std::string& path, bool level,
+                        const std::string& png) {
+  nlohmann::json j{{"file", path}};
+  auto cloud = cloud::ReadCloud(path);
+  if (!cloud.ok()) return {{"file", path}, {"error", std::string(cloud.status().message())}};
+  const cloud::Points points = ToWorldFrame(*cloud::ReadPoints(*cloud), level);
+  const auto t = Clock::now();
+  auto map = BuildMap(model, points);
+  if (!map.ok()) return {{"file", path}, {"error", std::string(map.status().message())}};
+  j["seconds"] = Since(t);
+  j["points"] = points.size();
+  std::map<std::string, int> regions, labeled_points;
+  for (const MapRegion& m : map->regions) {
+    ++regions[m.label.empty() ? "unlabeled" : m.label];
+    labeled_points[m.label.empty() ? "unlabeled" : m.label] += static_cast<int>(m.region.points.size());
+  }
+  // The largest horizontal region and its label (the table of a tabletop view).
+  const MapRegion* largest = nullptr;
+  for (const MapRegion& m : map->regions) {
+    if (m.region.orientation == Orientation::kHorizontal &&
+        (!largest || m.region.points.size() > largest->region.points.size()))
+      largest = &m;
+  }
+  if (largest) {
+    j["largest_horizontal"] = {{"label", largest->label},
+                               {"points", largest->region.points.size()},
+                               {"height", largest->geometry.centroid.z()}};
+  }
+  j["regions"] = regions;
+  j["region_points"] = labeled_points;
+  j["warnings"] = map->warnings;
+  if (!png.empty()) {
+    if (auto s = Picture(points, *map, png); !s.ok()) j["picture_error"] = std::string(s.message());
+    else j["picture"] = png;
+  }
+  return j;
+}
+
 int Main(int argc, char** argv) {
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   int train = 8, test = 6;
   bool speed = true;
-  std::string model_out;
+  std::string model_out, images, real, map_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--train" && i + 1 < argc)
@@ -200,9 +298,16 @@ int Main(int argc, char** argv) {
       speed = false;
     else if (a == "--model-out" && i + 1 < argc)
       model_out = argv[++i];
+    else if (a == "--images" && i + 1 < argc)
+      images = argv[++i];
+    else if (a == "--real" && i + 1 < argc)
+      real = argv[++i];
+    else if (a == "--map-out" && i + 1 < argc)
+      map_out = argv[++i];
     else {
       std::cerr
-          << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE]\n";
+          << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE] "
+                   "[--images DIR] [--real SHARED_DATA_DIR] [--map-out DIR]\n";
       return 2;
     }
   }
@@ -249,6 +354,17 @@ int Main(int argc, char** argv) {
     }
     scores.map_seconds += Since(t);
     ++scores.scans;
+    if (k == 0 && !images.empty()) {
+      (void)Picture(data->points, *map, images + "/kitchen_map.png");
+      SemanticMap truth = *map;
+      truth.point_labels = data->classes;
+      (void)Picture(data->points, truth, images + "/kitchen_truth.png");
+    }
+    if (k == 0 && !map_out.empty()) {
+      v1::SemanticMap proto;
+      ToProto(*map, data->points, &proto);
+      if (auto s = WriteMap(proto, MapClasses(), map_out); !s.ok()) std::cerr << s << "\n";
+    }
     ScoreScan(*scan, *data, *map, &scores);
   }
   out["test"] = Report(scores);
@@ -277,6 +393,15 @@ int Main(int argc, char** argv) {
                     {"ransac_planes_in_lod", {{"matched", b.matched}, {"compared", b.compared}}},
                     {"map_seconds", map_seconds},
                     {"map_stages", map->seconds}};
+  }
+  if (!real.empty()) {
+    out["real"] = nlohmann::json::array();
+    out["real"].push_back(RealScan(*model, real + "/tabletop/table_scene_lms400_downsampled.pcd", true,
+                                   images.empty() ? "" : images + "/kitchen_real_table.png"));
+    for (const char* f : {"room_scan1", "room_scan2"}) {
+      out["real"].push_back(RealScan(*model, real + "/scans/" + f + ".pcd", false,
+                                     images.empty() ? "" : images + "/kitchen_real_" + f + ".png"));
+    }
   }
   std::cout << out.dump(2) << "\n";
   return 0;
