@@ -127,10 +127,9 @@ std::string LabelName(const v1::Segment& s, const std::vector<std::string>& clas
 }
 
 Eigen::Quaternionf Rotation(const v1::Box& b) {
-  return Eigen::Quaternionf(static_cast<float>(b.orientation().w()),
-                            static_cast<float>(b.orientation().x()),
-                            static_cast<float>(b.orientation().y()),
-                            static_cast<float>(b.orientation().z()));
+  return Eigen::Quaternionf(
+      static_cast<float>(b.orientation().w()), static_cast<float>(b.orientation().x()),
+      static_cast<float>(b.orientation().y()), static_cast<float>(b.orientation().z()));
 }
 
 }  // namespace
@@ -141,16 +140,16 @@ nlohmann::json ToJson(const v1::SemanticMap& map, const std::vector<std::string>
   j["regions"] = nlohmann::json::array();
   for (const v1::Segment& s : map.regions()) {
     const auto& q = s.box().orientation();
-    j["regions"].push_back({{"id", s.id()},
-                            {"label", LabelName(s, classes)},
-                            {"points", s.point_indices_size()},
-                            {"plane", {{"normal", vec(s.plane().normal())}, {"d", s.plane().d()}}},
-                            {"box",
-                             {{"center", vec(s.box().center())},
-                              {"half_extents", vec(s.box().half_extents())},
-                              {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
-                            {"mesh", absl::StrCat("meshes/region_", s.id(), "_",
-                                                  LabelName(s, classes), ".ply")}});
+    j["regions"].push_back(
+        {{"id", s.id()},
+         {"label", LabelName(s, classes)},
+         {"points", s.point_indices_size()},
+         {"plane", {{"normal", vec(s.plane().normal())}, {"d", s.plane().d()}}},
+         {"box",
+          {{"center", vec(s.box().center())},
+           {"half_extents", vec(s.box().half_extents())},
+           {"quaternion_wxyz", {q.w(), q.x(), q.y(), q.z()}}}},
+         {"mesh", absl::StrCat("meshes/region_", s.id(), "_", LabelName(s, classes), ".ply")}});
   }
   j["fixtures"] = nlohmann::json::array();
   for (const v1::Fixture& f : map.fixtures()) {
@@ -203,8 +202,8 @@ std::string ToSdf(const v1::SemanticMap& map, const std::vector<std::string>& cl
       const Eigen::Vector3f axis = Vec(hinge->second->axis_direction());
       s << "  <joint name=\"" << link << "_hinge\" type=\"revolute\"><parent>structure</parent>"
         << "<child>" << link << "</child><pose>" << local.x() << " " << local.y() << " "
-        << local.z() << " 0 0 0</pose><axis><xyz>" << axis.x() << " " << axis.y() << " "
-        << axis.z() << "</xyz><use_parent_model_frame>true</use_parent_model_frame><limit>"
+        << local.z() << " 0 0 0</pose><axis><xyz>" << axis.x() << " " << axis.y() << " " << axis.z()
+        << "</xyz><use_parent_model_frame>true</use_parent_model_frame><limit>"
         << "<lower>-1.7</lower><upper>1.7</upper></limit></axis></joint>\n";
     } else {
       const Eigen::Vector3f n = Vec(r->plane().normal());
@@ -222,7 +221,8 @@ absl::Status WriteMap(const v1::SemanticMap& map, const std::vector<std::string>
                       const std::string& dir) {
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(dir) / "meshes", ec);
-  if (ec) return absl::InvalidArgumentError(absl::StrCat("cannot create ", dir, ": ", ec.message()));
+  if (ec)
+    return absl::InvalidArgumentError(absl::StrCat("cannot create ", dir, ": ", ec.message()));
   {
     std::ofstream json(std::filesystem::path(dir) / "map.json");
     json << ToJson(map, classes).dump(2) << "\n";

@@ -52,13 +52,18 @@ struct Stage {
   CrfGraph graph;
 };
 
-Stage MakeStage(const std::vector<int>& items, const std::vector<RegionGeometry>& geometry,
-                double gap) {
+// Neighbours: regions of the same plane whose boxes are within `gap` (the
+// pieces of one wall, the fronts of one row). Edges across planes made the
+// associative potentials pull walls towards the furniture next to them.
+Stage MakeStage(const std::vector<int>& items, const std::vector<Region>& regions,
+                const std::vector<RegionGeometry>& geometry, double gap) {
   Stage s;
   s.items = items;
   std::vector<const RegionGeometry*> g;
   for (int i : items) g.push_back(&geometry[i]);
-  s.graph.edges = NeighbourPairs(g, gap);
+  for (const auto& [a, b] : NeighbourPairs(g, gap)) {
+    if (regions[items[a]].plane == regions[items[b]].plane) s.graph.edges.emplace_back(a, b);
+  }
   return s;
 }
 
@@ -272,7 +277,7 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
       (seg->regions[r].orientation == Orientation::kHorizontal ? h : v)
           .push_back(static_cast<int>(r));
     }
-    Stage hs = MakeStage(h, seg->geometry, options.neighbour_gap);
+    Stage hs = MakeStage(h, seg->regions, seg->geometry, options.neighbour_gap);
     for (int r : h) {
       hs.graph.features.push_back(HorizontalFeatures(seg->geometry[r]));
       hs.graph.labels.push_back(IndexOf(HorizontalLabels(), truth[r]));
@@ -282,7 +287,7 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
     const auto floor_z = LevelOf(seg->regions, seg->geometry, "floor", label_of);
     const auto ceiling_z = LevelOf(seg->regions, seg->geometry, "ceiling", label_of);
     if (floor_z && ceiling_z) {
-      Stage vs = MakeStage(v, seg->geometry, options.neighbour_gap);
+      Stage vs = MakeStage(v, seg->regions, seg->geometry, options.neighbour_gap);
       std::vector<int> faces;
       for (int r : v) {
         vs.graph.features.push_back(VerticalFeatures(seg->geometry[r], *floor_z, *ceiling_z));
@@ -291,7 +296,7 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
         if (is_furniture) faces.push_back(r);
       }
       vertical.push_back(std::move(vs.graph));
-      Stage fs = MakeStage(faces, seg->geometry, options.neighbour_gap);
+      Stage fs = MakeStage(faces, seg->regions, seg->geometry, options.neighbour_gap);
       for (int r : faces) {
         fs.graph.features.push_back(FixturesOf(scan.points, *seg, r, options).features);
         fs.graph.labels.push_back(IndexOf(FurnitureLabels(), truth[r]));
@@ -352,7 +357,7 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
     }
     return absl::OkStatus();
   };
-  Stage hs = MakeStage(h, seg->geometry, o.neighbour_gap);
+  Stage hs = MakeStage(h, seg->regions, seg->geometry, o.neighbour_gap);
   for (int r : h) hs.graph.features.push_back(HorizontalFeatures(seg->geometry[r]));
   if (auto s = run(hs, model.horizontal(), HorizontalLabels()); !s.ok()) return s;
   auto label_of = [&](size_t r) { return map.regions[r].label; };
@@ -364,7 +369,7 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
                      " horizontal regions: the vertical features (Table II) need both, so the ",
                      v.size(), " vertical regions are left unlabeled"));
   } else {
-    Stage vs = MakeStage(v, seg->geometry, o.neighbour_gap);
+    Stage vs = MakeStage(v, seg->regions, seg->geometry, o.neighbour_gap);
     for (int r : v)
       vs.graph.features.push_back(VerticalFeatures(seg->geometry[r], *floor_z, *ceiling_z));
     if (auto s = run(vs, model.vertical(), VerticalLabels()); !s.ok()) return s;
@@ -372,7 +377,7 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
     for (int r : v) {
       if (map.regions[r].label == "furniture") faces.push_back(r);
     }
-    Stage fs = MakeStage(faces, seg->geometry, o.neighbour_gap);
+    Stage fs = MakeStage(faces, seg->regions, seg->geometry, o.neighbour_gap);
     std::vector<std::vector<DetectedFixture>> found;
     for (int r : faces) {
       if (cancel.Cancelled()) return absl::CancelledError("kitchen map cancelled");

@@ -70,5 +70,3 @@ target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
 # (percept_kitchen_eval, for docs/BENCHMARKS.md).
 add_executable(percept_kitchen_eval kitchen_eval.cc)
 target_link_libraries(percept_kitchen_eval PRIVATE percept_core percept_render percept_warnings)
-add_executable(percept_kitchen_dev kitchen_dev.cc)
-target_link_libraries(percept_kitchen_dev PRIVATE percept_core percept_warnings)

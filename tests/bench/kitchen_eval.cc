@@ -190,9 +190,7 @@ nlohmann::json Report(const Scores& s) {
 }
 
 // Per-point classes of a map for the renderer.
-render::Classes MapColours(const SemanticMap& map) {
-  return {map.point_labels, MapClasses()};
-}
+render::Classes MapColours(const SemanticMap& map) { return {map.point_labels, MapClasses()}; }
 
 absl::Status Picture(const cloud::Points& points, const SemanticMap& map, const std::string& path) {
   const render::Classes classes = MapColours(map);
@@ -229,8 +227,9 @@ cloud::Points ToWorldFrame(cloud::Points points, bool level) {
       Eigen::Vector3d n = eig.eigenvectors().col(0);
       // Up is the side the sensor (the origin) is on.
       if (n.dot(-mean) < 0) n = -n;
-      const Eigen::Matrix3f r =
-          Eigen::Quaterniond::FromTwoVectors(n, Eigen::Vector3d::UnitZ()).toRotationMatrix().cast<float>();
+      const Eigen::Matrix3f r = Eigen::Quaterniond::FromTwoVectors(n, Eigen::Vector3d::UnitZ())
+                                    .toRotationMatrix()
+                                    .cast<float>();
       for (auto& p : points) p = r * p;
     }
   }
@@ -259,7 +258,8 @@ nlohmann::json RealScan(const KitchenModel& model, const std::string& path, bool
   std::map<std::string, int> regions, labeled_points;
   for (const MapRegion& m : map->regions) {
     ++regions[m.label.empty() ? "unlabeled" : m.label];
-    labeled_points[m.label.empty() ? "unlabeled" : m.label] += static_cast<int>(m.region.points.size());
+    labeled_points[m.label.empty() ? "unlabeled" : m.label] +=
+        static_cast<int>(m.region.points.size());
   }
   // The largest horizontal region and its label (the table of a tabletop view).
   const MapRegion* largest = nullptr;
@@ -277,8 +277,10 @@ nlohmann::json RealScan(const KitchenModel& model, const std::string& path, bool
   j["region_points"] = labeled_points;
   j["warnings"] = map->warnings;
   if (!png.empty()) {
-    if (auto s = Picture(points, *map, png); !s.ok()) j["picture_error"] = std::string(s.message());
-    else j["picture"] = png;
+    if (auto s = Picture(points, *map, png); !s.ok())
+      j["picture_error"] = std::string(s.message());
+    else
+      j["picture"] = png;
   }
   return j;
 }
@@ -307,7 +309,7 @@ int Main(int argc, char** argv) {
     else {
       std::cerr
           << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE] "
-                   "[--images DIR] [--real SHARED_DATA_DIR] [--map-out DIR]\n";
+             "[--images DIR] [--real SHARED_DATA_DIR] [--map-out DIR]\n";
       return 2;
     }
   }
@@ -396,8 +398,8 @@ int Main(int argc, char** argv) {
   }
   if (!real.empty()) {
     out["real"] = nlohmann::json::array();
-    out["real"].push_back(RealScan(*model, real + "/tabletop/table_scene_lms400_downsampled.pcd", true,
-                                   images.empty() ? "" : images + "/kitchen_real_table.png"));
+    out["real"].push_back(RealScan(*model, real + "/tabletop/table_scene_lms400_downsampled.pcd",
+                                   true, images.empty() ? "" : images + "/kitchen_real_table.png"));
     for (const char* f : {"room_scan1", "room_scan2"}) {
       out["real"].push_back(RealScan(*model, real + "/scans/" + f + ".pcd", false,
                                      images.empty() ? "" : images + "/kitchen_real_" + f + ".png"));
