@@ -43,6 +43,8 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
       return &RgbdMrfKind();
     case v1::GEOMETRIC:
       return &GeometricKind();
+    case v1::KITCHEN_CRF:
+      return &KitchenKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

@@ -17,6 +17,7 @@
 #include "core/cloud/label_map.h"
 #include "core/cloud/point_cloud.h"
 #include "percept/v1/model.pb.h"
+#include "percept/v1/perception.pb.h"
 
 namespace percept::tabletop {
 class Categorizer;
@@ -33,6 +34,8 @@ struct Labeling {
   // Per point: the segment (superpixel, plane, object group) it belongs to,
   // -1 none; empty for kinds without segments (LabelResponse.segments).
   std::vector<int32_t> segments;
+  // The semantic map of a KITCHEN_CRF model (LabelResponse.semantic_map); null otherwise.
+  std::shared_ptr<const v1::SemanticMap> semantic_map;
 };
 
 // The parsed, immutable form of one stored model version, built once when
@@ -67,7 +70,7 @@ class LabelingRuntime final : public Runtime {
                                  const CancelToken& cancel) const override {
     auto result = CoreLabel(model_, cloud, cancel);
     if (!result.ok()) return result.status();
-    return Labeling{std::move(result->labels), std::move(result->confidence), {}};
+    return Labeling{std::move(result->labels), std::move(result->confidence), {}, nullptr};
   }
 
  private:
@@ -117,5 +120,7 @@ const Kind& BlnKind();
 // The adapters of RGBD_MRF and GEOMETRIC (rgbd_kind.cc).
 const Kind& RgbdMrfKind();
 const Kind& GeometricKind();
+// The adapter of KITCHEN_CRF (kitchen_kind.cc).
+const Kind& KitchenKind();
 
 }  // namespace percept::server::kinds

@@ -73,3 +73,8 @@ target_link_libraries(percept_bench_rgbd PRIVATE percept_core percept_warnings b
 # Pictures of both methods on the real frames of ../shared/data/rgbd and mOSD (docs/images).
 add_executable(percept_rgbd_render rgbd_render.cc)
 target_link_libraries(percept_rgbd_render PRIVATE percept_core percept_warnings opencv_imgcodecs)
+# kitchen (kitchen CRF paper): Table IV, fixtures, hinges, multi-LoD vs
+# RANSAC and the whole map's time on simulated kitchens, as JSON
+# (percept_kitchen_eval, for docs/BENCHMARKS.md).
+add_executable(percept_kitchen_eval kitchen_eval.cc)
+target_link_libraries(percept_kitchen_eval PRIVATE percept_core percept_render percept_warnings)

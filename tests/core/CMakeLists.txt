@@ -1,3 +1,3 @@
-foreach(dir cloud features pointwise eval learn amn completion sim bln tabletop rgbd)
+foreach(dir cloud features pointwise eval learn amn completion sim bln tabletop rgbd kitchen)
   add_subdirectory(${dir})
 endforeach()
