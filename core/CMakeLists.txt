@@ -8,6 +8,6 @@ target_link_libraries(percept_core
          nlohmann_json::nlohmann_json Threads::Threads
   PRIVATE percept_warnings ${PCL_LIBRARIES} ${OpenCV_LIBS} ${DLIB_LIBRARY} spdlog::spdlog)
 
-foreach(dir base cloud features pointwise eval sim learn amn completion bln tabletop)
+foreach(dir base cloud features pointwise eval sim learn amn completion bln tabletop localize)
   add_subdirectory(${dir})
 endforeach()

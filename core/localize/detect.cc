@@ -1,0 +1,121 @@
+#include "core/localize/detect.h"
+
+#include <algorithm>
+#include <mutex>
+#include <thread>
+
+#include <opencv2/imgproc.hpp>
+#include <opencv2/objdetect.hpp>
+
+#include "absl/strings/str_cat.h"
+
+namespace percept::localize {
+
+absl::Status DetectOptions::Validate() const {
+  if (!(scale_factor > 1)) return absl::InvalidArgumentError("detect scale_factor must be > 1");
+  if (min_neighbors < 0) return absl::InvalidArgumentError("detect min_neighbors must be >= 0");
+  if (!(group_eps > 0)) return absl::InvalidArgumentError("detect group_eps must be > 0");
+  if (threads < 1 || threads > 64)
+    return absl::InvalidArgumentError("detect threads must be in [1, 64]");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::Mat& image_a,
+                                                    const Cascade* b, const cv::Mat* image_b,
+                                                    const DetectOptions& o) {
+  if (absl::Status s = o.Validate(); !s.ok()) return s;
+  if (absl::Status s = a.Validate(); !s.ok()) return s;
+  if (image_a.empty() || image_a.type() != CV_8UC1)
+    return absl::InvalidArgumentError("detect: the image must be a non-empty 8-bit grey image");
+  if (b) {
+    if (absl::Status s = b->Validate(); !s.ok()) return s;
+    if (!image_b || image_b->size() != image_a.size() || image_b->type() != CV_8UC1)
+      return absl::InvalidArgumentError(
+          "detect: the joint cascade's images must have the same size and type");
+    if (b->width != a.width || b->height != a.height)
+      return absl::InvalidArgumentError(
+          "detect: the joint cascades must have the same window size");
+  }
+  const cv::Size max_size = o.max_size.area() > 0 ? o.max_size : image_a.size();
+  std::vector<double> scales;
+  for (double f = 1;; f *= o.scale_factor) {
+    const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
+    const cv::Size scaled(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
+    if (window.width > max_size.width || window.height > max_size.height) break;
+    if (scaled.width < a.width + 1 || scaled.height < a.height + 1) break;
+    if (window.width < o.min_size.width || window.height < o.min_size.height) continue;
+    scales.push_back(f);
+  }
+  std::vector<cv::Rect> found;
+  std::mutex mutex;
+  std::vector<std::thread> pool;
+  const int threads = std::min<int>(o.threads, std::max<size_t>(1, scales.size()));
+  for (int t = 0; t < threads; ++t) {
+    pool.emplace_back([&, t] {
+      std::vector<cv::Rect> local;
+      for (size_t k = t; k < scales.size(); k += threads) {
+        const double f = scales[k];
+        const cv::Size size(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
+        cv::Mat sa, sb;
+        if (f == 1) {
+          sa = image_a;
+          if (b) sb = *image_b;
+        } else {
+          cv::resize(image_a, sa, size, 0, 0, cv::INTER_LINEAR_EXACT);
+          if (b) cv::resize(*image_b, sb, size, 0, 0, cv::INTER_LINEAR_EXACT);
+        }
+        const IntegralImages ia = IntegralImages::Of(sa);
+        IntegralImages ib;
+        if (b) ib = IntegralImages::Of(sb);
+        const int step = f > 2 ? 1 : 2;
+        const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
+        for (int y = 0; y + a.height < size.height + 1; y += step)
+          for (int x = 0; x + a.width < size.width + 1; x += step) {
+            if (!a.Detects(ia, x, y)) continue;
+            if (b && !b->Detects(ib, x, y)) continue;
+            local.emplace_back(cvRound(x * f), cvRound(y * f), window.width, window.height);
+          }
+      }
+      std::lock_guard<std::mutex> lock(mutex);
+      found.insert(found.end(), local.begin(), local.end());
+    });
+  }
+  for (auto& th : pool) th.join();
+  std::sort(found.begin(), found.end(), [](const cv::Rect& p, const cv::Rect& q) {
+    return std::tie(p.y, p.x, p.width) < std::tie(q.y, q.x, q.width);
+  });
+  return found;
+}
+
+namespace {
+
+std::vector<Detection> Group(std::vector<cv::Rect> rects, const DetectOptions& o) {
+  std::vector<Detection> out;
+  if (o.min_neighbors == 0) {
+    for (const auto& r : rects) out.push_back({r, 1});
+    return out;
+  }
+  std::vector<int> weights;
+  cv::groupRectangles(rects, weights, o.min_neighbors, o.group_eps);
+  for (size_t i = 0; i < rects.size(); ++i) out.push_back({rects[i], weights[i]});
+  return out;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<Detection>> Detect(const Cascade& cascade, const cv::Mat& image,
+                                              const DetectOptions& options) {
+  auto windows = DetectWindows(cascade, image, nullptr, nullptr, options);
+  if (!windows.ok()) return windows.status();
+  return Group(std::move(*windows), options);
+}
+
+absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::Mat& image_a,
+                                                   const Cascade& b, const cv::Mat& image_b,
+                                                   const DetectOptions& options) {
+  auto windows = DetectWindows(a, image_a, &b, &image_b, options);
+  if (!windows.ok()) return windows.status();
+  return Group(std::move(*windows), options);
+}
+
+}  // namespace percept::localize

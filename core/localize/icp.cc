@@ -1,0 +1,99 @@
+#include "core/localize/icp.h"
+
+#include <cmath>
+
+#define PCL_NO_PRECOMPILE
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_types.h>
+#include <Eigen/Geometry>
+
+#include "absl/strings/str_cat.h"
+
+namespace percept::localize {
+
+absl::Status IcpOptions::Validate() const {
+  if (iterations < 1 || iterations > 10000)
+    return absl::InvalidArgumentError("icp iterations must be in [1, 10000]");
+  if (!(max_distance > 0)) return absl::InvalidArgumentError("icp max_distance must be > 0");
+  if (!(min_distance > 0 && min_distance <= max_distance))
+    return absl::InvalidArgumentError("icp min_distance must be in (0, max_distance]");
+  if (!(shrink > 0 && shrink <= 1))
+    return absl::InvalidArgumentError("icp shrink must be in (0, 1]");
+  if (!(tolerance >= 0)) return absl::InvalidArgumentError("icp tolerance must be >= 0");
+  if (min_pairs < 3) return absl::InvalidArgumentError("icp min_pairs must be >= 3");
+  return absl::OkStatus();
+}
+
+absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const cloud::Points& data,
+                              const Eigen::Isometry3d& initial, const IcpOptions& o,
+                              const CancelToken& cancel) {
+  if (absl::Status s = o.Validate(); !s.ok()) return s;
+  pcl::PointCloud<pcl::PointXYZ>::Ptr target(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& p : data)
+    if (p.allFinite()) target->push_back({p.x(), p.y(), p.z()});
+  std::vector<Eigen::Vector3d> source;
+  for (const auto& p : model)
+    if (p.allFinite()) source.push_back(p.cast<double>());
+  if (static_cast<int>(target->size()) < o.min_pairs ||
+      static_cast<int>(source.size()) < o.min_pairs)
+    return absl::InvalidArgumentError(absl::StrCat("icp needs at least ", o.min_pairs,
+                                                   " finite model and data points (model ",
+                                                   source.size(), ", data ", target->size(), ")"));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
+  tree.setInputCloud(target);
+  IcpResult r;
+  r.pose = initial;
+  double limit = o.max_distance;
+  std::vector<int> index(1);
+  std::vector<float> sq(1);
+  for (int it = 0; it < o.iterations; ++it) {
+    if (cancel.Cancelled()) return absl::CancelledError("icp cancelled");
+    Eigen::Matrix3Xd from(3, source.size()), to(3, source.size());
+    int pairs = 0;
+    double sum_sq = 0;
+    for (const auto& m : source) {
+      const Eigen::Vector3d p = r.pose * m;
+      const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()),
+                            static_cast<float>(p.z()));
+      if (tree.nearestKSearch(q, 1, index, sq) < 1 || sq[0] > limit * limit) continue;
+      from.col(pairs) = p;
+      to.col(pairs) = (*target)[index[0]].getVector3fMap().cast<double>();
+      sum_sq += sq[0];
+      ++pairs;
+    }
+    r.iterations = it + 1;
+    r.pairs = pairs;
+    r.fitness = static_cast<double>(pairs) / source.size();
+    r.rms = pairs > 0 ? std::sqrt(sum_sq / pairs) : 0;
+    if (pairs < o.min_pairs)
+      return absl::FailedPreconditionError(
+          absl::StrCat("icp: only ", pairs, " pairs within ", limit, " m in iteration ", it));
+    Eigen::Matrix4d update;
+    if (o.upright) {
+      // Yaw about z and a translation: 2D Umeyama in x y, mean offset in z.
+      const Eigen::Matrix2Xd f2 = from.leftCols(pairs).topRows<2>(),
+                             t2 = to.leftCols(pairs).topRows<2>();
+      const Eigen::Matrix3d u2 = Eigen::umeyama(f2, t2, false);
+      update = Eigen::Matrix4d::Identity();
+      update.block<2, 2>(0, 0) = u2.block<2, 2>(0, 0);
+      update.block<2, 1>(0, 3) = u2.block<2, 1>(0, 2);
+      update(2, 3) = (to.leftCols(pairs).row(2) - from.leftCols(pairs).row(2)).mean();
+    } else {
+      update = Eigen::umeyama(from.leftCols(pairs), to.leftCols(pairs), false);
+    }
+    Eigen::Isometry3d step(update);
+    r.pose = step * r.pose;
+    double moved = 0;
+    for (int c = 0; c < pairs; c += std::max(1, pairs / 32))
+      moved = std::max(moved, (step * Eigen::Vector3d(from.col(c)) - from.col(c)).norm());
+    const bool at_floor = limit <= o.min_distance * 1.0000001;
+    limit = std::max(o.min_distance, limit * o.shrink);
+    if (at_floor && moved <= o.tolerance) {
+      r.converged = true;
+      break;
+    }
+  }
+  return r;
+}
+
+}  // namespace percept::localize
