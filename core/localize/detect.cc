@@ -113,9 +113,31 @@ absl::StatusOr<std::vector<Detection>> Detect(const Cascade& cascade, const cv::
 absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::Mat& image_a,
                                                    const Cascade& b, const cv::Mat& image_b,
                                                    const DetectOptions& options) {
-  auto windows = DetectWindows(a, image_a, &b, &image_b, options);
-  if (!windows.ok()) return windows.status();
-  return Group(std::move(*windows), options);
+  if (options.joint_per_window) {
+    auto windows = DetectWindows(a, image_a, &b, &image_b, options);
+    if (!windows.ok()) return windows.status();
+    return Group(std::move(*windows), options);
+  }
+  if (image_b.size() != image_a.size())
+    return absl::InvalidArgumentError("detect: the joint cascade's images must have the same size");
+  auto first = Detect(a, image_a, options);
+  if (!first.ok()) return first.status();
+  auto second = Detect(b, image_b, options);
+  if (!second.ok()) return second.status();
+  std::vector<Detection> out;
+  for (const Detection& d : *first) {
+    const Detection* best = nullptr;
+    double best_overlap = options.joint_overlap;
+    for (const Detection& e : *second) {
+      const double i = (d.box & e.box).area(), u = d.box.area() + e.box.area() - i;
+      if (u > 0 && i / u >= best_overlap) best_overlap = i / u, best = &e;
+    }
+    if (!best) continue;
+    const cv::Rect box((d.box.x + best->box.x) / 2, (d.box.y + best->box.y) / 2,
+                       (d.box.width + best->box.width) / 2, (d.box.height + best->box.height) / 2);
+    out.push_back({box, std::min(d.neighbors, best->neighbors)});
+  }
+  return out;
 }
 
 }  // namespace percept::localize

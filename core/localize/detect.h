@@ -8,9 +8,11 @@
 // rects become their average).
 //
 // Depth and reflectance cascades of one class are combined as a logical
-// AND per window (the paper's interleaved joint cascade): a window is a
-// detection when the depth cascade accepts it in the depth image and the
-// reflectance cascade accepts the same window in the reflectance image.
+// AND, either serially (default): a detection of the first cascade counts
+// when one of the second overlaps it (intersection over union >=
+// joint_overlap; the box is their average), or interleaved per window
+// (joint_per_window): a window counts when both cascades accept it in their
+// images; the paper names both.
 #pragma once
 
 #include <vector>
@@ -30,6 +32,8 @@ struct DetectOptions {
   cv::Size min_size{0, 0};    // Detections smaller than this are not searched.
   cv::Size max_size{0, 0};    // {0, 0}: the image size.
   int threads = 2;            // [1, 64].
+  bool joint_per_window = false;
+  double joint_overlap = 0.4;  // (0, 1].
   absl::Status Validate() const;
 };
 

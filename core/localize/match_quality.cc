@@ -30,8 +30,8 @@ double ModeSplit(const std::vector<double>& distances) {
   int valley = first + 1;
   for (int i = first + 1; i < other; ++i)
     if (smooth[i] < smooth[valley]) valley = i;
-  // A valley no lower than half the smaller peak is no split between modes.
-  if (smooth[valley] > 0.5 * std::min(smooth[first], smooth[other])) return inf;
+  // A valley hardly lower than the smaller peak is noise, not two modes.
+  if (smooth[valley] > 0.8 * std::min(smooth[first], smooth[other])) return inf;
   return (valley + 0.5) * top / kBins;
 }
 

@@ -24,8 +24,9 @@ struct MatchQuality {
 };
 
 // The split of a distance sample between its two modes: the valley of a
-// 32-bin smoothed histogram between its first and its highest other peak,
-// +inf when it has one peak.
+// 32-bin histogram (smoothed by a 5-bin triangle) between its first and
+// its highest other peak; +inf when it has one peak (or the valley is
+// above 80 % of the smaller peak).
 double ModeSplit(const std::vector<double>& distances);
 
 // `model` already registered (in the data frame); both are subsampled

@@ -167,7 +167,7 @@ absl::StatusOr<std::vector<RenderedView>> Render(const cloud::PointCloud& cloud,
 std::vector<int> PointsInBox(const cloud::Points& points, const RenderedView& view,
                              const cv::Rect& box, double depth_margin) {
   const cv::Rect inside = box & cv::Rect(0, 0, view.camera.width, view.camera.height);
-  double limit = std::numeric_limits<double>::infinity();
+  double limit = std::numeric_limits<double>::infinity(), nearest = 0;
   if (depth_margin > 0 && !inside.empty()) {
     const cv::Rect centre(inside.x + inside.width / 3, inside.y + inside.height / 3,
                           std::max(1, inside.width / 3), std::max(1, inside.height / 3));
@@ -178,6 +178,7 @@ std::vector<int> PointsInBox(const cloud::Points& points, const RenderedView& vi
     if (!ranges.empty()) {
       std::nth_element(ranges.begin(), ranges.begin() + ranges.size() / 4, ranges.end());
       limit = ranges[ranges.size() / 4] + depth_margin;
+      nearest = ranges[ranges.size() / 4] - 0.5 * depth_margin;
     }
   }
   std::vector<int> indices;
@@ -189,7 +190,8 @@ std::vector<int> PointsInBox(const cloud::Points& points, const RenderedView& vi
     if (px.x() < box.x - 0.5 || px.x() >= box.x + box.width - 0.5 || px.y() < box.y - 0.5 ||
         px.y() >= box.y + box.height - 0.5)
       continue;
-    if ((points[i].cast<double>() - origin).norm() > limit) continue;
+    const double range = (points[i].cast<double>() - origin).norm();
+    if (range > limit || range < nearest) continue;
     indices.push_back(static_cast<int>(i));
   }
   return indices;

@@ -88,8 +88,9 @@ absl::StatusOr<std::vector<RenderedView>> RenderPoints(const cloud::Points& poin
 
 // Ray casting through an image box (section V-A): indices of the points
 // whose projection in `view` falls inside `box` (pixels) and that lie
-// within `depth_margin` metres behind the first quartile of the ranges drawn in the box's
-// central third (the object's surface; 0: no depth limit).
+// within `depth_margin` metres behind (and half that in front of) the first
+// quartile of the ranges drawn in the box's central third (the object's
+// surface; 0: no depth limit).
 std::vector<int> PointsInBox(const cloud::Points& points, const RenderedView& view,
                              const cv::Rect& box, double depth_margin);
 

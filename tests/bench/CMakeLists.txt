@@ -64,3 +64,7 @@ target_link_libraries(percept_bench_service PRIVATE percept_server percept_warni
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
                            PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+# The cascade paper's Table I, pose errors and match quality on simulated
+# laser scans (for docs/benchmarks/localize.sh).
+add_executable(percept_localize_eval localize_eval.cc)
+target_link_libraries(percept_localize_eval PRIVATE percept_core percept_warnings)

@@ -1,0 +1,394 @@
+// percept_localize_eval: the cascade paper's Table I and pose accuracy on
+// simulated laser scans (core/sim localization family: chairs, Kurt3D-like
+// and Volksbot-like robots and people at random poses, a tilting laser with
+// reflectance). Prints one JSON object on stdout (for
+// docs/benchmarks/localize.sh) and the tables on stderr.
+//
+//   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
+//                         [--stages S] [--threads T]
+//
+// Training scans: seeds 1001..1000+N (chairs 3, kurts 2, volksbots 2,
+// people 2 each); test scans: seeds 1..M (the family's defaults: 3 chairs, 1
+// kurt, 1 volksbot, 2 people). Each scan renders four 60-degree views
+// (render.h). Positives: the valid truth boxes of the training views (and
+// their mirror images); negatives: the training views with the class's
+// instances excluded. Point models: the training scans' object points in
+// their objects' frames (ground-truth poses), voxel-averaged.
+//
+// Table I per class: detections (joint, and each cascade alone) per test
+// view against the valid truth boxes (IoU >= 0.4 is a hit); detections
+// overlapping an instance of the class that is not a valid box (occluded,
+// cut, smaller than the base window) are neither hits nor false alarms;
+// the rest are false alarms. Pose errors: each localized joint detection
+// against the nearest ground-truth object of its class.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <iostream>
+#include <map>
+#include <numbers>
+#include <string>
+
+#include <nlohmann/json.hpp>
+#include <opencv2/core.hpp>
+
+#include "absl/strings/str_format.h"
+#include "core/localize/localizer.h"
+#include "core/sim/simulate.h"
+
+namespace percept::localize {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+struct Scan {
+  sim::Simulation sim;
+  std::vector<RenderedView> views;
+  std::vector<std::vector<TruthBox>> truth;  // Per view.
+  cloud::Points points;
+};
+
+absl::StatusOr<Scan> MakeScan(uint64_t seed, bool train, const std::vector<ObjectClass>& classes,
+                              const RenderOptions& render) {
+  sim::SimRequest req;
+  req.family = "localization";
+  req.sensor = "laser";
+  req.seed = seed;
+  if (train) req.params = {{"chairs", "3"}, {"kurts", "2"}, {"volksbots", "2"}, {"people", "2"}};
+  auto s = sim::Simulate(req);
+  if (!s.ok()) return s.status();
+  Scan scan;
+  scan.sim = std::move(*s);
+  const cloud::PointCloud& c = scan.sim.output.cloud;
+  auto views = Render(c, render, true);
+  if (!views.ok()) return views.status();
+  scan.views = std::move(*views);
+  auto labels = cloud::ReadIntField(c, "label");
+  auto instances = cloud::ReadIntField(c, "instance");
+  auto points = cloud::ReadPoints(c);
+  if (!labels.ok() || !instances.ok() || !points.ok())
+    return absl::InternalError("sim cloud lacks fields");
+  scan.points = std::move(*points);
+  std::vector<ObjectBox> boxes;
+  for (const sim::Object& o : scan.sim.scene.objects)
+    boxes.push_back({o.instance, o.pose, o.box_center, o.box_size});
+  for (const RenderedView& v : scan.views)
+    scan.truth.push_back(TruthBoxes(v, *labels, *instances, classes, boxes));
+  return scan;
+}
+
+struct Counts {
+  int truth = 0, hits = 0, false_alarms = 0;
+};
+
+// Scores detections of class c in one view.
+void Score(const std::vector<Detection>& found, const std::vector<TruthBox>& truth, int c,
+           Counts* counts) {
+  std::vector<bool> hit(truth.size(), false);
+  for (size_t t = 0; t < truth.size(); ++t)
+    counts->truth += truth[t].class_index == c && truth[t].valid;
+  for (const Detection& d : found) {
+    int best = -1;
+    double best_iou = 0, any_overlap = 0;
+    for (size_t t = 0; t < truth.size(); ++t) {
+      if (truth[t].class_index != c) continue;
+      const double iou = Overlap(d.box, truth[t].box);
+      any_overlap = std::max(any_overlap, iou);
+      if (truth[t].valid && iou >= 0.4 && iou > best_iou)
+        best = static_cast<int>(t), best_iou = iou;
+    }
+    if (best >= 0) {
+      hit[best] = true;
+    } else if (any_overlap < 0.2) {
+      ++counts->false_alarms;
+    }
+  }
+  for (bool h : hit) counts->hits += h;
+}
+
+double RotationDeg(const Eigen::Matrix3d& r) {
+  return Eigen::AngleAxisd(r).angle() * 180 / std::numbers::pi;
+}
+
+int Run(int argc, char** argv) {
+  int train_scans = 100, test_scans = 20, features = 6000, splits = 2, stages = 20, threads = 2;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string a = argv[i];
+    const int v = std::atoi(argv[i + 1]);
+    if (a == "--train")
+      train_scans = v;
+    else if (a == "--test")
+      test_scans = v;
+    else if (a == "--features")
+      features = v;
+    else if (a == "--splits")
+      splits = v;
+    else if (a == "--stages")
+      stages = v;
+    else if (a == "--threads")
+      threads = v;
+    else {
+      std::cerr << "unknown option " << a << "\n";
+      return 2;
+    }
+  }
+  const std::vector<ObjectClass> classes = DefaultClasses();
+  const RenderOptions render;
+  nlohmann::json out;
+  // --- training data
+  auto t0 = Clock::now();
+  std::vector<std::array<std::vector<cv::Mat>, 2>> positives(classes.size());
+  std::vector<std::array<std::vector<NegativeImage>, 2>> negatives(classes.size());
+  std::vector<cloud::Points> model_points(classes.size());
+  for (int s = 0; s < train_scans; ++s) {
+    auto scan = MakeScan(1001 + s, true, classes, render);
+    if (!scan.ok()) {
+      std::cerr << scan.status() << "\n";
+      return 1;
+    }
+    for (size_t v = 0; v < scan->views.size(); ++v) {
+      const RenderedView& view = scan->views[v];
+      for (size_t c = 0; c < classes.size(); ++c) {
+        std::vector<cv::Rect> exclude;
+        for (const TruthBox& t : scan->truth[v]) {
+          if (t.class_index != static_cast<int>(c)) continue;
+          const cv::Rect grown(t.box.x - t.box.width / 4, t.box.y - t.box.height / 4,
+                               t.box.width * 3 / 2, t.box.height * 3 / 2);
+          exclude.push_back(grown);
+          if (!t.valid) continue;
+          for (int m = 0; m < 2; ++m) {
+            const cv::Mat patch = Patch(m == 0 ? view.depth8 : view.reflectance8, t.box,
+                                        classes[c].width, classes[c].height);
+            cv::Mat mirrored;
+            cv::flip(patch, mirrored, 1);
+            positives[c][m].push_back(patch);
+            positives[c][m].push_back(mirrored);
+          }
+        }
+        negatives[c][0].push_back({view.depth8, exclude});
+        negatives[c][1].push_back({view.reflectance8, exclude});
+      }
+    }
+    auto labels = cloud::ReadIntField(scan->sim.output.cloud, "label");
+    auto instances = cloud::ReadIntField(scan->sim.output.cloud, "instance");
+    for (size_t i = 0; i < scan->points.size(); ++i) {
+      if (!scan->points[i].allFinite()) continue;
+      const sim::Object* o = scan->sim.scene.FindObject((*instances)[i]);
+      // Mixed pixels carry the instance too: the model keeps the points in the box.
+      if (!o || !o->Contains(scan->points[i].cast<double>(), 0.02)) continue;
+      for (size_t c = 0; c < classes.size(); ++c)
+        if (classes[c].label == o->label)
+          model_points[c].push_back(
+              (o->pose.inverse() * scan->points[i].cast<double>()).cast<float>());
+    }
+  }
+  out["train_scans"] = train_scans;
+  out["data_seconds"] = Since(t0);
+  // --- training
+  std::vector<ClassModel> models;
+  nlohmann::json training = nlohmann::json::array();
+  double train_seconds = 0;
+  for (size_t c = 0; c < classes.size(); ++c) {
+    ClassModel model;
+    model.object = classes[c];
+    for (int m = 0; m < 2; ++m) {
+      TrainOptions o;
+      o.width = classes[c].width;
+      o.height = classes[c].height;
+      o.features_per_stage = features;
+      o.splits = splits;
+      o.max_stages = stages;
+      o.threads = threads;
+      o.seed = 17 + c * 2 + m;
+      TrainReport report;
+      JobContext job;
+      const std::string name = classes[c].name + (m == 0 ? "/depth" : "/reflectance");
+      job.progress = [&](std::string_view, double, std::string_view msg) {
+        std::cerr << name << " " << msg << "\n";
+      };
+      auto cascade = TrainCascade(positives[c][m], negatives[c][m], o, job, &report);
+      if (!cascade.ok()) {
+        std::cerr << name << ": " << cascade.status() << "\n";
+        return 1;
+      }
+      cascade->name = name;
+      train_seconds += report.seconds;
+      nlohmann::json j = {{"cascade", name},
+                          {"positives", report.positives},
+                          {"features_total", report.features_total},
+                          {"stop", report.stop_reason},
+                          {"seconds", report.seconds}};
+      for (const StageReport& s : report.stages)
+        j["stages"].push_back({{"trees", s.trees},
+                               {"hit_rate", s.hit_rate},
+                               {"false_alarm", s.false_alarm},
+                               {"negatives", s.negatives},
+                               {"cascade_false_alarm", s.cascade_false_alarm},
+                               {"seconds", s.seconds},
+                               {"bootstrap_seconds", s.bootstrap_seconds}});
+      training.push_back(j);
+      (m == 0 ? model.depth : model.reflectance) = std::move(*cascade);
+    }
+    model.points = model_points[c];
+    if (absl::Status s = Prepare(&model, NeuralGasOptions{}, 0.015); !s.ok()) {
+      std::cerr << s << "\n";
+      return 1;
+    }
+    models.push_back(std::move(model));
+  }
+  out["training"] = training;
+  out["train_seconds"] = train_seconds;
+  // --- test
+  LocalizeOptions lo;
+  lo.floor_height = 0;
+  std::vector<std::array<Counts, 3>> counts(classes.size());  // joint, depth, reflectance
+  nlohmann::json poses = nlohmann::json::array(), oracle = nlohmann::json::array();
+  std::vector<double> totals;
+  LocalizeTimings sum;
+  int images = 0;
+  for (int s = 0; s < test_scans; ++s) {
+    auto scan = MakeScan(1 + s, false, classes, render);
+    if (!scan.ok()) return 1;
+    images += static_cast<int>(scan->views.size());
+    for (size_t v = 0; v < scan->views.size(); ++v)
+      for (size_t c = 0; c < classes.size(); ++c) {
+        const RenderedView& view = scan->views[v];
+        auto joint = DetectJoint(models[c].depth, view.depth8, models[c].reflectance,
+                                 view.reflectance8, lo.detect);
+        auto depth = Detect(models[c].depth, view.depth8, lo.detect);
+        auto refl = Detect(models[c].reflectance, view.reflectance8, lo.detect);
+        Score(*joint, scan->truth[v], static_cast<int>(c), &counts[c][0]);
+        Score(*depth, scan->truth[v], static_cast<int>(c), &counts[c][1]);
+        Score(*refl, scan->truth[v], static_cast<int>(c), &counts[c][2]);
+      }
+    // Localization from the truth boxes alone (no detector): the pose
+    // accuracy the matching reaches.
+    for (size_t v = 0; v < scan->views.size(); ++v)
+      for (const TruthBox& t : scan->truth[v]) {
+        if (!t.valid) continue;
+        Localized l;
+        l.box = t.box;
+        LocalizeTimings ignored;
+        if (!LocalizeBox(models[t.class_index], scan->points, scan->views[v], lo, {}, &l, &ignored)
+                 .ok() ||
+            !l.localized)
+          continue;
+        const sim::Object* o = scan->sim.scene.FindObject(t.instance);
+        if (std::getenv("LOCALIZE_DEBUG")) {
+          Eigen::Vector3d c = Eigen::Vector3d::Zero();
+          const auto idx = PointsInBox(scan->points, scan->views[v], t.box, lo.depth_margin);
+          for (int i : idx) c += o->pose.inverse() * scan->points[i].cast<double>();
+          c /= std::max<size_t>(1, idx.size());
+          Eigen::Vector3d mc = Eigen::Vector3d::Zero();
+          for (const auto& q : models[t.class_index].points) mc += q.cast<double>();
+          mc /= std::max<size_t>(1, models[t.class_index].points.size());
+          std::cerr << classes[t.class_index].name << " data centroid in object frame "
+                    << c.transpose() << " model centroid " << mc.transpose() << " n "
+                    << models[t.class_index].points.size() << " est "
+                    << (o->pose.inverse() * l.pose).translation().transpose() << " truth "
+                    << o->pose.translation().transpose() << "\n";
+        }
+        const Eigen::Isometry3d e = o->pose.inverse() * l.pose;
+        oracle.push_back({{"class", classes[t.class_index].name},
+                          {"translation_error", e.translation().norm()},
+                          {"rotation_error_deg", RotationDeg(e.linear())},
+                          {"d", l.d},
+                          {"points", l.points}});
+      }
+    auto result = Localize(models, scan->sim.output.cloud, lo);
+    if (!result.ok()) {
+      std::cerr << result.status() << "\n";
+      return 1;
+    }
+    totals.push_back(result->timings.total_ms);
+    sum.render_ms += result->timings.render_ms;
+    sum.detect_ms += result->timings.detect_ms;
+    sum.raycast_ms += result->timings.raycast_ms;
+    sum.match_ms += result->timings.match_ms;
+    sum.evaluate_ms += result->timings.evaluate_ms;
+    for (const Localized& l : result->objects) {
+      if (!l.localized) continue;
+      const sim::Object* nearest = nullptr;
+      double best = 0.5;
+      for (const sim::Object& o : scan->sim.scene.objects) {
+        if (o.label != l.label) continue;
+        const double dist = (o.pose.translation() - l.pose.translation()).head<2>().norm();
+        if (dist < best) best = dist, nearest = &o;
+      }
+      nlohmann::json p = {{"scan", 1 + s},      {"class", l.name},
+                          {"d", l.d},           {"fitness", l.fitness},
+                          {"points", l.points}, {"matched", nearest != nullptr}};
+      if (nearest) {
+        const Eigen::Isometry3d e = nearest->pose.inverse() * l.pose;
+        p["translation_error"] = e.translation().norm();
+        p["rotation_error_deg"] = RotationDeg(e.linear());
+      }
+      poses.push_back(p);
+    }
+  }
+  out["test_scans"] = test_scans;
+  out["test_images"] = images;
+  nlohmann::json table = nlohmann::json::array();
+  std::fprintf(stderr, "\nTable I: %d test images from %d scans\n", images, test_scans);
+  std::fprintf(stderr, "%-9s %7s %6s %-26s %-22s\n", "object", "stages", "truth",
+               "detection (refl / depth)", "false alarms (refl / depth)");
+  for (size_t c = 0; c < classes.size(); ++c) {
+    const auto rate = [](const Counts& k) {
+      return k.truth ? static_cast<double>(k.hits) / k.truth : 0.0;
+    };
+    const std::string st = absl::StrFormat("%d/%d", models[c].reflectance.stages.size(),
+                                           models[c].depth.stages.size());
+    std::fprintf(stderr, "%-9s %7s %6d %.3f (%.3f / %.3f)      %d (%d / %d)\n",
+                 classes[c].name.c_str(), st.c_str(), counts[c][0].truth, rate(counts[c][0]),
+                 rate(counts[c][2]), rate(counts[c][1]), counts[c][0].false_alarms,
+                 counts[c][2].false_alarms, counts[c][1].false_alarms);
+    table.push_back({{"class", classes[c].name},
+                     {"stages_reflectance", models[c].reflectance.stages.size()},
+                     {"stages_depth", models[c].depth.stages.size()},
+                     {"truth", counts[c][0].truth},
+                     {"detection_rate", rate(counts[c][0])},
+                     {"detection_rate_reflectance", rate(counts[c][2])},
+                     {"detection_rate_depth", rate(counts[c][1])},
+                     {"false_alarms", counts[c][0].false_alarms},
+                     {"false_alarms_reflectance", counts[c][2].false_alarms},
+                     {"false_alarms_depth", counts[c][1].false_alarms}});
+  }
+  out["table"] = table;
+  out["poses"] = poses;
+  out["truth_box_poses"] = oracle;
+  std::sort(totals.begin(), totals.end());
+  const double n = std::max<size_t>(1, totals.size());
+  out["timing_ms"] = {{"render", sum.render_ms / n},
+                      {"detect", sum.detect_ms / n},
+                      {"raycast", sum.raycast_ms / n},
+                      {"match", sum.match_ms / n},
+                      {"evaluate", sum.evaluate_ms / n},
+                      {"median_total", totals.empty() ? 0 : totals[totals.size() / 2]},
+                      {"max_total", totals.empty() ? 0 : totals.back()}};
+  int matched = 0, within = 0;
+  for (const auto& p : poses)
+    if (p["matched"]) {
+      ++matched;
+      within += p["translation_error"].get<double>() <= 0.02 &&
+                p["rotation_error_deg"].get<double>() <= 2;
+    }
+  std::fprintf(stderr,
+               "poses: %d localized detections matched to objects, %d within 2 cm and 2 deg\n",
+               matched, within);
+  std::fprintf(stderr,
+               "time per scan: median %.1f ms (render %.1f, detect %.1f, ray cast %.1f, match "
+               "%.1f, evaluate %.1f)\n",
+               out["timing_ms"]["median_total"].get<double>(), sum.render_ms / n, sum.detect_ms / n,
+               sum.raycast_ms / n, sum.match_ms / n, sum.evaluate_ms / n);
+  std::cout << out.dump(1) << "\n";
+  return 0;
+}
+
+}  // namespace
+}  // namespace percept::localize
+
+int main(int argc, char** argv) { return percept::localize::Run(argc, argv); }
