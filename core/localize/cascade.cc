@@ -267,17 +267,18 @@ std::vector<IntegralImages> Bootstrap(const Cascade& cascade,
         std::mt19937_64 local(seeds[j]);
         std::vector<std::pair<cv::Mat, cv::Point>> kept;  // Reservoir of accepted windows.
         size_t seen = 0;
-        for (double f = 1;; f *= o.scale_factor) {
+        for (double factor = 1;; factor *= o.scale_factor) {
+          const float f = static_cast<float>(factor);
           const cv::Size size(cvRound(neg.image.cols / f), cvRound(neg.image.rows / f));
           if (size.width < cascade.width + 1 || size.height < cascade.height + 1) break;
           cv::Mat scaled;
-          if (f == 1) {
+          if (size == neg.image.size()) {
             scaled = neg.image;
           } else {
             cv::resize(neg.image, scaled, size, 0, 0, cv::INTER_LINEAR_EXACT);
           }
           const IntegralImages ii = IntegralImages::Of(scaled);
-          const int step = f > 2 ? 1 : 2;
+          const int step = f >= 2 ? 1 : 2;
           for (int y = 0; y + cascade.height <= scaled.rows; y += step)
             for (int x = 0; x + cascade.width <= scaled.cols; x += step) {
               const cv::Rect original(cvRound(x * f), cvRound(y * f), cvRound(cascade.width * f),
@@ -377,6 +378,18 @@ absl::Status Cascade::Validate() const {
     }
   }
   return absl::OkStatus();
+}
+
+int Cascade::Run(const IntegralImages& ii, int ox, int oy) const {
+  bool contrast = false;
+  const float norm = VarianceNormFactor(ii, ox, oy, width, height, &contrast);
+  if (!contrast) return -1;
+  for (size_t s = 0; s < stages.size(); ++s) {
+    double sum = 0;
+    for (const Tree& tree : stages[s].trees) sum += tree.Evaluate(ii, features, ox, oy, norm);
+    if (sum < stages[s].threshold) return -static_cast<int>(s);
+  }
+  return 1;
 }
 
 bool Cascade::HasTilted() const {

@@ -61,6 +61,10 @@ struct Cascade {
   // Stages the window at (ox, oy) of `ii` passes (stages.size(): detected;
   // 0 also for windows of too little contrast, as OpenCV).
   int Passes(const IntegralImages& ii, int ox, int oy) const;
+  // cv::CascadeClassifier's runAt: 1 detected, -1 too little contrast,
+  // -s rejected by stage s (0 for stage 0, after which OpenCV's sliding
+  // window skips the next position).
+  int Run(const IntegralImages& ii, int ox, int oy) const;
   bool Detects(const IntegralImages& ii, int ox, int oy) const {
     return Passes(ii, ox, oy) == static_cast<int>(stages.size());
   }

@@ -37,11 +37,13 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::
           "detect: the joint cascades must have the same window size");
   }
   const cv::Size max_size = o.max_size.area() > 0 ? o.max_size : image_a.size();
-  std::vector<double> scales;
-  for (double f = 1;; f *= o.scale_factor) {
-    const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
-    const cv::Size scaled(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
+  // Scales as cv::CascadeClassifier: a double factor rounded to float.
+  std::vector<float> scales;
+  for (double factor = 1;; factor *= o.scale_factor) {
+    const float f = static_cast<float>(factor);
+    const cv::Size window(cvRound(a.width * factor), cvRound(a.height * factor));
     if (window.width > max_size.width || window.height > max_size.height) break;
+    const cv::Size scaled(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
     if (scaled.width < a.width + 1 || scaled.height < a.height + 1) break;
     if (window.width < o.min_size.width || window.height < o.min_size.height) continue;
     scales.push_back(f);
@@ -54,10 +56,10 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::
     pool.emplace_back([&, t] {
       std::vector<cv::Rect> local;
       for (size_t k = t; k < scales.size(); k += threads) {
-        const double f = scales[k];
+        const float f = scales[k];
         const cv::Size size(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
         cv::Mat sa, sb;
-        if (f == 1) {
+        if (size == image_a.size()) {
           sa = image_a;
           if (b) sb = *image_b;
         } else {
@@ -67,11 +69,13 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::
         const IntegralImages ia = IntegralImages::Of(sa);
         IntegralImages ib;
         if (b) ib = IntegralImages::Of(sb);
-        const int step = f > 2 ? 1 : 2;
+        const int step = f >= 2 ? 1 : 2;
         const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
         for (int y = 0; y + a.height < size.height + 1; y += step)
           for (int x = 0; x + a.width < size.width + 1; x += step) {
-            if (!a.Detects(ia, x, y)) continue;
+            const int result = a.Run(ia, x, y);
+            if (result == 0) x += step;  // Rejected by stage 0: OpenCV skips a position.
+            if (result != 1) continue;
             if (b && !b->Detects(ib, x, y)) continue;
             local.emplace_back(cvRound(x * f), cvRound(y * f), window.width, window.height);
           }

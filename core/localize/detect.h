@@ -1,9 +1,10 @@
 // Applying cascades (cascade paper, section IV-E): the base window slides
 // from top left to bottom right over an image pyramid (the image scaled
 // by 1 / f for f = 1, scale_factor, scale_factor^2, ... while the window
-// fits; windows step 2 pixels up to f = 2 and 1 pixel beyond, the scheme
+// fits; windows step 2 pixels below f = 2 and 1 pixel from there, the scheme
 // of cv::CascadeClassifier::detectMultiScale, so an exported cascade finds
-// the same windows), and the accepted windows are grouped
+// the same windows; like it, a window rejected by the first stage skips
+// the next position), and the accepted windows are grouped
 // (cv::groupRectangles: clusters of at least min_neighbors + 1 similar
 // rects become their average).
 //
