@@ -575,9 +575,9 @@ absl::StatusOr<Cascade> TrainCascade(const std::vector<cv::Mat>& positives,
     rep.stages.push_back(sr);
     job.Report("train", static_cast<double>(s + 1) / o.max_stages,
                absl::StrFormat("stage %d: %d trees, hit %.3f, false alarm %.3f, %d negatives "
-                               "(cascade false alarm %.2g), %.1f s",
+                               "(cascade false alarm %.2g), %.1f s (bootstrap %.1f s)",
                                s, sr.trees, sr.hit_rate, sr.false_alarm, sr.negatives,
-                               sr.cascade_false_alarm, sr.seconds));
+                               sr.cascade_false_alarm, sr.seconds, sr.bootstrap_seconds));
   }
   if (rep.stop_reason.empty()) rep.stop_reason = "max_stages reached";
   rep.seconds = Since(start);

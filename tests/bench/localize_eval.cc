@@ -5,7 +5,10 @@
 // docs/benchmarks/localize.sh) and the tables on stderr.
 //
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
-//                         [--stages S] [--threads T]
+//                         [--stages S] [--threads T] [--save DIR] [--load DIR]
+//
+// --save writes the trained cascades as OpenCV cascade XML (DIR/<class>_
+// <depth|reflectance>.xml); --load reads them instead of training.
 //
 // Training scans: seeds 1001..1000+N (chairs 3, kurts 2, volksbots 2,
 // people 2 each); test scans: seeds 1..M (the family's defaults: 3 chairs, 1
@@ -25,6 +28,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <iostream>
 #include <map>
 #include <numbers>
@@ -35,6 +39,7 @@
 
 #include "absl/strings/str_format.h"
 #include "core/localize/localizer.h"
+#include "core/localize/opencv_xml.h"
 #include "core/sim/simulate.h"
 
 namespace percept::localize {
@@ -116,10 +121,15 @@ double RotationDeg(const Eigen::Matrix3d& r) {
 
 int Run(int argc, char** argv) {
   int train_scans = 100, test_scans = 20, features = 6000, splits = 2, stages = 20, threads = 2;
+  std::string save, load;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const int v = std::atoi(argv[i + 1]);
-    if (a == "--train")
+    if (a == "--save")
+      save = argv[i + 1];
+    else if (a == "--load")
+      load = argv[i + 1];
+    else if (a == "--train")
       train_scans = v;
     else if (a == "--test")
       test_scans = v;
@@ -207,6 +217,17 @@ int Run(int argc, char** argv) {
       TrainReport report;
       JobContext job;
       const std::string name = classes[c].name + (m == 0 ? "/depth" : "/reflectance");
+      const std::string file = classes[c].name + (m == 0 ? "_depth.xml" : "_reflectance.xml");
+      if (!load.empty()) {
+        auto cascade = ReadOpenCvCascade(load + "/" + file);
+        if (!cascade.ok()) {
+          std::cerr << cascade.status() << "\n";
+          return 1;
+        }
+        cascade->name = name;
+        (m == 0 ? model.depth : model.reflectance) = std::move(*cascade);
+        continue;
+      }
       job.progress = [&](std::string_view, double, std::string_view msg) {
         std::cerr << name << " " << msg << "\n";
       };
@@ -216,6 +237,11 @@ int Run(int argc, char** argv) {
         return 1;
       }
       cascade->name = name;
+      if (!save.empty()) {
+        std::filesystem::create_directories(save);
+        if (absl::Status w = WriteOpenCvCascade(*cascade, save + "/" + file); !w.ok())
+          std::cerr << w << "\n";
+      }
       train_seconds += report.seconds;
       nlohmann::json j = {{"cascade", name},
                           {"positives", report.positives},
