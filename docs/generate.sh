@@ -19,7 +19,7 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 export PERCEPT_SHARED_DATA="${PERCEPT_SHARED_DATA:-$root/../shared/data}"
 export PERCEPT_SOURCE_ROOT="$root"
-sections=(pointwise amn sim service tabletop)
+sections=(pointwise amn sim service tabletop localize)
 
 run=("$@")
 [ ${#run[@]} -gt 0 ] || run=("${sections[@]}")

@@ -3,8 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <map>
 #include <numbers>
 
@@ -58,6 +56,7 @@ absl::Status LocalizeOptions::Validate() const {
        {render.Validate(), detect.Validate(), coarse.Validate(), fine.Validate(), gas.Validate()})
     if (!s.ok()) return s;
   if (!(depth_margin > 0)) return absl::InvalidArgumentError("localize depth_margin must be > 0");
+  if (!(max_slide > 0)) return absl::InvalidArgumentError("localize max_slide must be > 0");
   if (yaw_starts < 1 || yaw_starts > 72)
     return absl::InvalidArgumentError("localize yaw_starts must be in [1, 72]");
   if (refined_starts < 1 || refined_starts > yaw_starts)
@@ -89,11 +88,26 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
                          const RenderedView& view, const LocalizeOptions& o,
                          const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
   auto t0 = Clock::now();
-  cloud::Points data;
-  for (int i : PointsInBox(points, view, out->box, o.depth_margin)) {
+  // The points cast into the box, less the floor; the object is the
+  // nearest surface: ranges from its front (the 10th percentile) to
+  // depth_margin behind it.
+  cloud::Points candidates;
+  std::vector<double> ranges;
+  const Eigen::Vector3d origin = view.world_from_camera.translation();
+  for (int i : PointsInBox(points, view, out->box, 0)) {
     const Eigen::Vector3f& p = points[i];
     if (std::isfinite(o.floor_height) && p.z() < o.floor_height + 0.03) continue;
-    data.push_back(p);
+    candidates.push_back(p);
+    ranges.push_back((p.cast<double>() - origin).norm());
+  }
+  cloud::Points data;
+  if (!ranges.empty()) {
+    std::vector<double> sorted = ranges;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 10, sorted.end());
+    const double front = sorted[sorted.size() / 10];
+    for (size_t k = 0; k < candidates.size(); ++k)
+      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin)
+        data.push_back(candidates[k]);
   }
   out->points = static_cast<int>(data.size());
   timings->raycast_ms += Ms(t0);
@@ -138,6 +152,9 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
       continue;
     }
+    // A start that slid off the detection (onto a wall or a neighbour) is dropped.
+    const Eigen::Vector3d at = r->pose.inverse().translation();
+    if ((at - start).head<2>().norm() > o.max_slide) continue;
     coarse.emplace_back(score(*r, o.coarse.min_distance), *r);
   }
   if (coarse.empty()) {
@@ -159,13 +176,6 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
       best_score = sc, best = *fine;
   }
   best.pose = best.pose.inverse();
-  if (std::getenv("LOCALIZE_DEBUG"))
-    std::fprintf(
-        stderr,
-        "start %.2f %.2f %.2f centroid %.2f %.2f %.2f est %.2f %.2f %.2f fit %.2f rms %.3f\n",
-        start.x(), start.y(), start.z(), centroid.x(), centroid.y(), centroid.z(),
-        best.pose.translation().x(), best.pose.translation().y(), best.pose.translation().z(),
-        best.fitness, best.rms);
   timings->match_ms += Ms(t0);
   out->localized = true;
   out->pose = best.pose;

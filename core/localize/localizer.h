@@ -55,10 +55,14 @@ struct LocalizeOptions {
   DetectOptions detect;
   IcpOptions coarse;  // Upright, from each start.
   IcpOptions fine;    // 6-DoF refinement of the best start.
-  NeuralGasOptions
-      gas;  // The paper's: 250 samples, lambda 10 -> 0.01, eps 0.5 -> 0.005, t_max 10000.
-  double depth_margin =
-      0.9;  // Ray casting keeps points this far behind the object's front, metres.
+  // The paper's: 250 samples, lambda 10 -> 0.01, eps 0.5 -> 0.005, t_max 10000.
+  NeuralGasOptions gas;
+  // Ray casting keeps the points from 10 cm before the object's front (the
+  // 10th percentile of the ranges in the box) to this far behind it, metres.
+  double depth_margin = 0.8;
+  // Coarse results farther than this from their start (metres,
+  // horizontally) slid off the detection and are dropped.
+  double max_slide = 0.5;
   // Height of the floor in the world frame; points below floor + 3 cm are
   // not object points. NaN: unknown (keep all).
   double floor_height = std::numeric_limits<double>::quiet_NaN();

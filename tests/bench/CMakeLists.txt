@@ -67,7 +67,7 @@ target_compile_definitions(percept_bench_service PRIVATE PERCEPT_BENCH_SERVICE
 # The cascade paper's Table I, pose errors and match quality on simulated
 # laser scans (for docs/benchmarks/localize.sh).
 add_executable(percept_localize_eval localize_eval.cc)
-target_link_libraries(percept_localize_eval PRIVATE percept_core percept_warnings)
+target_link_libraries(percept_localize_eval PRIVATE percept_core percept_warnings opencv_objdetect)
 # Real data: ICP of 3DTK scan001 onto scan000 from their pose files, with D.
 add_executable(percept_localize_real localize_real.cc)
 target_link_libraries(percept_localize_real PRIVATE percept_core percept_warnings)

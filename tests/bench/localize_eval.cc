@@ -6,6 +6,7 @@
 //
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
+//                         [--min-neighbors N] [--joint-per-window 0|1]
 //
 // --save writes the trained cascades as OpenCV cascade XML (DIR/<class>_
 // <depth|reflectance>.xml); --load reads them instead of training.
@@ -24,6 +25,7 @@
 // cut, smaller than the base window) are neither hits nor false alarms;
 // the rest are false alarms. Pose errors: each localized joint detection
 // against the nearest ground-truth object of its class.
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -36,6 +38,7 @@
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/objdetect.hpp>
 
 #include "absl/strings/str_format.h"
 #include "core/localize/localizer.h"
@@ -122,6 +125,8 @@ double RotationDeg(const Eigen::Matrix3d& r) {
 int Run(int argc, char** argv) {
   int train_scans = 100, test_scans = 20, features = 6000, splits = 2, stages = 20, threads = 2;
   std::string save, load;
+  int min_neighbors = 2;
+  bool joint_per_window = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -271,14 +276,20 @@ int Run(int argc, char** argv) {
   // --- test
   LocalizeOptions lo;
   lo.floor_height = 0;
+  lo.detect.min_neighbors = min_neighbors;
+  lo.detect.joint_per_window = joint_per_window;
+  out["min_neighbors"] = min_neighbors;
+  out["joint_per_window"] = joint_per_window;
   std::vector<std::array<Counts, 3>> counts(classes.size());  // joint, depth, reflectance
   nlohmann::json poses = nlohmann::json::array(), oracle = nlohmann::json::array();
   std::vector<double> totals;
   LocalizeTimings sum;
   int images = 0;
+  std::vector<cv::Mat> depth_images;  // For the detector comparison.
   for (int s = 0; s < test_scans; ++s) {
     auto scan = MakeScan(1 + s, false, classes, render);
     if (!scan.ok()) return 1;
+    for (const RenderedView& v : scan->views) depth_images.push_back(v.depth8);
     images += static_cast<int>(scan->views.size());
     for (size_t v = 0; v < scan->views.size(); ++v)
       for (size_t c = 0; c < classes.size(); ++c) {
@@ -304,24 +315,16 @@ int Run(int argc, char** argv) {
             !l.localized)
           continue;
         const sim::Object* o = scan->sim.scene.FindObject(t.instance);
-        if (std::getenv("LOCALIZE_DEBUG")) {
-          Eigen::Vector3d c = Eigen::Vector3d::Zero();
-          const auto idx = PointsInBox(scan->points, scan->views[v], t.box, lo.depth_margin);
-          for (int i : idx) c += o->pose.inverse() * scan->points[i].cast<double>();
-          c /= std::max<size_t>(1, idx.size());
-          Eigen::Vector3d mc = Eigen::Vector3d::Zero();
-          for (const auto& q : models[t.class_index].points) mc += q.cast<double>();
-          mc /= std::max<size_t>(1, models[t.class_index].points.size());
-          std::cerr << classes[t.class_index].name << " data centroid in object frame "
-                    << c.transpose() << " model centroid " << mc.transpose() << " n "
-                    << models[t.class_index].points.size() << " est "
-                    << (o->pose.inverse() * l.pose).translation().transpose() << " truth "
-                    << o->pose.translation().transpose() << "\n";
-        }
         const Eigen::Isometry3d e = o->pose.inverse() * l.pose;
+        const Eigen::Matrix3d half =
+            Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        const double symmetric =
+            t.label == 13 ? std::min(RotationDeg(e.linear()), RotationDeg(e.linear() * half))
+                          : RotationDeg(e.linear());
         oracle.push_back({{"class", classes[t.class_index].name},
                           {"translation_error", e.translation().norm()},
                           {"rotation_error_deg", RotationDeg(e.linear())},
+                          {"rotation_error_symmetric_deg", symmetric},
                           {"d", l.d},
                           {"points", l.points}});
       }
@@ -352,6 +355,13 @@ int Run(int argc, char** argv) {
         const Eigen::Isometry3d e = nearest->pose.inverse() * l.pose;
         p["translation_error"] = e.translation().norm();
         p["rotation_error_deg"] = RotationDeg(e.linear());
+        // The simulated body is mirror-symmetric front to back: its error
+        // modulo the half turn about z.
+        const Eigen::Matrix3d flip =
+            Eigen::AngleAxisd(std::numbers::pi, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+        p["rotation_error_symmetric_deg"] =
+            l.label == 13 ? std::min(RotationDeg(e.linear()), RotationDeg(e.linear() * flip))
+                          : RotationDeg(e.linear());
       }
       poses.push_back(p);
     }
@@ -395,6 +405,50 @@ int Run(int argc, char** argv) {
                       {"evaluate", sum.evaluate_ms / n},
                       {"median_total", totals.empty() ? 0 : totals[totals.size() / 2]},
                       {"max_total", totals.empty() ? 0 : totals.back()}};
+  // Our detector against cv::CascadeClassifier running the same (exported)
+  // cascade on the same depth images, both with their default threading.
+  nlohmann::json versus = nlohmann::json::array();
+  for (size_t c = 0; c < classes.size(); ++c) {
+    const std::string path =
+        (std::filesystem::temp_directory_path() / ("percept_eval_" + classes[c].name + ".xml"))
+            .string();
+    if (!WriteOpenCvCascade(models[c].depth, path).ok()) continue;
+    cv::CascadeClassifier theirs;
+    if (!theirs.load(path)) continue;
+    size_t same = 0, ours_total = 0, theirs_total = 0;
+    double ours_ms = 0, theirs_ms = 0;
+    for (const cv::Mat& image : depth_images) {
+      auto t = Clock::now();
+      auto mine = Detect(models[c].depth, image, lo.detect);
+      ours_ms += Since(t) * 1e3;
+      t = Clock::now();
+      std::vector<cv::Rect> found;
+      theirs.detectMultiScale(image, found, lo.detect.scale_factor, lo.detect.min_neighbors, 0);
+      theirs_ms += Since(t) * 1e3;
+      std::vector<cv::Rect> a;
+      for (const Detection& d : *mine) a.push_back(d.box);
+      const auto key = [](const cv::Rect& r) { return std::tie(r.y, r.x, r.width, r.height); };
+      std::sort(a.begin(), a.end(), [&](auto& x, auto& y) { return key(x) < key(y); });
+      std::sort(found.begin(), found.end(), [&](auto& x, auto& y) { return key(x) < key(y); });
+      same += a == found;
+      ours_total += a.size();
+      theirs_total += found.size();
+    }
+    const double n_images = std::max<size_t>(1, depth_images.size());
+    versus.push_back({{"cascade", models[c].depth.name},
+                      {"images", depth_images.size()},
+                      {"identical_images", same},
+                      {"ours_ms_per_image", ours_ms / n_images},
+                      {"opencv_ms_per_image", theirs_ms / n_images},
+                      {"ours_detections", ours_total},
+                      {"opencv_detections", theirs_total}});
+    std::fprintf(stderr,
+                 "%s: ours %.2f ms/image, cv::CascadeClassifier %.2f ms/image, identical on %zu of "
+                 "%zu images\n",
+                 models[c].depth.name.c_str(), ours_ms / n_images, theirs_ms / n_images, same,
+                 depth_images.size());
+  }
+  out["detector_vs_opencv"] = versus;
   int matched = 0, within = 0;
   for (const auto& p : poses)
     if (p["matched"]) {
