@@ -182,22 +182,30 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   out->fitness = best.fitness;
   out->rms = best.rms;
   t0 = Clock::now();
-  if (data.size() >= static_cast<size_t>(o.gas.samples) && !model.samples.empty()) {
-    cloud::Points registered;
-    for (const auto& s : model.samples)
-      registered.push_back((best.pose * s.cast<double>()).cast<float>());
-    auto data_samples = NeuralGas(data, o.gas);
-    if (data_samples.ok()) {
-      const MatchQuality q = QualityOfSamples(registered, *data_samples);
+  // The model's side the laser sees (its registered points not behind the
+  // range image) against the data: both subsampled by neural gas to the
+  // same number of points (250, or fewer when either has fewer).
+  cloud::Points visible;
+  for (const auto& m : model.points) {
+    const Eigen::Vector3d w = best.pose * m.cast<double>();
+    Eigen::Vector2d px;
+    if (!view.Project(w, &px, nullptr)) continue;
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    if (u < 0 || v < 0 || u >= view.range.cols || v >= view.range.rows) continue;
+    const float drawn = view.range.at<float>(v, u);
+    if (drawn > 0 && (w - origin).norm() <= drawn + 0.05) visible.push_back(w.cast<float>());
+  }
+  const size_t n = std::min({static_cast<size_t>(o.gas.samples), data.size(), visible.size()});
+  if (n >= 10) {
+    NeuralGasOptions gas = o.gas;
+    gas.samples = static_cast<int>(n);
+    auto model_samples = NeuralGas(visible, gas);
+    gas.seed += 1;
+    auto data_samples = NeuralGas(data, gas);
+    if (model_samples.ok() && data_samples.ok()) {
+      const MatchQuality q = QualityOfSamples(*model_samples, *data_samples);
       out->d = q.d, out->mu = q.mu, out->sigma = q.sigma;
     }
-  } else {
-    // Too few data points for the gas: the quality of all of them.
-    cloud::Points registered;
-    for (const auto& s : model.samples)
-      registered.push_back((best.pose * s.cast<double>()).cast<float>());
-    const MatchQuality q = QualityOfSamples(registered, data);
-    out->d = q.d, out->mu = q.mu, out->sigma = q.sigma;
   }
   timings->evaluate_ms += Ms(t0);
   return absl::OkStatus();

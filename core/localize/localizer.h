@@ -42,7 +42,8 @@ struct ClassModel {
   // Point model in the object frame (metres, z up, origin on the floor at
   // the object's centre). May be empty: detection only.
   cloud::Points points;
-  // Neural-gas samples of `points` (computed by Prepare when empty).
+  // Neural-gas samples of `points`, the paper's subsampled database model
+  // (Fig. 7; computed by Prepare when empty).
   cloud::Points samples;
 };
 
