@@ -83,7 +83,7 @@ def real(r):
             f"{r['pose_angles']}): converged {i['converged']} after {i['iterations']} iterations, "
             f"{i['seconds']:.1f} s; correction {i['correction_translation_m'] * 100:.1f} cm / "
             f"{i['correction_rotation_deg']:.2f} deg; {i['fitness'] * 100:.0f} % of the points paired "
-            f"within 5 cm, rms {i['rms_m'] * 100:.1f} cm. D over the overlap (250 neural-gas samples "
+            f"within {i.get('final_limit_m', 0) * 100:.0f} cm, rms {i['rms_m'] * 100:.1f} cm. D over the overlap (250 neural-gas samples "
             f"each): {d.get('before_m', 0) * 100:.0f} cm before, {d.get('after_m', 0) * 100:.0f} cm after."]
 
 

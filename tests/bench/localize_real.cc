@@ -127,6 +127,7 @@ int Run(int argc, char** argv) {
   before = EvaluateMatch(overlap(source, target), overlap(target, source), gas);
   out["pose_angles"] = mode == 3 ? "degrees" : mode == 0 ? "radians" : "other";
   out["icp"] = {{"converged", r->converged},
+                {"final_limit_m", o.min_distance},
                 {"iterations", r->iterations},
                 {"pairs", r->pairs},
                 {"fitness", r->fitness},
