@@ -20,7 +20,7 @@ cv::Mat Quadrants(bool top, bool left, std::mt19937_64& rng) {
   return m;
 }
 
-TEST(GentleAdaBoostTest, StumpsReachZeroTrainingErrorOnSeparableData) {
+TEST(LocalizeGentleAdaBoostTest, StumpsReachZeroTrainingErrorOnSeparableData) {
   std::mt19937_64 rng(1);
   std::vector<IntegralImages> samples;
   std::vector<int> labels;
@@ -36,7 +36,7 @@ TEST(GentleAdaBoostTest, StumpsReachZeroTrainingErrorOnSeparableData) {
   EXPECT_LE(r.stage.trees.size(), 3u);
 }
 
-TEST(GentleAdaBoostTest, CartsReachZeroTrainingErrorOnXorData) {
+TEST(LocalizeGentleAdaBoostTest, CartsReachZeroTrainingErrorOnXorData) {
   // Label = top XOR left: no single feature threshold separates it.
   std::mt19937_64 rng(2);
   std::vector<IntegralImages> samples;
@@ -74,7 +74,7 @@ cv::Mat Clutter(std::mt19937_64& rng, int w, int h) {
   return blurred;
 }
 
-TEST(CascadeTrainingTest, LearnsADiscDetectorWithBootstrappedNegatives) {
+TEST(LocalizeCascadeTrainingTest, LearnsADiscDetectorWithBootstrappedNegatives) {
   std::mt19937_64 rng(3);
   std::vector<cv::Mat> positives;
   for (int i = 0; i < 100; ++i) positives.push_back(Disc(rng));
@@ -117,7 +117,7 @@ TEST(CascadeTrainingTest, LearnsADiscDetectorWithBootstrappedNegatives) {
   EXPECT_LE(found->size(), 3u);
 }
 
-TEST(CascadeTrainingTest, RejectsBadInput) {
+TEST(LocalizeCascadeTrainingTest, RejectsBadInput) {
   std::mt19937_64 rng(4);
   TrainOptions o;
   o.width = o.height = 12;
@@ -133,7 +133,7 @@ TEST(CascadeTrainingTest, RejectsBadInput) {
             absl::StatusCode::kInvalidArgument);
 }
 
-TEST(CascadeTest, ValidateNamesBrokenIndices) {
+TEST(LocalizeCascadeTest, ValidateNamesBrokenIndices) {
   Cascade c;
   c.name = "x";
   c.width = c.height = 10;

@@ -38,7 +38,7 @@ int64_t BruteTilted(const cv::Mat& m, int x, int y, int w, int h) {
   return s;
 }
 
-TEST(IntegralTest, UprightSumsEqualBruteForce) {
+TEST(LocalizeIntegralTest, UprightSumsEqualBruteForce) {
   const cv::Mat m = RandomImage(31, 23, 1);
   const IntegralImages ii = IntegralImages::Of(m);
   std::mt19937_64 rng(2);
@@ -50,7 +50,7 @@ TEST(IntegralTest, UprightSumsEqualBruteForce) {
   }
 }
 
-TEST(IntegralTest, TiltedSumsEqualBruteForce) {
+TEST(LocalizeIntegralTest, TiltedSumsEqualBruteForce) {
   const cv::Mat m = RandomImage(30, 30, 3);
   const IntegralImages ii = IntegralImages::Of(m);
   std::mt19937_64 rng(4);
@@ -64,7 +64,7 @@ TEST(IntegralTest, TiltedSumsEqualBruteForce) {
   }
 }
 
-TEST(IntegralTest, TiltedRectOfSizeOneIsTwoPixels) {
+TEST(LocalizeIntegralTest, TiltedRectOfSizeOneIsTwoPixels) {
   // w = h = 1 at corner (3, 2) covers pixels (2, 2) and (2, 3), the column
   // left of the corner.
   cv::Mat m(6, 6, CV_8U, cv::Scalar(0));
@@ -75,7 +75,7 @@ TEST(IntegralTest, TiltedRectOfSizeOneIsTwoPixels) {
   EXPECT_EQ(TiltedRectSum(ii, {3, 2, 1, 1, 1}, 0, 0), 110);
 }
 
-TEST(HaarFeatureTest, ValueEqualsWeightedRectangleSums) {
+TEST(LocalizeHaarFeatureTest, ValueEqualsWeightedRectangleSums) {
   const cv::Mat m = RandomImage(40, 40, 5);
   const IntegralImages ii = IntegralImages::Of(m);
   const std::vector<HaarFeature> features = EnumerateFeatures(12, 12, true);
@@ -94,14 +94,14 @@ TEST(HaarFeatureTest, ValueEqualsWeightedRectangleSums) {
   }
 }
 
-TEST(HaarFeatureTest, FeaturesAreZeroOnAFlatPatch) {
+TEST(LocalizeHaarFeatureTest, FeaturesAreZeroOnAFlatPatch) {
   const cv::Mat m(20, 20, CV_8U, cv::Scalar(77));
   const IntegralImages ii = IntegralImages::Of(m);
   for (const HaarFeature& f : EnumerateFeatures(8, 8, true))
     ASSERT_EQ(RawFeatureValue(ii, f, 3, 4), 0.f);
 }
 
-TEST(HaarFeatureTest, EnumerationCoversEveryKindInsideTheWindow) {
+TEST(LocalizeHaarFeatureTest, EnumerationCoversEveryKindInsideTheWindow) {
   const std::vector<HaarFeature> upright = EnumerateFeatures(20, 20, false);
   const std::vector<HaarFeature> all = EnumerateFeatures(20, 20, true);
   EXPECT_GT(all.size(), upright.size());
@@ -128,7 +128,7 @@ TEST(HaarFeatureTest, EnumerationCoversEveryKindInsideTheWindow) {
   EXPECT_EQ(kinds[0], edge_x);
 }
 
-TEST(HaarFeatureTest, VarianceNormalisationRejectsLowContrast) {
+TEST(LocalizeHaarFeatureTest, VarianceNormalisationRejectsLowContrast) {
   cv::Mat m(20, 20, CV_8U, cv::Scalar(100));
   for (int y = 0; y < 20; ++y) m.at<uint8_t>(y, y % 20) = 105;
   bool ok = true;

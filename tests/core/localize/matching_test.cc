@@ -25,7 +25,7 @@ cloud::Points ChairLike(int n, uint64_t seed) {
   return p;
 }
 
-TEST(IcpTest, RecoversAKnownRigidTransform) {
+TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
   const cloud::Points model = ChairLike(3000, 1);
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
   truth.linear() = (Eigen::AngleAxisd(0.25, Eigen::Vector3d::UnitZ()) *
@@ -47,7 +47,7 @@ TEST(IcpTest, RecoversAKnownRigidTransform) {
   EXPECT_GT(r->fitness, 0.9);
 }
 
-TEST(IcpTest, UprightModeKeepsTheModelLevel) {
+TEST(LocalizeIcpTest, UprightModeKeepsTheModelLevel) {
   const cloud::Points model = ChairLike(2000, 3);
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
   truth.linear() = Eigen::AngleAxisd(-0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
@@ -62,7 +62,7 @@ TEST(IcpTest, UprightModeKeepsTheModelLevel) {
   EXPECT_NEAR(r->pose.linear()(2, 2), 1.0, 1e-9);
 }
 
-TEST(IcpTest, ReportsTooFewPoints) {
+TEST(LocalizeIcpTest, ReportsTooFewPoints) {
   EXPECT_EQ(Icp({{0, 0, 0}}, ChairLike(100, 1), Eigen::Isometry3d::Identity(), {}).status().code(),
             absl::StatusCode::kInvalidArgument);
   cloud::Points far;
@@ -83,7 +83,7 @@ cloud::Points ScannedPlane(int n, uint64_t seed) {
   return p;
 }
 
-TEST(NeuralGasTest, KeepsThePointCountAndBeatsRandomSampling) {
+TEST(LocalizeNeuralGasTest, KeepsThePointCountAndBeatsRandomSampling) {
   const cloud::Points points = ScannedPlane(6000, 5);
   NeuralGasOptions o;
   auto gas = NeuralGas(points, o);
@@ -100,7 +100,7 @@ TEST(NeuralGasTest, KeepsThePointCountAndBeatsRandomSampling) {
   EXPECT_LT(gas_error, 0.8 * random_error) << gas_error << " vs " << random_error;
 }
 
-TEST(NeuralGasTest, RejectsTooFewPointsAndBadOptions) {
+TEST(LocalizeNeuralGasTest, RejectsTooFewPointsAndBadOptions) {
   EXPECT_EQ(NeuralGas(ScannedPlane(100, 1), {}).status().code(),
             absl::StatusCode::kInvalidArgument);
   NeuralGasOptions o;
@@ -109,7 +109,7 @@ TEST(NeuralGasTest, RejectsTooFewPointsAndBadOptions) {
             absl::StatusCode::kInvalidArgument);
 }
 
-TEST(MatchQualityTest, ZeroForIdenticalSamplesAndTheOffsetWhenShifted) {
+TEST(LocalizeMatchQualityTest, ZeroForIdenticalSamplesAndTheOffsetWhenShifted) {
   const cloud::Points a = ChairLike(500, 6);
   const MatchQuality same = QualityOfSamples(a, a);
   EXPECT_EQ(same.d, 0);
@@ -120,7 +120,7 @@ TEST(MatchQualityTest, ZeroForIdenticalSamplesAndTheOffsetWhenShifted) {
   EXPECT_GT(near.mu, 0.002);
 }
 
-TEST(MatchQualityTest, RegisteredScanSmallerThanMisregistered) {
+TEST(LocalizeMatchQualityTest, RegisteredScanSmallerThanMisregistered) {
   const cloud::Points a = ChairLike(4000, 6);
   auto good = EvaluateMatch(a, a, {});
   ASSERT_TRUE(good.ok()) << good.status();
@@ -132,7 +132,7 @@ TEST(MatchQualityTest, RegisteredScanSmallerThanMisregistered) {
   EXPECT_GT(bad->d, 1.5 * good->d) << good->d;
 }
 
-TEST(MatchQualityTest, SplitsTwoModes) {
+TEST(LocalizeMatchQualityTest, SplitsTwoModes) {
   std::vector<double> d;
   for (int i = 0; i < 150; ++i) d.push_back(0.002 + 0.001 * (i % 5));
   for (int i = 0; i < 100; ++i) d.push_back(0.05 + 0.002 * (i % 10));

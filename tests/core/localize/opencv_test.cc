@@ -88,7 +88,7 @@ Cascade DiscCascade() {
   return *c;
 }
 
-TEST(OpenCvCascadeTest, ExportedCascadeFindsTheSameWindowsInCvCascadeClassifier) {
+TEST(LocalizeOpenCvCascadeTest, ExportedCascadeFindsTheSameWindowsInCvCascadeClassifier) {
   const Cascade ours = DiscCascade();
   ASSERT_TRUE(ours.HasTilted() || !ours.HasTilted());
   const std::string path =
@@ -117,12 +117,13 @@ TEST(OpenCvCascadeTest, ExportedCascadeFindsTheSameWindowsInCvCascadeClassifier)
     EXPECT_NEAR(back->stages[s].threshold, ours.stages[s].threshold, 1e-6);
 }
 
-class OpenCvFaceTest : public ::testing::TestWithParam<const char*> {};
+class LocalizeOpenCvFaceTest : public ::testing::TestWithParam<const char*> {};
 
-TEST_P(OpenCvFaceTest, ImportedTreeCascadeMatchesCvCascadeClassifier) {
+TEST_P(LocalizeOpenCvFaceTest, ImportedTreeCascadeMatchesCvCascadeClassifier) {
   if (SharedData().empty()) GTEST_SKIP() << "PERCEPT_SHARED_DATA not set";
   const std::string dir = SharedData() + "/cascades/";
   const std::string file = dir + GetParam();
+  if (!std::filesystem::exists(file)) GTEST_SKIP() << file << " not found";
   auto ours = ReadOpenCvCascade(file);
   ASSERT_TRUE(ours.ok()) << ours.status();
   cv::CascadeClassifier theirs;
@@ -142,11 +143,11 @@ TEST_P(OpenCvFaceTest, ImportedTreeCascadeMatchesCvCascadeClassifier) {
   EXPECT_GT(total, 0);
 }
 
-INSTANTIATE_TEST_SUITE_P(SharedCascades, OpenCvFaceTest,
+INSTANTIATE_TEST_SUITE_P(SharedCascades, LocalizeOpenCvFaceTest,
                          ::testing::Values("haarcascade_frontalface_alt_tree.xml",
                                            "haarcascade_eye_tree_eyeglasses.xml"));
 
-TEST(OpenCvCascadeTest, MalformedCascadesGiveClearErrors) {
+TEST(LocalizeOpenCvCascadeTest, MalformedCascadesGiveClearErrors) {
   const auto code = [](const std::string& xml) { return ParseOpenCvCascade(xml).status(); };
   EXPECT_EQ(code("").code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(code("<?xml version=\"1.0\"?><opencv_storage><cascade>").code(),

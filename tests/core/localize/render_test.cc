@@ -17,7 +17,7 @@ cloud::PointCloud Wall(bool with_reflectance) {
   return c;
 }
 
-TEST(RenderTest, DrawsRangeAndReflectanceThroughTheCentre) {
+TEST(LocalizeRenderTest, DrawsRangeAndReflectanceThroughTheCentre) {
   RenderOptions o;
   o.cameras = {VirtualCamera{}};
   auto views = Render(Wall(true), o, true);
@@ -45,7 +45,7 @@ TEST(RenderTest, DrawsRangeAndReflectanceThroughTheCentre) {
   EXPECT_LT(px.x(), 128);
 }
 
-TEST(RenderTest, ScanWithoutReflectanceIsAnErrorOnlyWhenRequired) {
+TEST(LocalizeRenderTest, ScanWithoutReflectanceIsAnErrorOnlyWhenRequired) {
   const auto missing = Render(Wall(false), {}, true);
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_NE(missing.status().message().find("reflectance"), std::string::npos);
@@ -54,7 +54,7 @@ TEST(RenderTest, ScanWithoutReflectanceIsAnErrorOnlyWhenRequired) {
   EXPECT_EQ(views->size(), 4u);
 }
 
-TEST(RenderTest, RejectsBadOptions) {
+TEST(LocalizeRenderTest, RejectsBadOptions) {
   RenderOptions o;
   o.cameras[0].hfov_deg = 0;
   EXPECT_EQ(Render(Wall(true), o).status().code(), absl::StatusCode::kInvalidArgument);
@@ -63,7 +63,7 @@ TEST(RenderTest, RejectsBadOptions) {
   EXPECT_EQ(Render(Wall(true), o).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
-TEST(RenderTest, PointsInBoxAreThoseProjectedIntoIt) {
+TEST(LocalizeRenderTest, PointsInBoxAreThoseProjectedIntoIt) {
   RenderOptions o;
   o.cameras = {VirtualCamera{}};
   const cloud::PointCloud wall = Wall(true);
