@@ -6,7 +6,10 @@
 //
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
-//                         [--min-neighbors N] [--joint-per-window 0|1]
+//                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
+//
+// --test-seed moves the test scans to seeds S.. (a validation split, e.g.
+// 2001, to choose detection options without looking at the test scans).
 //
 // --save writes the trained cascades as OpenCV cascade XML (DIR/<class>_
 // <depth|reflectance>.xml); --load reads them instead of training.
@@ -125,7 +128,11 @@ double RotationDeg(const Eigen::Matrix3d& r) {
 int Run(int argc, char** argv) {
   int train_scans = 100, test_scans = 20, features = 6000, splits = 2, stages = 20, threads = 2;
   std::string save, load;
-  int min_neighbors = 2;
+  // Grouping threshold chosen on the validation scans 2001-2010 (with
+  // --test-seed 2001 --test 10): 1 gave joint rates 0.81 / 0.89 / 0.75 /
+  // 0.86 at 2 / 0 / 1 / 0 false alarms, 2 gave 0.78 / 0.89 / 0.75 / 0.81 at
+  // 1 / 0 / 1 / 0, 3 gave 0.75 / 0.89 / 0.75 / 0.76 at 0 / 0 / 0 / 0.
+  int min_neighbors = 1, test_seed = 1;
   bool joint_per_window = false;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -146,6 +153,12 @@ int Run(int argc, char** argv) {
       stages = v;
     else if (a == "--threads")
       threads = v;
+    else if (a == "--min-neighbors")
+      min_neighbors = v;
+    else if (a == "--joint-per-window")
+      joint_per_window = v != 0;
+    else if (a == "--test-seed")
+      test_seed = v;
     else {
       std::cerr << "unknown option " << a << "\n";
       return 2;
@@ -287,7 +300,7 @@ int Run(int argc, char** argv) {
   int images = 0;
   std::vector<cv::Mat> depth_images;  // For the detector comparison.
   for (int s = 0; s < test_scans; ++s) {
-    auto scan = MakeScan(1 + s, false, classes, render);
+    auto scan = MakeScan(test_seed + s, false, classes, render);
     if (!scan.ok()) return 1;
     for (const RenderedView& v : scan->views) depth_images.push_back(v.depth8);
     images += static_cast<int>(scan->views.size());
@@ -348,9 +361,9 @@ int Run(int argc, char** argv) {
         const double dist = (o.pose.translation() - l.pose.translation()).head<2>().norm();
         if (dist < best) best = dist, nearest = &o;
       }
-      nlohmann::json p = {{"scan", 1 + s},      {"class", l.name},
-                          {"d", l.d},           {"fitness", l.fitness},
-                          {"points", l.points}, {"matched", nearest != nullptr}};
+      nlohmann::json p = {
+          {"scan", test_seed + s}, {"class", l.name},    {"d", l.d},
+          {"fitness", l.fitness},  {"points", l.points}, {"matched", nearest != nullptr}};
       if (nearest) {
         const Eigen::Isometry3d e = nearest->pose.inverse() * l.pose;
         p["translation_error"] = e.translation().norm();
