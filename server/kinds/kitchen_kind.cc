@@ -27,7 +27,7 @@ class KitchenRuntime final : public Runtime {
     if (!points.ok()) return points.status();
     auto map = kitchen::BuildMap(model_, *points, cancel);
     if (!map.ok()) return map.status();
-    Labeling out{map->point_labels, map->point_confidence, nullptr};
+    Labeling out{map->point_labels, map->point_confidence, {}, nullptr};
     auto proto = std::make_shared<v1::SemanticMap>();
     kitchen::ToProto(*map, *points, proto.get());
     out.semantic_map = std::move(proto);

@@ -38,7 +38,8 @@ class MrfRuntime final : public Runtime {
     if (!frame.ok()) return frame.status();
     auto r = rgbd::LabelMrf(model_, *frame, cancel);
     if (!r.ok()) return r.status();
-    return Labeling{std::move(r->labels), std::move(r->confidence), std::move(r->segments)};
+    return Labeling{std::move(r->labels), std::move(r->confidence), std::move(r->segments),
+                    nullptr};
   }
 
  private:
@@ -58,7 +59,7 @@ class GeometricRuntime final : public Runtime {
     // No probabilistic output: 1 where a class was assigned, 0 elsewhere.
     std::vector<float> confidence(r->labels.size());
     for (size_t i = 0; i < confidence.size(); ++i) confidence[i] = r->labels[i] >= 0 ? 1.f : 0.f;
-    return Labeling{std::move(r->labels), std::move(confidence), std::move(r->segments)};
+    return Labeling{std::move(r->labels), std::move(confidence), std::move(r->segments), nullptr};
   }
 
  private:
