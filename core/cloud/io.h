@@ -6,7 +6,7 @@
 //                       confidence (float32)
 //   .3d                 3DTK scan, "x y z [reflectance]" per line in
 //                       centimetres, converted to metres; the sibling
-//                       .pose file (translation cm, Euler angles rad) sets
+//                       .pose file (translation cm, Euler angles deg) sets
 //                       sensor_origin (read)
 // Every reader validates what it reads and names the file and line or field
 // on error; none throws. A missing file is NOT_FOUND, a malformed one
@@ -17,7 +17,7 @@
 // 3DTK: points stay in the scanner frame, in 3DTK's own axes (left-handed,
 // y up), only scaled to metres. sensor_origin is the scan pose in the world:
 // translation = line 1 / 100 and rotation R = Rx(tx) * Ry(ty) * Rz(tz) from
-// line 2 (tx ty tz), i.e. world = R * p + t, the matrix of 3DTK's
+// line 2 (tx ty tz, degrees as 3DTK writes them), i.e. world = R * p + t, the matrix of 3DTK's
 // EulerToMatrix4. Without a .pose file sensor_origin is the identity.
 //
 // Writers keep every field, datatype and count, the organization

@@ -10,6 +10,7 @@ namespace percept::cloud {
 namespace {
 
 constexpr double kMetresPerCm = 0.01;
+constexpr double kRadiansPerDegree = M_PI / 180.0;
 
 absl::StatusOr<Eigen::Isometry3d> ReadPose(const std::string& path) {
   absl::StatusOr<std::string> text = internal::ReadFileText(path);
@@ -20,14 +21,15 @@ absl::StatusOr<Eigen::Isometry3d> ReadPose(const std::string& path) {
     if (!scanner.NextLine() || !scanner.Next(row[0]) || !scanner.Next(row[1]) ||
         !scanner.Next(row[2]) || !scanner.AtLineEnd()) {
       return absl::InvalidArgumentError(absl::StrCat(
-          path, ":", scanner.line_number(), ": expected 3 numbers (translation cm, angles rad)"));
+          path, ":", scanner.line_number(), ": expected 3 numbers (translation cm, angles deg)"));
     }
   }
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = Eigen::Vector3d(values[0][0], values[0][1], values[0][2]) * kMetresPerCm;
-  pose.linear() = (Eigen::AngleAxisd(values[1][0], Eigen::Vector3d::UnitX()) *
-                   Eigen::AngleAxisd(values[1][1], Eigen::Vector3d::UnitY()) *
-                   Eigen::AngleAxisd(values[1][2], Eigen::Vector3d::UnitZ()))
+  const double* angle = values[1];
+  pose.linear() = (Eigen::AngleAxisd(angle[0] * kRadiansPerDegree, Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(angle[1] * kRadiansPerDegree, Eigen::Vector3d::UnitY()) *
+                   Eigen::AngleAxisd(angle[2] * kRadiansPerDegree, Eigen::Vector3d::UnitZ()))
                       .toRotationMatrix();
   return pose;
 }

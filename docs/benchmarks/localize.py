@@ -79,8 +79,8 @@ def versus(e):
 def real(r):
     i, d = r["icp"], r.get("d", {})
     return [f"3DTK scan001.3d onto scan000.3d ({r['scan001_points']} / {r['scan000_points']} points, "
-            f"{r['voxel_m'] * 100:.0f} cm voxels), initial pose from the .pose files (angles read as "
-            f"{r['pose_angles']}): converged {i['converged']} after {i['iterations']} iterations, "
+            f"{r['voxel_m'] * 100:.0f} cm voxels), initial pose from the .pose files "
+            f"(core/cloud's 3DTK reader, angles in degrees): converged {i['converged']} after {i['iterations']} iterations, "
             f"{i['seconds']:.1f} s; correction {i['correction_translation_m'] * 100:.1f} cm / "
             f"{i['correction_rotation_deg']:.2f} deg; {i['fitness'] * 100:.0f} % of the points paired "
             f"within {i.get('final_limit_m', 0) * 100:.0f} cm, rms {i['rms_m'] * 100:.1f} cm. D over the overlap (250 neural-gas samples "

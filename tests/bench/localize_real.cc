@@ -27,27 +27,14 @@
 namespace percept::localize {
 namespace {
 
-// mode 0: the pose files as core/cloud's reader reads them (angles in
-// radians); 1: no poses; 2: that rotation transposed; 3 (default): the
-// angles read as degrees, which 3DTK's .pose files hold (the initial
-// overlap within 0.2 m is 77 % against 11 % read as radians).
+// mode 0 (default): the pose files as core/cloud's reader reads them
+// (3DTK's degrees; the initial overlap within 0.2 m is 77 %, against 11 %
+// were the angles read as radians); 1: no poses; 2: that rotation transposed.
 cloud::Points WorldPoints(const cloud::PointCloud& c, double voxel, int mode = 0) {
   auto points = cloud::ReadPoints(c);
   Eigen::Isometry3d origin = c.sensor_origin;
   if (mode == 1) origin = Eigen::Isometry3d::Identity();
   if (mode == 2) origin.linear() = Eigen::Matrix3d(origin.linear().transpose());
-  if (mode == 3) {
-    // The angles read as degrees: R = Rx Ry Rz of the reader's convention.
-    const Eigen::Matrix3d r = origin.linear();
-    // Recover the file's angles from R = Rx(a) Ry(b) Rz(c).
-    const double b = std::asin(std::clamp(r(0, 2), -1.0, 1.0));
-    const double a = std::atan2(-r(1, 2), r(2, 2)), cc = std::atan2(-r(0, 1), r(0, 0));
-    const double k = std::numbers::pi / 180;
-    origin.linear() = (Eigen::AngleAxisd(a * k, Eigen::Vector3d::UnitX()) *
-                       Eigen::AngleAxisd(b * k, Eigen::Vector3d::UnitY()) *
-                       Eigen::AngleAxisd(cc * k, Eigen::Vector3d::UnitZ()))
-                          .toRotationMatrix();
-  }
   std::map<std::tuple<int, int, int>, std::pair<Eigen::Vector3d, int>> cells;
   for (const auto& p : *points) {
     if (!p.allFinite()) continue;
@@ -76,7 +63,7 @@ int Run(int argc, char** argv) {
     std::cerr << (a.ok() ? b.status() : a.status()) << "\n";
     return 1;
   }
-  const int mode = argc > 5 ? std::atoi(argv[5]) : 3;
+  const int mode = argc > 5 ? std::atoi(argv[5]) : 0;
   const cloud::Points target = WorldPoints(*a, 0.05, mode), source = WorldPoints(*b, 0.05, mode);
   {
     IcpOptions probe;
@@ -125,7 +112,7 @@ int Run(int argc, char** argv) {
   };
   auto after = EvaluateMatch(overlap(registered, target), overlap(target, registered), gas);
   before = EvaluateMatch(overlap(source, target), overlap(target, source), gas);
-  out["pose_angles"] = mode == 3 ? "degrees" : mode == 0 ? "radians" : "other";
+  out["poses"] = mode == 0 ? "pose files" : mode == 1 ? "none" : "rotation transposed";
   out["icp"] = {{"converged", r->converged},
                 {"final_limit_m", o.min_distance},
                 {"iterations", r->iterations},

@@ -236,7 +236,7 @@ TEST_F(IoTest, OaklandBadLinesNameFileAndLine) {
 
 TEST_F(IoTest, TdtkConvertsCentimetresAndReadsThePose) {
   const std::string path = Write("scan007.3d", "100 -50 250\n1 2 3\n");
-  Write("scan007.pose", "10 20 -30\n0 1.5707963267948966 0\n");
+  Write("scan007.pose", "10 20 -30\n0 90 0\n");  // Degrees, as 3DTK writes them.
   const auto cloud = Read3dtk(path);
   ASSERT_TRUE(cloud.ok()) << cloud.status();
   EXPECT_FALSE(cloud->HasField("reflectance"));
@@ -251,16 +251,17 @@ TEST_F(IoTest, TdtkConvertsCentimetresAndReadsThePose) {
 
 TEST_F(IoTest, TdtkRotationOrderIsXThenYThenZ) {
   const std::string path = Write("scan008.3d", "0 0 0\n");
-  Write("scan008.pose", "0 0 0\n0.1 0.2 0.3\n");
+  Write("scan008.pose", "0 0 0\n10 20 30\n");
   const auto cloud = Read3dtk(path);
   ASSERT_TRUE(cloud.ok());
-  const Eigen::Matrix3d expected = (Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX()) *
-                                    Eigen::AngleAxisd(0.2, Eigen::Vector3d::UnitY()) *
-                                    Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()))
+  const double k = M_PI / 180;
+  const Eigen::Matrix3d expected = (Eigen::AngleAxisd(10 * k, Eigen::Vector3d::UnitX()) *
+                                    Eigen::AngleAxisd(20 * k, Eigen::Vector3d::UnitY()) *
+                                    Eigen::AngleAxisd(30 * k, Eigen::Vector3d::UnitZ()))
                                        .toRotationMatrix();
   EXPECT_TRUE(cloud->sensor_origin.linear().isApprox(expected, 1e-12));
   // 3DTK's EulerToMatrix4 puts sin(theta_y) in element 8 of its column-major matrix.
-  EXPECT_NEAR(cloud->sensor_origin.linear()(0, 2), std::sin(0.2), 1e-12);
+  EXPECT_NEAR(cloud->sensor_origin.linear()(0, 2), std::sin(20 * k), 1e-12);
 }
 
 TEST_F(IoTest, TdtkReflectanceAndMissingPose) {

@@ -150,7 +150,7 @@ TEST(SharedDataTest, TdtkScanInMetresWithPose) {
       Eigen::Vector3d(-0.0310605, -0.0750803, 1.56917), 1e-9));
   const Eigen::Matrix3d r = next->sensor_origin.linear();
   EXPECT_TRUE((r * r.transpose()).isIdentity(1e-12));
-  EXPECT_NEAR(r(0, 2), std::sin(-0.852409), 1e-9);
+  EXPECT_NEAR(r(0, 2), std::sin(-0.852409 * M_PI / 180), 1e-9);  // Degrees.
 }
 
 // The header guard must accept every real PCD, whatever PCL version wrote it.
