@@ -55,14 +55,17 @@ def main():
         lines += table(m["rows"]) + [""]
     lines += ["### Time per 640 x 480 frame", "",
               "One simulated room (Google Benchmark, mean of its iterations; MRF trained on 8 "
-              "other rooms). Stage columns are the MRF's own timers.", "",
-              "| benchmark | ms | hole filling | SLIC | features | words | energy | LP inference |",
-              "|---|---|---|---|---|---|---|---|"]
+              "other rooms). Stage columns (ms, wall) are the MRF's own timers. This run shared the "
+              "2 cores with other work (load 5-10): wall times are 2-4x the CPU times; the "
+              "targets (MRF < 500 ms, baseline < 300 ms) are not demonstrated here.", "",
+              "| benchmark | wall ms | CPU ms | hole filling | SLIC | features | words | energy | LP inference |",
+              "|---|---|---|---|---|---|---|---|---|"]
     for name, r in bench.items():
         ms = r["real_time"] if r["time_unit"] == "ms" else r["real_time"] / 1e6
         stages = ["holes_s", "slic_s", "features_s", "words_s", "energy_s", "inference_s"]
         cells = [f"{1000 * r[k]:.0f}" if k in r else "" for k in stages]
-        lines.append(f"| {name} | {ms:.0f} | " + " | ".join(cells) + " |")
+        cpu = r["cpu_time"] if r["time_unit"] == "ms" else r["cpu_time"] / 1e6
+        lines.append(f"| {name} | {ms:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
     lines += ["", "### Pictures", "",
               "Colour, geometric baseline, MRF (wall blue, ground green, object red, unknown grey, "
               "no depth black). Real frames without labels; the MRF of these is trained on "

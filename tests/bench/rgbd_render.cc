@@ -94,8 +94,10 @@ cv::Mat DepthMetres(const std::string& name, const cv::Mat& raw) {
         m = d < 1092 ? static_cast<float>(351.3 / (1092.5 - d)) : 0.f;
       } else if (name == "SUN") {
         m = static_cast<uint16_t>((d >> 3) | (d << 13)) * 0.001f;
-      } else {  // TUM and the OpenCV sample (a TUM frame): metres x 5000.
+      } else if (name == "TUM") {  // Metres x 5000.
         m = d / 5000.f;
+      } else {  // The OpenCV sample: millimetres.
+        m = d * 0.001f;
       }
       z.at<float>(v, u) = m > 0.3f && m < 10.f ? m : 0.f;
     }
@@ -140,7 +142,15 @@ int Run(int argc, char** argv) {
       std::cerr << i.name << ": cannot read\n";
       return 1;
     }
-    const cv::Mat z = DepthMetres(i.name, raw);
+    cv::Mat z = DepthMetres(i.name, raw);
+    if (i.name == "NYU") {  // 16-bit PGM byte order as read: keep the decoding that fits.
+      cv::Mat swapped = raw.clone();
+      for (auto it = swapped.begin<uint16_t>(); it != swapped.end<uint16_t>(); ++it) {
+        *it = static_cast<uint16_t>((*it >> 8) | (*it << 8));
+      }
+      const cv::Mat zs = DepthMetres(i.name, swapped);
+      if (cv::countNonZero(zs) > cv::countNonZero(z)) z = zs;
+    }
     std::cerr << i.name << ": mean depth " << cv::mean(z, z > 0)[0] << " m over "
               << cv::countNonZero(z) << " pixels\n";
     auto f = FrameFromImages(color, z, i.k);
@@ -153,8 +163,13 @@ int Run(int argc, char** argv) {
   for (const char* pcd : {"office1", "five_people", "region_growing_rgb_tutorial"}) {
     auto c = cloud::ReadPcd((rgbd / (std::string(pcd) + ".pcd")).string());
     if (!c.ok()) return std::cerr << c.status() << "\n", 1;
+    // Camera-frame Kinect clouds; their VIEWPOINT rotation is not a pose.
+    c->sensor_origin = Eigen::Isometry3d::Identity();
     auto f = FrameFromCloud(*c);
-    if (!f.ok()) return std::cerr << pcd << ": " << f.status() << "\n", 1;
+    if (!f.ok()) {
+      std::cerr << pcd << ": " << f.status() << "\n";
+      continue;
+    }
     frames.emplace_back(pcd, *std::move(f));
   }
   for (const auto& [name, f] : frames) {
