@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <set>
 #include <unordered_map>
 
 #include "absl/strings/numbers.h"
@@ -76,24 +75,35 @@ absl::Status ParseUp(const std::string& text, Eigen::Vector3f* up) {
   return absl::OkStatus();
 }
 
+// The parameter keys of the segmentation: a request may override them.
+const std::vector<std::string>& SegmentationKeys() {
+  static const std::vector<std::string> keys = {"up",
+                                                "plane_distance",
+                                                "near_height",
+                                                "cluster_tolerance",
+                                                "min_cluster_points",
+                                                "min_component_points",
+                                                "use_amplitude",
+                                                "flying_pixel_jump"};
+  return keys;
+}
+
+// Every key of CategorizerOptions::FromParameters.
+const std::vector<std::string>& ParameterKeys() {
+  static const std::vector<std::string> keys = [] {
+    std::vector<std::string> all = {"laplace", "min_iou", "ambiguous_class", "without"};
+    all.insert(all.end(), SegmentationKeys().begin(), SegmentationKeys().end());
+    all.insert(all.end(), {"max_clusters", "folds"});
+    return all;
+  }();
+  return keys;
+}
+
 }  // namespace
 
 absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
     const std::map<std::string, std::string>& p) {
-  static const std::vector<std::string> kKeys = {"laplace",
-                                                 "min_iou",
-                                                 "ambiguous_class",
-                                                 "without",
-                                                 "up",
-                                                 "plane_distance",
-                                                 "near_height",
-                                                 "cluster_tolerance",
-                                                 "min_cluster_points",
-                                                 "min_component_points",
-                                                 "use_amplitude",
-                                                 "flying_pixel_jump",
-                                                 "max_clusters",
-                                                 "folds"};
+  const std::vector<std::string>& kKeys = ParameterKeys();
   for (const auto& [key, value] : p) {
     if (std::find(kKeys.begin(), kKeys.end(), key) == kKeys.end()) {
       return absl::InvalidArgumentError(
@@ -151,17 +161,11 @@ std::map<std::string, std::string> CategorizerOptions::ToParameters() const {
 
 absl::StatusOr<SegmentationOptions> CategorizerOptions::SegmentationFor(
     const std::map<std::string, std::string>& overrides) const {
-  static const std::set<std::string> kSegmentationKeys = {"up",
-                                                          "plane_distance",
-                                                          "near_height",
-                                                          "cluster_tolerance",
-                                                          "min_cluster_points",
-                                                          "min_component_points",
-                                                          "use_amplitude",
-                                                          "flying_pixel_jump"};
+  const std::vector<std::string>& kSegmentationKeys = SegmentationKeys();
   std::map<std::string, std::string> merged = ToParameters();
   for (const auto& [key, value] : overrides) {
-    if (!kSegmentationKeys.count(key)) {
+    if (std::find(kSegmentationKeys.begin(), kSegmentationKeys.end(), key) ==
+        kSegmentationKeys.end()) {
       return absl::InvalidArgumentError(absl::StrCat(
           "'", key, "' cannot be set per request (known: ", absl::StrJoin(kSegmentationKeys, ", "),
           "; the others are fixed by training)"));

@@ -135,9 +135,9 @@ TEST(Categorizer, OnlySegmentationOptionsChangePerRequest) {
   EXPECT_EQ(seg->flying_pixel_jump, 0);
   EXPECT_DOUBLE_EQ(seg->near_height, 0.03);  // Kept from training.
   EXPECT_EQ(trained->SegmentationFor({{"laplace", "2"}}).status().message(),
-            "'laplace' cannot be set per request (known: cluster_tolerance, flying_pixel_jump, "
-            "min_cluster_points, min_component_points, near_height, plane_distance, up, "
-            "use_amplitude; the others are fixed by training)");
+            "'laplace' cannot be set per request (known: up, plane_distance, near_height, "
+            "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
+            "flying_pixel_jump; the others are fixed by training)");
   EXPECT_EQ(trained->SegmentationFor({{"plane_distance", "-1"}}).status().code(),
             absl::StatusCode::kInvalidArgument);
 }
