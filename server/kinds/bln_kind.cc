@@ -31,7 +31,8 @@ class BlnRuntime final : public Runtime {
                                  const CancelToken& cancel) const override {
     auto result = categorizer_.Categorize(cloud, {}, cancel);
     if (!result.ok()) return result.status();
-    Labeling out{std::vector<int32_t>(cloud.size(), -1), std::vector<float>(cloud.size(), 0), {}, nullptr};
+    Labeling out{
+        std::vector<int32_t>(cloud.size(), -1), std::vector<float>(cloud.size(), 0), {}, nullptr};
     const int table = ClassIndex("table");
     for (uint32_t i : result->segmentation.table_indices) {
       out.labels[i] = table;
