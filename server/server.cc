@@ -144,10 +144,18 @@ bool Server::ready() const {
 std::vector<Metrics::Gauge> Server::Gauges() const {
   using Gauge = Metrics::Gauge;
   Gauge queued{"percept_queue_depth", "Requests waiting for a worker, by pool.", {}};
+  Gauge by_lane{"percept_lane_queue_depth",
+                "Requests waiting for a worker, by pool and lane (one lane per RPC).",
+                {}};
   Gauge busy{"percept_pool_busy_threads", "Workers running a request, by pool.", {}};
   for (const WorkerPool* pool : {compute_.get(), io_.get()}) {
     if (pool == nullptr) continue;
     queued.samples.push_back({{{"pool", pool->name()}}, static_cast<double>(pool->queued())});
+    for (const auto& [lane, depth] : pool->QueuedByLane()) {
+      if (lane.empty()) continue;
+      by_lane.samples.push_back(
+          {{{"pool", pool->name()}, {"lane", lane}}, static_cast<double>(depth)});
+    }
     busy.samples.push_back({{{"pool", pool->name()}}, static_cast<double>(pool->busy())});
   }
   Gauge jobs{"percept_jobs", "Training jobs known to the server, by state.", {}};
@@ -169,6 +177,7 @@ std::vector<Metrics::Gauge> Server::Gauges() const {
   for (const auto& [state, n] : versions) models.samples.push_back({{{"state", state}}, double(n)});
   return {
       queued,
+      by_lane,
       busy,
       jobs,
       models,

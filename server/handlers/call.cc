@@ -93,9 +93,11 @@ grpc::ServerUnaryReactor* UnaryCall::Start(grpc::CallbackServerContext* context,
     call->Finish(call->scope_.Finish(call->scope_.Authorize()));
   } else if (pool == nullptr) {
     call->Run(body);
-  } else if (!pool->TrySubmit([call, body = std::move(body)] { call->Run(body); })) {
+  } else if (!pool->TrySubmit(std::string_view(rpc.data(), rpc.size()),
+                              [call, body = std::move(body)] { call->Run(body); })) {
     call->Finish(call->scope_.Finish(absl::ResourceExhaustedError(
-        absl::StrCat("server busy: the ", pool->name(), " queue is full (", pool->queued(),
+        absl::StrCat("server busy: the ", pool->name(), " queue for ", rpc, " is full (",
+                     pool->queued(std::string_view(rpc.data(), rpc.size())),
                      " requests waiting); retry later"))));
   }
   return call;

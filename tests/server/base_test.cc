@@ -3,8 +3,11 @@
 #include <atomic>
 #include <condition_variable>
 #include <filesystem>
+#include <map>
 #include <mutex>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -98,6 +101,47 @@ TEST(WorkerPoolTest, RefusesAtOnceWhenTheQueueIsFull) {
     gate.Open();
   }
   EXPECT_EQ(ran.load(), 2);
+}
+
+TEST(WorkerPoolTest, BoundsEachLaneOnItsOwn) {
+  Gate gate;
+  {
+    WorkerPool pool("compute", /*threads=*/1, /*queue_capacity=*/1);
+    ASSERT_TRUE(pool.TrySubmit("CompleteOcclusions", [&] { gate.Wait(); }));
+    gate.WaitForWaiters(1);
+    EXPECT_TRUE(pool.TrySubmit("CompleteOcclusions", [] {}));
+    EXPECT_FALSE(pool.TrySubmit("CompleteOcclusions", [] {}));  // Its lane is full ...
+    EXPECT_TRUE(pool.TrySubmit("Label", [] {}));                // ... Label's is not.
+    EXPECT_FALSE(pool.TrySubmit("Label", [] {}));
+    EXPECT_EQ(pool.queued("CompleteOcclusions"), 1);
+    EXPECT_EQ(pool.queued("Label"), 1);
+    EXPECT_EQ(pool.queued(), 2);
+    const std::map<std::string, int> expected{{"CompleteOcclusions", 1}, {"Label", 1}};
+    EXPECT_EQ(pool.QueuedByLane(), expected);
+    gate.Open();
+  }
+}
+
+TEST(WorkerPoolTest, ServesTheLanesInTurn) {
+  Gate gate;
+  std::mutex mu;
+  std::vector<std::string> order;
+  auto record = [&](std::string what) {
+    return [&, what] {
+      std::lock_guard lock(mu);
+      order.push_back(what);
+    };
+  };
+  {
+    WorkerPool pool("compute", /*threads=*/1, /*queue_capacity=*/3);
+    ASSERT_TRUE(pool.TrySubmit("gate", [&] { gate.Wait(); }));
+    gate.WaitForWaiters(1);
+    for (const char* task : {"A1", "A2", "A3"}) ASSERT_TRUE(pool.TrySubmit("A", record(task)));
+    ASSERT_TRUE(pool.TrySubmit("B", record("B1")));
+    gate.Open();
+  }
+  const std::vector<std::string> expected{"A1", "B1", "A2", "A3"};
+  EXPECT_EQ(order, expected);
 }
 
 class DataRootsTest : public ::testing::Test {

@@ -123,6 +123,7 @@ TEST_F(MetricsTest, CountsRequestsByCodeWithLatencyAndState) {
   EXPECT_EQ(count(after, "percept_requests_in_flight{rpc=\"Label\"}"), 0);
 
   EXPECT_EQ(after.at("percept_queue_depth{pool=\"compute\"}"), 0);
+  EXPECT_EQ(after.at("percept_lane_queue_depth{pool=\"compute\",lane=\"Label\"}"), 0);
   EXPECT_EQ(after.at("percept_pool_busy_threads{pool=\"io\"}"), 0);
   EXPECT_EQ(after.at("percept_model_versions{state=\"READY\"}"), 1);
   EXPECT_EQ(after.at("percept_model_versions{state=\"FAILED\"}"), 0);
