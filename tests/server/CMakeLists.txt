@@ -14,6 +14,8 @@ percept_add_test(server_grpc_test grpc_test.cc LIBS percept_server_test_util)
 percept_add_test(server_upload_test upload_test.cc LIBS percept_server_test_util percept_rpc)
 percept_add_test(server_metrics_test metrics_test.cc
                  LIBS percept_server_test_util percept_rpc PkgConfig::HTTPLIB)
+percept_add_test(server_cancel_test cancel_test.cc
+                 LIBS percept_server_test_util percept_rpc PkgConfig::HTTPLIB)
 percept_add_test(server_security_test security_test.cc LIBS percept_server_test_util percept_rpc)
 percept_add_test(server_shared_store_test shared_store_test.cc
                  LIBS percept_server_test_util percept_rpc nlohmann_json::nlohmann_json)
