@@ -10,7 +10,11 @@ set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${PERCEPT_FUZZ_BUILD_DIR:-$root/build-fuzz}"
 seconds="${1:-30}"
+# -O1 with line tables only: the instrumented build of the whole core is the
+# slow part, and ASan's reports still name files and lines.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+  -DCMAKE_C_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
+  -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" \
   -DPERCEPT_FUZZ=ON -DPERCEPT_WERROR=OFF -DPERCEPT_BUILD_TESTS=OFF >/dev/null
 targets=(cloud_readers cloud_proto model_load)
 cmake --build "$build" --target "${targets[@]/#/fuzz_}"

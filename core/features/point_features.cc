@@ -160,6 +160,7 @@ Shape Describe(const std::vector<Eigen::Vector3f>& centroids, const std::vector<
 bool ComputeScale(const cloud::Points& points, double radius, int max_neighbours,
                   const CancelToken& cancel, int column, Eigen::MatrixXf& out) {
   const Support support = Voxelize(points, radius * kLeafPerRadius);
+  if (cancel.Cancelled()) return false;
   const size_t voxels = support.centroids.size();
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->resize(voxels);
@@ -169,6 +170,7 @@ bool ComputeScale(const cloud::Points& points, double radius, int max_neighbours
   }
   pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
   tree.setInputCloud(cloud);
+  if (cancel.Cancelled()) return false;
 
   std::vector<Shape> shapes(voxels);
   const int fallback = static_cast<int>(std::min<size_t>(kFallbackNeighbours, voxels));
@@ -323,6 +325,7 @@ absl::StatusOr<Eigen::MatrixXf> ComputeFeatures(const cloud::Points& points,
       return absl::CancelledError("feature computation cancelled");
     }
   }
+  if (cancel.Cancelled()) return absl::CancelledError("feature computation cancelled");
   ComputeHeights(points, options.ground_cell,
                  static_cast<int>(options.radii.size()) * kFeaturesPerScale, out);
   // Extreme coordinates (|x| near FLT_MAX) can overflow a difference.

@@ -42,6 +42,22 @@ def main():
                    f"{served['items_per_second'] / 1e3:.0f} k |")
     out += [
         "",
+        "Deadlines (`service/deadline_to_free`): a Label of 1 M points through perceptd given "
+        "a deadline; the time from the client's DEADLINE_EXCEEDED until the server's call has "
+        "finished (its work stopped at the next cancellation check and unwound), 3 calls per "
+        "repetition, medians of 3 repetitions; the heap in use (mallinfo2) before the first and "
+        "after the last call:",
+        "",
+        "| deadline ms | deadline to freed ms | slowest ms | heap before MB | heap after MB |",
+        "|---|---|---|---|---|",
+    ]
+    deadlines = {int(name.split("/")[3]): run for name, run in runs.items()
+                 if name.startswith("service/deadline_to_free/")}
+    for deadline, run in sorted(deadlines.items()):
+        out.append(f"| {deadline} | {run['real_time']:.0f} | {run['slowest_ms']:.0f} | "
+                   f"{run['heap_before_mb']:.0f} | {run['heap_after_mb']:.0f} |")
+    out += [
+        "",
         f"Load (`percept_load`: {load['clients']} clients, one channel each, labeling "
         f"{load['points']}-point clouds back to back for {load['seconds']:.0f} s against a "
         "perceptd process with 2 workers): "

@@ -55,6 +55,12 @@ void Metrics::Finished(absl::string_view rpc, absl::StatusCode code, double seco
   ++r.count;
 }
 
+int64_t Metrics::InFlight(absl::string_view rpc) const {
+  std::lock_guard lock(mu_);
+  const auto it = rpcs_.find(rpc);
+  return it == rpcs_.end() ? 0 : it->second.in_flight;
+}
+
 int Metrics::AddCollector(Collector collector) {
   std::lock_guard lock(collectors_mu_);
   collectors_[next_handle_] = std::move(collector);

@@ -48,6 +48,9 @@ class Metrics {
   void Started(absl::string_view rpc);
   void Finished(absl::string_view rpc, absl::StatusCode code, double seconds);
 
+  // Calls of `rpc` started and not yet finished.
+  int64_t InFlight(absl::string_view rpc) const;
+
   // Returns a handle for RemoveCollector.
   int AddCollector(Collector collector);
   void RemoveCollector(int handle);

@@ -11,6 +11,7 @@
 // Needs $PERCEPT_SHARED_DATA/oakland; skips with an error without it.
 #include <algorithm>
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <cstring>
@@ -21,8 +22,10 @@
 #include <optional>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <vector>
 
+#include <malloc.h>
 #include <unistd.h>
 
 #include <benchmark/benchmark.h>
@@ -36,6 +39,7 @@
 #include "core/cloud/proto_convert.h"
 #include "core/pointwise/pointwise.h"
 #include "percept/v1/perception.grpc.pb.h"
+#include "server/metrics/metrics.h"
 #include "server/server.h"
 #include "tests/oakland_data.h"
 
@@ -289,6 +293,39 @@ void TransportFloor(benchmark::State& state, size_t points) {
   SetPointRate(state, points);
 }
 
+// A Label of 1 M points given a deadline of `deadline_ms`: the time from
+// the client's DEADLINE_EXCEEDED to the server's call finishing (its work
+// stopped and unwound), and the heap in use before and after (mallinfo2:
+// what the stopped work left allocated).
+void CancelToFree(benchmark::State& state, size_t deadline_ms) {
+  std::string error;
+  const Fixture* f = GetFixture(&error);
+  if (!f) return state.SkipWithError(error.c_str());
+  const v1::LabelRequest& request = f->requests.at(1'000'000);
+  const size_t heap_before = mallinfo2().uordblks;
+  double slowest_ms = 0;
+  for (auto _ : state) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(deadline_ms));
+    v1::LabelResponse response;
+    const grpc::Status status = f->stub->Label(&context, request, &response);
+    if (status.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
+      return state.SkipWithError("the Label finished before its deadline");
+    }
+    const auto expired = std::chrono::steady_clock::now();
+    while (server::Metrics::Global().InFlight("Label") > 0) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - expired).count();
+    slowest_ms = std::max(slowest_ms, 1000 * seconds);
+    state.SetIterationTime(seconds);
+  }
+  state.counters["slowest_ms"] = slowest_ms;
+  state.counters["heap_before_mb"] = static_cast<double>(heap_before) / 1e6;
+  state.counters["heap_after_mb"] = static_cast<double>(mallinfo2().uordblks) / 1e6;
+}
+
 // percept_bench_label_rpc: the whole scan, in-process and through perceptd
 // (the pointwise section). percept_bench_service (PERCEPT_BENCH_SERVICE):
 // 10 k / 100 k / 1 M points, plus the transport floor (the service section).
@@ -309,6 +346,14 @@ const bool kRegistered = [] {
     add("service/in_process" + suffix, InProcess, points);
     add("service/through_perceptd" + suffix, ThroughPerceptd, points);
     add("service/transport_floor" + suffix, TransportFloor, points);
+  }
+  for (size_t deadline_ms : {250, 1000, 2000}) {
+    const std::string name = "service/deadline_to_free/1000000/" + std::to_string(deadline_ms);
+    benchmark::RegisterBenchmark(
+        name.c_str(), [deadline_ms](benchmark::State& s) { CancelToFree(s, deadline_ms); })
+        ->Unit(benchmark::kMillisecond)
+        ->UseManualTime()
+        ->Iterations(3);
   }
   return true;
 }();
