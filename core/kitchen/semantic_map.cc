@@ -144,7 +144,8 @@ std::map<std::string, std::string> MapOptions::ToParameters() const {
   MapOptions copy = *this;
   std::map<std::string, std::string> out;
   for (const auto& [key, field] : Fields(&copy)) {
-    std::visit([&](auto* p) { out[key] = absl::StrCat(*p); }, field);
+    std::string& slot = out[key];
+    std::visit([&slot](auto* p) { slot = absl::StrCat(*p); }, field);
   }
   return out;
 }
@@ -152,7 +153,9 @@ std::map<std::string, std::string> MapOptions::ToParameters() const {
 absl::StatusOr<MapOptions> MapOptions::FromParameters(const std::map<std::string, std::string>& p) {
   MapOptions o;
   auto fields = Fields(&o);
-  for (const auto& [key, value] : p) {
+  for (const auto& entry : p) {
+    const std::string& key = entry.first;
+    const std::string& value = entry.second;
     const auto it =
         std::find_if(fields.begin(), fields.end(), [&](const auto& f) { return f.first == key; });
     if (it == fields.end()) {

@@ -17,3 +17,10 @@ target_compile_definitions(replicas_test PRIVATE PERCEPT_DEFAULT_BINARY_ROOT="${
 add_dependencies(replicas_test perceptd)
 
 percept_add_test(render_test render_test.cc LIBS percept_render)
+
+# perceptd killed with SIGKILL during training and its model write, restarted.
+percept_add_test(crash_restart_test crash_restart_test.cc process.cc
+                 LIBS percept_rpc percept_server_test_util)
+target_compile_definitions(crash_restart_test PRIVATE
+                           PERCEPT_DEFAULT_BINARY_ROOT="${CMAKE_BINARY_DIR}")
+add_dependencies(crash_restart_test perceptd)
