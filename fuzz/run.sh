@@ -6,6 +6,9 @@
 # grow the repository). A crash leaves crash-* in build-fuzz/fuzz/<target>/:
 # fix it, then add the input to fuzz/regressions/<target>/.
 #   fuzz/run.sh [SECONDS]           longer runs: fuzz/run.sh 3600
+# PERCEPT_FUZZ_SEED and PERCEPT_FUZZ_RUNS make a run repeatable: the same
+# seed and number of inputs mutate the same way on every machine (CI runs
+# PERCEPT_FUZZ_SEED=1 PERCEPT_FUZZ_RUNS=100000 fuzz/run.sh 120).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${PERCEPT_FUZZ_BUILD_DIR:-$root/build-fuzz}"
@@ -21,6 +24,8 @@ cmake --build "$build" --target "${targets[@]/#/fuzz_}"
 status=0
 for t in "${targets[@]}"; do
   work="$build/fuzz/$t"
+  # A repeatable run starts from the committed seed corpus alone.
+  if [ -n "${PERCEPT_FUZZ_SEED:-}" ]; then rm -rf "$work/corpus"; fi
   mkdir -p "$work/corpus"
   cp -r "$root/fuzz/corpus/$t/." "$work/corpus/" 2>/dev/null || true
   regressions=("$root/fuzz/regressions/$t"/*)
@@ -30,6 +35,7 @@ for t in "${targets[@]}"; do
   fi
   echo "fuzz: $t: ${seconds} s"
   (cd "$work" && "$build/fuzz/fuzz_$t" -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
-    -max_len=65536 corpus) || status=1
+    -max_len=65536 -seed="${PERCEPT_FUZZ_SEED:-0}" -runs="${PERCEPT_FUZZ_RUNS:--1}" corpus) ||
+    status=1
 done
 exit $status

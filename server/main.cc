@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
                  "Directory whose files clients may name (repeatable)");
   app.add_option("--workers", config.workers, "Threads for perception work")->capture_default_str();
   app.add_option("--max-queued-requests", config.max_queued_requests,
-                 "Perception requests waiting for a worker before RESOURCE_EXHAUSTED")
+                 "Requests of one RPC waiting for a worker before RESOURCE_EXHAUSTED")
       ->capture_default_str();
   app.add_option("--max-message-mb", config.max_message_mb,
                  "Largest unary request message, MiB (larger clouds: UploadCloud)")

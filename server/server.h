@@ -45,7 +45,7 @@ struct ServerConfig {
   std::string model_store = "./models";
   std::vector<std::string> data_roots;  // Directories clients may name files in.
   int workers = 2;                      // Threads of the compute pool.
-  int max_queued_requests = 16;         // Waiting compute requests; beyond: RESOURCE_EXHAUSTED.
+  int max_queued_requests = 16;         // Waiting requests per RPC; beyond: RESOURCE_EXHAUSTED.
   int max_message_mb = 64;              // Largest request or response message.
   int max_model_mb = 1024;              // Largest ImportModel stream.
   int max_concurrent_jobs = 1;          // Training jobs running at once.
