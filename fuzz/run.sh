@@ -8,7 +8,7 @@
 #   fuzz/run.sh [SECONDS]           longer runs: fuzz/run.sh 3600
 # PERCEPT_FUZZ_SEED and PERCEPT_FUZZ_RUNS make a run repeatable: the same
 # seed and number of inputs mutate the same way on every machine (CI runs
-# PERCEPT_FUZZ_SEED=1 PERCEPT_FUZZ_RUNS=100000 fuzz/run.sh 120).
+# PERCEPT_FUZZ_SEED=1 PERCEPT_FUZZ_RUNS=100000 fuzz/run.sh 60).
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
 build="${PERCEPT_FUZZ_BUILD_DIR:-$root/build-fuzz}"
