@@ -273,7 +273,9 @@ void ModelStore::LoadAll(const CancelToken& cancel) {
       if (entry->info.state() == v1::ModelInfo::LOADING) pending.emplace_back(name, version);
     }
   }
-  for (const auto& [name, version] : pending) {
+  for (const auto& item : pending) {
+    const std::string& name = item.first;
+    const uint64_t version = item.second;
     if (cancel.Cancelled()) return;
     VersionPtr loaded = LoadVersion(options_.root / name / std::to_string(version), name, version);
     if (loaded->info.state() == v1::ModelInfo::READY) {
