@@ -2,9 +2,12 @@
 
 #include <cstdint>
 #include <fstream>
+#include <set>
 #include <sstream>
+#include <string>
 #include <vector>
 
+#include "absl/strings/escaping.h"
 #include "absl/strings/str_cat.h"
 
 namespace percept::cloud::internal {
@@ -58,7 +61,15 @@ struct PcdHeader {
   std::vector<uint64_t> sizes, counts;
   uint64_t width = 0, height = 1;
   std::string data;
+  std::string unknown_keyword;  // The first header line PCD does not define.
 };
+
+bool IsPcdKeyword(const std::string& word) {
+  static const std::set<std::string> kKeywords = {"VERSION",   "FIELDS", "COLUMNS", "SIZE",
+                                                  "TYPE",      "COUNT",  "WIDTH",   "HEIGHT",
+                                                  "VIEWPOINT", "POINTS", "DATA"};
+  return kKeywords.count(word) > 0;
+}
 
 // Reads header lines up to DATA; returns the offset just past it, or -1.
 std::streamoff ReadPcdHeader(std::ifstream& in, PcdHeader& h, bool& numbers_ok) {
@@ -67,6 +78,7 @@ std::streamoff ReadPcdHeader(std::ifstream& in, PcdHeader& h, bool& numbers_ok) 
     if (in.tellg() > kMaxHeaderBytes) return -1;
     const std::vector<std::string> t = Tokens(line);
     if (t.empty() || t[0][0] == '#') continue;
+    if (!IsPcdKeyword(t[0]) && h.unknown_keyword.empty()) h.unknown_keyword = t[0];
     if (t[0] == "FIELDS") h.fields = t.size() - 1;
     if (t[0] == "SIZE") numbers_ok &= ParseUints(t, h.sizes);
     if (t[0] == "COUNT") numbers_ok &= ParseUints(t, h.counts);
@@ -131,6 +143,10 @@ absl::Status CheckPcdHeader(const std::string& path) {
   const auto bad = [&](const std::string& why) { return Bad(path, "PCD", why); };
   if (body < 0) return bad("no DATA line in the header");
   if (!numbers_ok) return bad("malformed SIZE, COUNT, WIDTH or HEIGHT");
+  // PCL's reader crashes on some of these (found by fuzz/).
+  if (!h.unknown_keyword.empty()) {
+    return bad(absl::StrCat("unknown header line '", absl::CHexEscape(h.unknown_keyword), "'"));
+  }
   if (h.fields == 0) return bad("no FIELDS in the header");
   if (h.sizes.size() != h.fields) return bad("SIZE does not list one size per field");
   if (h.counts.empty()) h.counts.assign(h.fields, 1);

@@ -149,6 +149,10 @@ TEST_F(IoTest, CorruptFilesAreInvalidArgumentNamingThePath) {
       {"empty.pcd", ""},
       {"no_fields.pcd", "DATA ascii\n1 2 3\n"},
       {"no_data_line.pcd", pcd + "WIDTH 1\n"},
+      // PCL's reader dereferenced null on these (fuzz/regressions/cloud_readers).
+      {"unknown_line.pcd", std::string("RE7ON 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\n"
+                                       "WIDTH 2\nPOINTS 2\nDATA binary\n") +
+                               std::string(16, '\0')},
       {"bomb_binary.pcd", pcd + "WIDTH 4000000000\nHEIGHT 1\nDATA binary\n1234"},
       {"bomb_ascii.pcd", pcd + "WIDTH 400000000\nHEIGHT 1\nDATA ascii\n1\n2\n"},
       {"bomb_compressed.pcd",
