@@ -92,22 +92,27 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   // nearest surface: ranges from its front (the 10th percentile) to
   // depth_margin behind it.
   cloud::Points candidates;
+  std::vector<int> candidate_index;
   std::vector<double> ranges;
   const Eigen::Vector3d origin = view.world_from_camera.translation();
   for (int i : PointsInBox(points, view, out->box, 0)) {
     const Eigen::Vector3f& p = points[i];
     if (std::isfinite(o.floor_height) && p.z() < o.floor_height + 0.03) continue;
     candidates.push_back(p);
+    candidate_index.push_back(i);
     ranges.push_back((p.cast<double>() - origin).norm());
   }
   cloud::Points data;
+  out->indices.clear();
   if (!ranges.empty()) {
     std::vector<double> sorted = ranges;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 10, sorted.end());
     const double front = sorted[sorted.size() / 10];
     for (size_t k = 0; k < candidates.size(); ++k)
-      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin)
+      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin) {
         data.push_back(candidates[k]);
+        out->indices.push_back(candidate_index[k]);
+      }
   }
   out->points = static_cast<int>(data.size());
   timings->raycast_ms += Ms(t0);

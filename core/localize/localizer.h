@@ -85,7 +85,8 @@ struct Localized {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // world <- object.
   double d = 0, mu = 0, sigma = 0;
   double fitness = 0, rms = 0;
-  int points = 0;  // Ray-cast data points.
+  int points = 0;            // Ray-cast data points.
+  std::vector<int> indices;  // Their indices in the cloud.
 };
 
 struct LocalizeTimings {

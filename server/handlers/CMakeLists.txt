@@ -1,1 +1,1 @@
-target_sources(percept_server PRIVATE call.cc complete.cc categorize.cc jobs.cc label.cc models.cc pending.cc service.cc transfer.cc upload.cc)
+target_sources(percept_server PRIVATE call.cc complete.cc categorize.cc jobs.cc label.cc models.cc localize.cc service.cc transfer.cc upload.cc)

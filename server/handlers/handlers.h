@@ -74,10 +74,12 @@ absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::Label
 // INVALID_ARGUMENT naming images[i].
 absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
                         v1::CategorizeResponse* response, CallScope& call);
-// Until their methods land: the request is checked (model name, cloud), then
-// UNIMPLEMENTED naming the model kind the RPC needs (AMN, CASCADE). An
-// existing model of a kind the RPC cannot use is FAILED_PRECONDITION.
-absl::Status Localize(const Services& s, const v1::LocalizeRequest& request, CallScope& call);
+// Detections, poses and match quality D by a CASCADE model (localize.cc).
+// A model of another kind is FAILED_PRECONDITION; a cloud without a
+// reflectance (or intensity) field, an unknown object_classes entry or a
+// bad option INVALID_ARGUMENT naming it.
+absl::Status Localize(const Services& s, const v1::LocalizeRequest& request,
+                      v1::LocalizeResponse* response, CallScope& call);
 // Labels the cloud with request.model (any kind that labels points) or
 // takes request.labels with class_names, then completes the classes named
 // by options["classes"] (default every class; the other options are

@@ -103,9 +103,9 @@ grpc::ServerUnaryReactor* PerceptionService::Categorize(CallbackServerContext* c
 
 grpc::ServerUnaryReactor* PerceptionService::Localize(CallbackServerContext* c,
                                                       const v1::LocalizeRequest* request,
-                                                      v1::LocalizeResponse*) {
-  return UnaryCall::Start(c, "Localize", s_.compute, [this, request](CallScope& call) {
-    return handlers::Localize(s_, *request, call);
+                                                      v1::LocalizeResponse* response) {
+  return UnaryCall::Start(c, "Localize", s_.compute, [this, request, response](CallScope& call) {
+    return handlers::Localize(s_, *request, response, call);
   });
 }
 

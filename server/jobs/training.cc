@@ -102,7 +102,7 @@ Split HoldOutPoints(cloud::LabeledCloud data, double fraction) {
 }
 
 Split SplitData(std::vector<cloud::LabeledCloud> data, double fraction) {
-  if (fraction <= 0) return Split{std::move(data), {}};
+  if (fraction <= 0 || data.empty()) return Split{std::move(data), {}};
   if (data.size() == 1) return HoldOutPoints(std::move(data.front()), fraction);
   const int n = static_cast<int>(data.size());
   const int held = std::clamp(static_cast<int>(std::lround(fraction * n)), 1, n - 1);
@@ -159,7 +159,8 @@ absl::StatusOr<TrainingPlan> PlanTraining(v1::TrainRequest request, const DataRo
     return absl::InvalidArgumentError(
         absl::StrFormat("validation_fraction: %g is not in [0, 1)", plan.validation_fraction));
   }
-  if (request.clouds().empty() && request.data_paths().empty()) {
+  if (request.clouds().empty() && request.data_paths().empty() &&
+      !plan.kind->SimulatedLabelMap(plan.parameters)) {
     return absl::InvalidArgumentError("clouds, data_paths: no training data given");
   }
   for (int i = 0; i < request.clouds_size(); ++i) {
@@ -201,8 +202,13 @@ absl::StatusOr<JobManager::Outcome> RunTraining(const TrainingPlan& plan, ModelS
   Sha256 digest;
   auto sources = ReadSources(plan, job, digest);
   if (!sources.ok()) return sources.status();
+  // A kind simulating its own data (no sources) uses that data's map.
+  const std::optional<cloud::LabelMap> simulated = plan.kind->SimulatedLabelMap(plan.parameters);
+  const bool simulated_only = sources->empty() && simulated.has_value();
   absl::StatusOr<cloud::LabelMap> map =
-      plan.label_map ? absl::StatusOr<cloud::LabelMap>(*plan.label_map) : IdentityMap(*sources);
+      plan.label_map   ? absl::StatusOr<cloud::LabelMap>(*plan.label_map)
+      : simulated_only ? absl::StatusOr<cloud::LabelMap>(*simulated)
+                       : IdentityMap(*sources);
   if (!map.ok()) return map.status();
   std::vector<cloud::LabeledCloud> data;
   for (auto& source : *sources) {
@@ -211,7 +217,7 @@ absl::StatusOr<JobManager::Outcome> RunTraining(const TrainingPlan& plan, ModelS
     data.push_back(*std::move(labeled));
   }
   sources->clear();
-  if (CountLabeled(data) == 0) {
+  if (!simulated_only && CountLabeled(data) == 0) {
     return absl::InvalidArgumentError("no training point has a label of the label map");
   }
 
@@ -229,7 +235,10 @@ absl::StatusOr<JobManager::Outcome> RunTraining(const TrainingPlan& plan, ModelS
   auto runtime = plan.kind->Load(*model);
   if (!runtime.ok()) return Annotate(runtime.status(), "the trained model does not load");
   const auto& validation = split.held_out.empty() ? split.train : split.held_out;
-  auto metrics = Validate(**runtime, map->class_names(), validation, job);
+  // Nothing to score when the kind simulated all its data.
+  auto metrics = validation.empty() ? absl::StatusOr<std::map<std::string, double>>(
+                                          std::map<std::string, double>{{"validation_points", 0}})
+                                    : Validate(**runtime, map->class_names(), validation, job);
   if (!metrics.ok()) return metrics.status();
   (*metrics)["training_points"] = static_cast<double>(training_points);
 

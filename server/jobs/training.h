@@ -13,6 +13,10 @@
 // Metrics: overall_accuracy, macro_f1, f1/<class> (eval::ConfusionMatrix),
 // training_points, validation_points.
 //
+// A kind that simulates its own training data (Kind::SimulatedLabelMap:
+// CASCADE with sim_scans > 0) may be sent no clouds and no files; its
+// model then has no validation metrics but validation_points 0.
+//
 // The training data digest is SHA-256 over every inline cloud's serialized
 // message and every file's bytes, in source order.
 #pragma once

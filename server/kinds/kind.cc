@@ -45,6 +45,8 @@ absl::StatusOr<const Kind*> FindKind(v1::ModelKind kind, absl::string_view field
       return &GeometricKind();
     case v1::KITCHEN_CRF:
       return &KitchenKind();
+    case v1::CASCADE:
+      return &CascadeKind();
     default:
       return absl::UnimplementedError(
           absl::StrCat("model kind ", KindName(kind), " is not implemented yet"));

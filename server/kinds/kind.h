@@ -8,6 +8,7 @@
 
 #include <map>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,9 @@
 namespace percept::tabletop {
 class Categorizer;
 }  // namespace percept::tabletop
+namespace percept::localize {
+struct LocalizerModel;
+}  // namespace percept::localize
 
 namespace percept::server::kinds {
 
@@ -49,6 +53,8 @@ class Runtime {
                                          const CancelToken& cancel) const;
   // The tabletop categorizer of a BLN model (Categorize RPC); nullptr otherwise.
   virtual const tabletop::Categorizer* categorizer() const { return nullptr; }
+  // The model database of a CASCADE model (Localize RPC); nullptr otherwise.
+  virtual const localize::LocalizerModel* localizer() const { return nullptr; }
 };
 
 // Label(model, cloud, cancel) of the core model's own namespace (found by
@@ -93,6 +99,12 @@ class Kind {
   // Builds the runtime form; INVALID_ARGUMENT when the parameters are
   // missing or inconsistent.
   virtual absl::StatusOr<std::shared_ptr<const Runtime>> Load(const v1::Model& model) const = 0;
+  // A kind that simulates its own training data when `parameters` ask for
+  // it (CASCADE with sim_scans > 0): the label map of that data, so a
+  // request may come without clouds or files; nullopt otherwise.
+  virtual std::optional<cloud::LabelMap> SimulatedLabelMap(const Parameters&) const {
+    return std::nullopt;
+  }
 };
 
 // A Model of `kind` whose info has the kind, the hyper-parameters and the
@@ -122,5 +134,7 @@ const Kind& RgbdMrfKind();
 const Kind& GeometricKind();
 // The adapter of KITCHEN_CRF (kitchen_kind.cc).
 const Kind& KitchenKind();
+// The adapter of CASCADE (cascade_kind.cc).
+const Kind& CascadeKind();
 
 }  // namespace percept::server::kinds
