@@ -26,6 +26,10 @@ void AddCompleteCommand(CLI::App& app, const Globals& globals, Action& action);
 // (categorize_command.cc).
 void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalTabletopCommand(CLI::App& eval, const Globals& globals, Action& action);
+// percept localize, and `percept eval localize` under the eval command
+// (localize_command.cc).
+void AddLocalizeCommand(CLI::App& app, const Globals& globals, Action& action);
+void AddEvalLocalizeCommand(CLI::App& eval, const Globals& globals, Action& action);
 // percept map: a kitchen semantic map to JSON, SDF and PLY (map_command.cc).
 void AddMapCommand(CLI::App& app, const Globals& globals, Action& action);
 

@@ -29,6 +29,10 @@ int main(int argc, char** argv) {
       "  percept [--server ADDR] categorize --model NAME[:VERSION] --in FILE [--json]\n"
       "  percept [--server ADDR] eval tabletop --model NAME[:VERSION] --data FILE... "
       "[--label-map FILE] [--json]\n"
+      "  percept [--server ADDR] localize --model NAME[:VERSION] --in SCAN --out FILE.json "
+      "[--classes A,B] [--option KEY=VALUE]...\n"
+      "  percept [--server ADDR] eval localize --model NAME[:VERSION] --data CAPTURE... "
+      "[--json]\n"
       "  percept render --in FILE --out FILE.png [--label-map FILE]\n"
       "  percept sim demo --seed N --out FILE.pcd");
   app.require_subcommand(1);
@@ -47,6 +51,7 @@ int main(int argc, char** argv) {
   AddEvalCommand(app, globals, action);
   AddCompleteCommand(app, globals, action);
   AddCategorizeCommand(app, globals, action);
+  AddLocalizeCommand(app, globals, action);
   AddRenderCommand(app, action);
   AddSimCommand(app, action);
 

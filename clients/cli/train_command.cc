@@ -185,8 +185,10 @@ void AddTrainCommand(CLI::App& app, const Globals& globals, Action& action) {
   train->add_option("--kind", o->kind, "Model kind: pointwise, amn, ... (case-insensitive)")
       ->required();
   train->add_option("--name", o->name, "Model name, [A-Za-z0-9][A-Za-z0-9._-]{0,63}")->required();
-  train->add_option("--data", o->data, "Labeled cloud files (a 'label' field of raw ids)")
-      ->required()
+  train
+      ->add_option("--data", o->data,
+                   "Labeled cloud files (a 'label' field of raw ids); may be left out for a kind "
+                   "that simulates its data (cascade with --param sim_scans=N)")
       ->expected(1, -1);
   train->add_option("--label-map", o->label_map,
                     "Label-map file: raw ids -> classes (default: each distinct id is a class). "

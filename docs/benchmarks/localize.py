@@ -87,11 +87,38 @@ def real(r):
             f"each): {d.get('before_m', 0) * 100:.0f} cm before, {d.get('after_m', 0) * 100:.0f} cm after."]
 
 
+def server(s, seconds, sim_scans):
+    out = [f"A `cascade` model trained by perceptd from {sim_scans} scans it simulated (`percept train "
+           f"--kind cascade --param sim_scans={sim_scans} --param stages=18 --param features_per_stage=3000`, "
+           f"{float(seconds):.0f} s including the job's overhead), scored by `percept eval localize` on "
+           f"{s['scans']} captures of the test seeds ({s['images']} images; every view's detection counts).",
+           "",
+           "| object | stages (refl. / depth) | truth boxes | detection rate (refl. / depth) | "
+           "false alarms (refl. / depth) | localized, within 2 cm and 2 deg |",
+           "|---|---|---|---|---|---|"]
+    for r in s["table"]:
+        out.append(f"| {r['class']} | {r['stages_reflectance']} / {r['stages_depth']} | {r['truth']} | "
+                   f"{r['detection_rate']:.3f} ({r['detection_rate_reflectance']:.3f} / "
+                   f"{r['detection_rate_depth']:.3f}) | {r['false_alarms']} "
+                   f"({r['false_alarms_reflectance']} / {r['false_alarms_depth']}) | "
+                   f"{r['within_2cm_2deg']} of {r['localized_matched']} |")
+    dist = lambda d: (f"{d['n']}, median {100 * d['median']:.1f} cm (p10 {100 * d['p10']:.1f}, "
+                      f"p90 {100 * d['p90']:.1f})") if d["n"] else "none"
+    t = s["seconds_per_scan"]
+    out += ["", f"D of correct matches (within 2 cm and 2 deg): {dist(s['d_correct'])}; of the others: "
+            f"{dist(s['d_wrong'])}; P(D of a correct match < D of a wrong one) = {s['d_separation_auc']:.3f}. "
+            f"Time per scan in the server: median {1000 * t['median']:.0f} ms, max {1000 * t['max']:.0f} ms."]
+    return out
+
+
 def main():
     a = argparse.ArgumentParser()
     a.add_argument("--eval")
     a.add_argument("--real")
     a.add_argument("--load")
+    a.add_argument("--server")
+    a.add_argument("--server-train-seconds", default="0")
+    a.add_argument("--server-sim-scans", default="0")
     args = a.parse_args()
     e = json.load(open(args.eval))
     lines = ["## Object localization in laser scans (cascade paper)", "",
@@ -99,6 +126,9 @@ def main():
     lines += table_one(e) + [""] + training(e) + ["", "### Poses and match quality", ""] + poses(e)
     lines += ["", "### Our detector and cv::CascadeClassifier on the same cascades", ""] + versus(e)
     lines += ["", "### Real data", ""] + real(json.load(open(args.real)))
+    if args.server:
+        lines += ["", "### Through perceptd", ""] + server(json.load(open(args.server)),
+                                                         args.server_train_seconds, args.server_sim_scans)
     print("\n".join(lines))
 
 

@@ -3,7 +3,11 @@
 # laser scans (cascades trained here: stages, trees, training time per
 # stage), pose errors and match quality D, time per scan, our detector
 # against cv::CascadeClassifier on the same exported cascades, and the
-# real-data registration of 3DTK scan001 onto scan000. Markdown on stdout.
+# real-data registration of 3DTK scan001 onto scan000; then the same through
+# perceptd: a cascade model trained by the server from scans it simulates
+# (percept train --kind cascade --param sim_scans=N) and scored by percept
+# eval localize on captures of the test seeds. LOCALIZE_SIM_SCANS and
+# LOCALIZE_TEST_SCANS shrink that part for a quick check. Markdown on stdout.
 # Run by docs/generate.sh.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
@@ -11,13 +15,28 @@ root="$(cd "$here/../.." && pwd)"
 build="${PERCEPT_BUILD_DIR:-$root/build}"
 data="${PERCEPT_SHARED_DATA:-$root/../shared/data}"
 out="$(mktemp -d)"
-trap 'rm -rf "$out"' EXIT
+trap '[ -f "$out/pid" ] && kill "$(cat "$out/pid")" 2>/dev/null; rm -rf "$out"' EXIT
 
-cmake --build "$build" --target percept_localize_eval percept_localize_real >/dev/null
+[ -n "${PERCEPT_SKIP_BUILD:-}" ] || cmake --build "$build" --target percept_localize_eval percept_localize_real percept perceptd >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "localize: training and Table I (load average $load) ..." >&2
 "$build/tests/bench/percept_localize_eval" --train 100 --test 20 --stages 18 --features 3000 \
   --save "$out/cascades" >"$out/eval.json" 2>"$out/eval.log"
 echo "localize: real scans ..." >&2
 "$build/tests/bench/percept_localize_real" "$data" >"$out/real.json" 2>/dev/null
-/usr/bin/python3 "$here/localize.py" --eval "$out/eval.json" --real "$out/real.json" --load "$load"
+sim_scans="${LOCALIZE_SIM_SCANS:-100}"
+test_scans="${LOCALIZE_TEST_SCANS:-20}"
+echo "localize: through perceptd ($sim_scans simulated training scans, $test_scans test captures) ..." >&2
+source "$here/perceptd.sh"
+start=$(date +%s.%N)
+"${percept[@]}" train --kind cascade --name objects --param "sim_scans=$sim_scans" --param stages=18 \
+  --param features_per_stage=3000 --param min_neighbors=1 --wait >"$out/train.log" 2>&1
+train_s=$(echo "$(date +%s.%N) - $start" | bc)
+captures=()
+for seed in $(seq 1 "$test_scans"); do
+  "${percept[@]}" sim localization --seed "$seed" --out "$out/test/$seed" >/dev/null
+  captures+=("$out/test/$seed")
+done
+"${percept[@]}" eval localize --model objects --data "${captures[@]}" --json >"$out/server.json"
+/usr/bin/python3 "$here/localize.py" --eval "$out/eval.json" --real "$out/real.json" --load "$load" \
+  --server "$out/server.json" --server-train-seconds "$train_s" --server-sim-scans "$sim_scans"

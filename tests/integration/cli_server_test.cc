@@ -4,7 +4,9 @@
 // street (core/sim), so tests are independent and finish in seconds.
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -534,6 +536,65 @@ TEST_F(CliServerTest, CategorizeTakesSegmentationOverridesAndNamesBadOnes) {
   EXPECT_THAT(bad.err, HasSubstr("options: plane_distance: must be > 0"));
   const RunResult usage = Cli({"categorize", "--model", "table", "--in", scene, "--option", "up"});
   EXPECT_EQ(usage.exit_code, 1) << Describe(usage);
+}
+
+// A small cascade for the Kurt-like robot trained by perceptd from scans it
+// simulates (no data sent; the model of tests/server/cascade_kind_test),
+// then percept localize and percept eval localize on a held-out capture.
+TEST_F(CliServerTest, CascadeTrainsFromSimulatedScansLocalizesAndEvaluates) {
+  const RunResult trained =
+      Cli({"train", "--kind", "cascade", "--name", "objects", "--param", "classes=kurt", "--param",
+           "sim_scans=16", "--param", "stages=6", "--param", "features_per_stage=400", "--param",
+           "max_trees_per_stage=30", "--param", "min_neighbors=1", "--wait"},
+          120);
+  ASSERT_EQ(trained.exit_code, 0) << Describe(trained) << server_->Log();
+
+  const std::string capture = dir_ + "/loc3";
+  const RunResult sim = Cli({"sim", "localization", "--seed", "3", "--out", capture});
+  ASSERT_EQ(sim.exit_code, 0) << Describe(sim);
+  std::ifstream truth_file(capture + "/ground_truth.json");
+  const auto truth = nlohmann::json::parse(truth_file);
+  std::vector<double> kurt;
+  for (const auto& o : truth["objects"])
+    if (o["label"] == 11) kurt = o["pose"]["translation"].get<std::vector<double>>();
+  ASSERT_EQ(kurt.size(), 3u);
+
+  const RunResult localized = Cli({"localize", "--model", "objects", "--in", capture + "/cloud.pcd",
+                                   "--out", dir_ + "/detections.json"},
+                                  60);
+  ASSERT_EQ(localized.exit_code, 0) << Describe(localized);
+  std::ifstream detections_file(dir_ + "/detections.json");
+  const auto detections = nlohmann::json::parse(detections_file);
+  double nearest = 1e9;
+  for (const auto& d : detections["detections"]) {
+    EXPECT_EQ(d["class"], "kurt");
+    if (!d["localized"]) continue;
+    const auto t = d["pose"]["translation"].get<std::vector<double>>();
+    nearest = std::min(nearest, std::hypot(t[0] - kurt[0], t[1] - kurt[1], t[2] - kurt[2]));
+    EXPECT_GT(d["d"].get<double>(), 0);
+  }
+  EXPECT_LT(nearest, 0.15) << localized.out;
+  EXPECT_GT(detections["seconds"]["total"].get<double>(), 0);
+
+  const RunResult eval =
+      Cli({"eval", "localize", "--model", "objects", "--data", capture, "--json"}, 60);
+  ASSERT_EQ(eval.exit_code, 0) << Describe(eval);
+  const auto report = nlohmann::json::parse(eval.out);
+  ASSERT_EQ(report["table"].size(), 1u);
+  const auto& row = report["table"][0];
+  EXPECT_EQ(row["class"], "kurt");
+  EXPECT_EQ(report["images"], 4);
+  EXPECT_GE(row["truth"].get<int>(), 1);
+  EXPECT_GE(row["detection_rate"].get<double>(), 0.5) << eval.out;
+  EXPECT_GE(row["localized_matched"].get<int>(), 1) << eval.out;
+  EXPECT_TRUE(report.contains("d_correct") && report.contains("d_wrong"));
+
+  // A scan without reflectance is refused by the server, naming the field.
+  const std::string plain = DemoScene(1);
+  const RunResult bad =
+      Cli({"localize", "--model", "objects", "--in", plain, "--out", dir_ + "/x.json"});
+  EXPECT_EQ(bad.exit_code, 2) << Describe(bad);
+  EXPECT_THAT(bad.err, HasSubstr("INVALID_ARGUMENT: cloud: Localize needs a 'reflectance'"));
 }
 
 TEST_F(CliServerTest, FailuresPrintTheStatusAndUseDistinctExitCodes) {

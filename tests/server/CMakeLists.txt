@@ -19,3 +19,4 @@ percept_add_test(server_shared_store_test shared_store_test.cc
                  LIBS percept_server_test_util percept_rpc nlohmann_json::nlohmann_json)
 percept_add_test(server_faults_test faults_test.cc LIBS percept_server_test_util percept_rpc)
 percept_add_test(server_kitchen_kind_test kitchen_kind_test.cc LIBS percept_server_test_util)
+percept_add_test(server_cascade_kind_test cascade_kind_test.cc LIBS percept_server_test_util)

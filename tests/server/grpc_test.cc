@@ -4,9 +4,11 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <functional>
 #include <future>
 #include <limits>
+#include <map>
 #include <thread>
 
 #include <grpcpp/generic/generic_stub.h>
@@ -16,6 +18,7 @@
 #include "absl/strings/match.h"
 #include "core/cloud/io.h"
 #include "core/cloud/proto_convert.h"
+#include "core/sim/simulate.h"
 #include "percept/v1/perception.grpc.pb.h"
 #include "server/server.h"
 #include "tests/server/test_util.h"
@@ -435,7 +438,8 @@ TEST_F(GrpcTest, TrainRejectsBadInputWithExactCodes) {
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::MODEL_KIND_UNSPECIFIED); }), grpc::INVALID_ARGUMENT);
   // RGBD_MRF is implemented; the pointwise parameter max_iterations is not one of its options.
   EXPECT_EQ(with([](auto& r) { r.set_kind(v1::RGBD_MRF); }), grpc::INVALID_ARGUMENT);
-  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::CASCADE); }), grpc::UNIMPLEMENTED);
+  // CASCADE is implemented; max_iterations is not one of its keys either.
+  EXPECT_EQ(with([](auto& r) { r.set_kind(v1::CASCADE); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { r.set_model_name("a/b"); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { r.set_model_name(std::string(65, 'a')); }), grpc::INVALID_ARGUMENT);
   EXPECT_EQ(with([](auto& r) { (*r.mutable_parameters())["nope"] = "1"; }), grpc::INVALID_ARGUMENT);
@@ -495,7 +499,7 @@ TEST_F(GrpcTest, JobAndModelRpcsRejectBadInput) {
   EXPECT_EQ(reader->Finish().error_code(), grpc::FAILED_PRECONDITION);
 }
 
-TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
+TEST_F(GrpcTest, PerceptionMethodsCheckModelAndCloud) {
   const v1::PointCloud good = Message(TwoPlanes(1, 0.2));
   v1::PointCloud truncated = good;
   truncated.mutable_data()->resize(10);
@@ -516,18 +520,21 @@ TEST_F(GrpcTest, PendingMethodsValidateThenAnswerUnimplemented) {
 
   v1::LocalizeRequest localize;
   v1::LocalizeResponse localized;
+  // Localize is implemented (localize.cc): an unknown model is NOT_FOUND,
+  // one of another kind FAILED_PRECONDITION (LocalizeTrainsACascade...
+  // covers the rest).
   localize.mutable_model()->set_name("objects");
   localize.mutable_cloud()->set_server_path("planes.pcd");
   status = stub_->Localize(Context().get(), localize, &localized);
-  EXPECT_EQ(status.error_code(), grpc::UNIMPLEMENTED);
-  EXPECT_EQ(status.error_message(), "Localize: model kind CASCADE is not implemented yet");
-  localize.mutable_cloud()->set_server_path("../secret.pcd");
-  EXPECT_EQ(stub_->Localize(Context().get(), localize, &localized).error_code(),
-            grpc::PERMISSION_DENIED);
+  EXPECT_EQ(status.error_code(), grpc::NOT_FOUND);
   localize.mutable_model()->set_name("tiny");
-  localize.mutable_cloud()->set_server_path("planes.pcd");
+  status = stub_->Localize(Context().get(), localize, &localized);
+  EXPECT_EQ(status.error_code(), grpc::FAILED_PRECONDITION);
+  EXPECT_EQ(status.error_message(),
+            "Localize: model 'tiny:1' is of kind POINTWISE; Localize needs a CASCADE model");
+  localize.mutable_model()->set_name("bad name");
   EXPECT_EQ(stub_->Localize(Context().get(), localize, &localized).error_code(),
-            grpc::FAILED_PRECONDITION);
+            grpc::INVALID_ARGUMENT);
 
   v1::CompleteOcclusionsRequest complete;
   v1::CompleteOcclusionsResponse completed;
@@ -631,6 +638,112 @@ TEST_F(GrpcTest, ExportImportRoundTripInChunks) {
   v1::DeleteModelResponse deleted;
   ASSERT_TRUE(stub_->DeleteModel(Context().get(), del, &deleted).ok());
   EXPECT_EQ(deleted.deleted_versions_size(), 2);
+}
+
+// Train a small CASCADE model from simulated scans alone (no clouds, no
+// files), then Localize a held-out simulated scan through the server.
+TEST_F(GrpcTest, LocalizeTrainsACascadeFromSimulatedScansAndReturnsPoses) {
+  v1::TrainRequest train;
+  train.set_kind(v1::CASCADE);
+  train.set_model_name("objects");
+  // The model of cascade_kind_test (16 scans, 6 stages).
+  const std::map<std::string, std::string> parameters = {
+      {"classes", "kurt"},           {"sim_scans", "16"},           {"stages", "6"},
+      {"features_per_stage", "400"}, {"max_trees_per_stage", "30"}, {"min_neighbors", "1"}};
+  train.mutable_parameters()->insert(parameters.begin(), parameters.end());
+  v1::Job job;
+  {
+    auto context = Context();
+    ASSERT_TRUE(stub_->Train(context.get(), train, &job).ok());
+  }
+  const v1::Job done = WaitForJob(job.id());
+  ASSERT_EQ(done.state(), v1::Job::SUCCEEDED) << done.error();
+  EXPECT_EQ(done.metrics().at("validation_points"), 0);
+
+  sim::SimRequest request;
+  request.family = "localization";
+  request.sensor = "laser";
+  request.seed = 3;  // Trained on 1001..1016; the small cascade finds this scan's robot.
+  auto scan = sim::Simulate(request);
+  ASSERT_TRUE(scan.ok()) << scan.status();
+  ASSERT_TRUE(cloud::WritePcd(scan->output.cloud, (data_ / "scan.pcd").string()).ok());
+  const sim::Object* kurt = nullptr;
+  for (const auto& o : scan->scene.objects)
+    if (o.label == 11) kurt = &o;
+  ASSERT_NE(kurt, nullptr);
+
+  v1::LocalizeRequest localize;
+  v1::LocalizeResponse localized;
+  localize.mutable_model()->set_name("objects");
+  localize.mutable_cloud()->set_server_path("scan.pcd");
+  grpc::Status status = stub_->Localize(Context().get(), localize, &localized);
+  ASSERT_TRUE(status.ok()) << status.error_message();
+  EXPECT_EQ(localized.model().kind(), v1::CASCADE);
+  double nearest = 1e9;
+  for (const v1::Detection& d : localized.detections()) {
+    EXPECT_EQ(d.object_class(), "kurt");
+    EXPECT_GT(d.image_box().width(), 0);
+    if (!d.localized()) continue;
+    EXPECT_GT(d.d(), 0);
+    EXPECT_GE(d.quality(), 0);
+    EXPECT_LE(d.quality(), 1);
+    const auto& p = d.pose().position();
+    nearest = std::min(nearest, std::hypot(p.x() - kurt->pose.translation().x(),
+                                           p.y() - kurt->pose.translation().y(),
+                                           p.z() - kurt->pose.translation().z()));
+  }
+  EXPECT_LT(nearest, 0.15);
+  for (const char* stage : {"decode", "render", "detect", "raycast", "match", "evaluate", "total"})
+    EXPECT_TRUE(localized.timing().seconds().contains(stage)) << stage;
+
+  // Bad input, each with its code and the field named.
+  const auto code = [&](const v1::LocalizeRequest& r) {
+    v1::LocalizeResponse ignored;
+    return stub_->Localize(Context().get(), r, &ignored);
+  };
+  v1::LocalizeRequest bad = localize;
+  bad.add_object_classes("sofa");
+  status = code(bad);
+  EXPECT_EQ(status.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_TRUE(absl::StrContains(status.error_message(), "object_classes[0]"))
+      << status.error_message();
+  bad = localize;
+  (*bad.mutable_options())["yaw_starts"] = "0";
+  EXPECT_EQ(code(bad).error_code(), grpc::INVALID_ARGUMENT);
+  bad = localize;
+  (*bad.mutable_options())["nope"] = "1";
+  EXPECT_EQ(code(bad).error_code(), grpc::INVALID_ARGUMENT);
+  bad = localize;
+  bad.mutable_cloud()->set_server_path("planes.pcd");  // No reflectance.
+  status = code(bad);
+  EXPECT_EQ(status.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_TRUE(absl::StrContains(status.error_message(), "'reflectance'")) << status.error_message();
+  bad.mutable_cloud()->set_server_path("../secret.pcd");
+  EXPECT_EQ(code(bad).error_code(), grpc::PERMISSION_DENIED);
+  bad.mutable_cloud()->set_server_path("missing.pcd");
+  EXPECT_EQ(code(bad).error_code(), grpc::NOT_FOUND);
+
+  // A CASCADE model whose cascade XML is malformed does not import.
+  v1::Model model;
+  {
+    std::ifstream in(store_ / "objects" / "1" / "model.pb", std::ios::binary);
+    ASSERT_TRUE(model.ParseFromIstream(&in));
+  }
+  model.mutable_cascade()->mutable_classes(0)->set_depth_cascade("not xml");
+  v1::ModelInfo imported;
+  {
+    auto context = Context();
+    auto writer = stub_->ImportModel(context.get(), &imported);
+    v1::ModelChunk part;
+    part.mutable_info()->set_name("copy");
+    part.set_data(model.SerializeAsString());
+    ASSERT_LT(part.data().size(), 1u << 20);
+    writer->Write(part);
+    writer->WritesDone();
+    status = writer->Finish();
+  }
+  EXPECT_EQ(status.error_code(), grpc::INVALID_ARGUMENT);
+  EXPECT_TRUE(absl::StrContains(status.error_message(), "depth_cascade")) << status.error_message();
 }
 
 }  // namespace

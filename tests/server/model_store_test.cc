@@ -240,6 +240,10 @@ TEST_F(ModelStoreTest, RejectsBadNamesAndUnloadableModels) {
   const auto status = store->Commit("oak", mrf).status();
   EXPECT_EQ(status.code(), absl::StatusCode::kInvalidArgument);  // Pointwise parameters.
   EXPECT_EQ(status.message(), "rgbd_mrf: an RGBD_MRF model needs rgbd_mrf parameters");
+  v1::Model cascade = TinyPointwiseModel();
+  cascade.mutable_info()->set_kind(v1::CASCADE);
+  EXPECT_EQ(store->Commit("oak", cascade).status().message(),
+            "cascade: a CASCADE model needs cascade parameters");
   v1::Model unspecified = TinyPointwiseModel();
   unspecified.mutable_info()->set_kind(v1::MODEL_KIND_UNSPECIFIED);
   EXPECT_EQ(store->Commit("oak", unspecified).status().code(), absl::StatusCode::kInvalidArgument);

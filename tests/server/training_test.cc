@@ -74,6 +74,8 @@ TEST_F(TrainingTest, RejectsBadRequestsAtOnceNamingTheField) {
   EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
   bad.set_kind(v1::RGBD_MRF);  // Implemented; max_iterations is a pointwise parameter.
   EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
+  bad.set_kind(v1::CASCADE);  // Implemented; max_iterations is not one of its keys.
+  EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
 
   bad = request;
   bad.set_model_name("../planes");
@@ -97,6 +99,13 @@ TEST_F(TrainingTest, RejectsBadRequestsAtOnceNamingTheField) {
   bad = request;
   bad.clear_data_paths();
   EXPECT_EQ(PlanCode(bad), absl::StatusCode::kInvalidArgument);
+  // A CASCADE request may train from scans it simulates, and only then come without data.
+  v1::TrainRequest simulated;
+  simulated.set_kind(v1::CASCADE);
+  simulated.set_model_name("objects");
+  EXPECT_EQ(PlanCode(simulated), absl::StatusCode::kInvalidArgument);
+  (*simulated.mutable_parameters())["sim_scans"] = "2";
+  EXPECT_TRUE(PlanTraining(simulated, roots_).ok());
 
   bad = request;
   bad.add_data_paths("../outside.pcd");
