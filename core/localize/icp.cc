@@ -1,4 +1,5 @@
 #include "core/localize/icp.h"
+#include "core/localize/icp_target.h"
 
 #include <cmath>
 
@@ -24,13 +25,35 @@ absl::Status IcpOptions::Validate() const {
   return absl::OkStatus();
 }
 
+struct IcpTarget::Tree {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud{new pcl::PointCloud<pcl::PointXYZ>};
+  pcl::KdTreeFLANN<pcl::PointXYZ> index{false};
+};
+
+IcpTarget::IcpTarget(const cloud::Points& data) : tree_(std::make_unique<Tree>()) {
+  for (const auto& p : data)
+    if (p.allFinite()) tree_->cloud->push_back({p.x(), p.y(), p.z()});
+  if (!tree_->cloud->empty()) tree_->index.setInputCloud(tree_->cloud);
+}
+
+IcpTarget::~IcpTarget() = default;
+
+size_t IcpTarget::size() const { return tree_->cloud->size(); }
+
 absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const cloud::Points& data,
                               const Eigen::Isometry3d& initial, const IcpOptions& o,
                               const CancelToken& cancel) {
   if (absl::Status s = o.Validate(); !s.ok()) return s;
-  pcl::PointCloud<pcl::PointXYZ>::Ptr target(new pcl::PointCloud<pcl::PointXYZ>);
-  for (const auto& p : data)
-    if (p.allFinite()) target->push_back({p.x(), p.y(), p.z()});
+  const IcpTarget prepared(data);
+  return Icp(model, prepared, initial, o, cancel);
+}
+
+absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepared,
+                              const Eigen::Isometry3d& initial, const IcpOptions& o,
+                              const CancelToken& cancel) {
+  if (absl::Status s = o.Validate(); !s.ok()) return s;
+  const pcl::PointCloud<pcl::PointXYZ>::Ptr& target = prepared.tree().cloud;
+  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = prepared.tree().index;
   std::vector<Eigen::Vector3d> source;
   for (const auto& p : model)
     if (p.allFinite()) source.push_back(p.cast<double>());
@@ -39,8 +62,6 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const cloud::Points& d
     return absl::InvalidArgumentError(absl::StrCat("icp needs at least ", o.min_pairs,
                                                    " finite model and data points (model ",
                                                    source.size(), ", data ", target->size(), ")"));
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree(false);
-  tree.setInputCloud(target);
   IcpResult r;
   r.pose = initial;
   double limit = o.max_distance;

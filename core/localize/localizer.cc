@@ -11,6 +11,7 @@
 #include <pcl/point_types.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/localize/icp_target.h"
 
 namespace percept::localize {
 namespace {
@@ -144,6 +145,8 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   const auto score = [](const IcpResult& r, double limit) {
     return r.fitness * r.rms + (1 - r.fitness) * limit;
   };
+  // One kd-tree of the class model for every alignment of this detection.
+  const IcpTarget target(model.points);
   std::vector<std::pair<double, IcpResult>> coarse;
   for (int k = 0; k < o.yaw_starts; ++k) {
     if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
@@ -152,7 +155,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
         Eigen::AngleAxisd(2 * std::numbers::pi * k / o.yaw_starts, Eigen::Vector3d::UnitZ())
             .toRotationMatrix();
     initial.translation() = start;
-    auto r = Icp(data, model.points, initial.inverse(), o.coarse, cancel);
+    auto r = Icp(data, target, initial.inverse(), o.coarse, cancel);
     if (!r.ok()) {
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
       continue;
@@ -172,7 +175,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   IcpResult best = coarse.front().second;
   double best_score = std::numeric_limits<double>::max();
   for (size_t k = 0; k < std::min<size_t>(coarse.size(), o.refined_starts); ++k) {
-    auto fine = Icp(data, model.points, coarse[k].second.pose, o.fine, cancel);
+    auto fine = Icp(data, target, coarse[k].second.pose, o.fine, cancel);
     if (!fine.ok()) {
       if (fine.status().code() == absl::StatusCode::kCancelled) return fine.status();
       continue;

@@ -1,0 +1,37 @@
+// The data side of ICP (icp.h) prepared once: its finite points in a PCL
+// kd-tree, for many alignments against the same points. The localizer
+// aligns every detection from yaw_starts + refined_starts poses against one
+// class model; building the model's tree once instead of per alignment
+// saves that many tree builds (tens of thousands of points each).
+#pragma once
+
+#include <memory>
+
+#include "absl/status/statusor.h"
+#include "core/base/job_context.h"
+#include "core/cloud/point_cloud.h"
+#include "core/localize/icp.h"
+
+namespace percept::localize {
+
+class IcpTarget {
+ public:
+  explicit IcpTarget(const cloud::Points& data);
+  ~IcpTarget();
+  IcpTarget(const IcpTarget&) = delete;
+  IcpTarget& operator=(const IcpTarget&) = delete;
+  size_t size() const;  // Finite points.
+
+  struct Tree;
+  const Tree& tree() const { return *tree_; }
+
+ private:
+  std::unique_ptr<Tree> tree_;
+};
+
+// Icp(model, data, ...) with `data` prepared; the same result.
+absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& data,
+                              const Eigen::Isometry3d& initial, const IcpOptions& options,
+                              const CancelToken& cancel = {});
+
+}  // namespace percept::localize
