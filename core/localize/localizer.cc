@@ -11,6 +11,7 @@
 #include <pcl/point_types.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/localize/icp_target.h"
 
 namespace percept::localize {
 namespace {
@@ -92,22 +93,27 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   // nearest surface: ranges from its front (the 10th percentile) to
   // depth_margin behind it.
   cloud::Points candidates;
+  std::vector<int> candidate_index;
   std::vector<double> ranges;
   const Eigen::Vector3d origin = view.world_from_camera.translation();
   for (int i : PointsInBox(points, view, out->box, 0)) {
     const Eigen::Vector3f& p = points[i];
     if (std::isfinite(o.floor_height) && p.z() < o.floor_height + 0.03) continue;
     candidates.push_back(p);
+    candidate_index.push_back(i);
     ranges.push_back((p.cast<double>() - origin).norm());
   }
   cloud::Points data;
+  out->indices.clear();
   if (!ranges.empty()) {
     std::vector<double> sorted = ranges;
     std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 10, sorted.end());
     const double front = sorted[sorted.size() / 10];
     for (size_t k = 0; k < candidates.size(); ++k)
-      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin)
+      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin) {
         data.push_back(candidates[k]);
+        out->indices.push_back(candidate_index[k]);
+      }
   }
   out->points = static_cast<int>(data.size());
   timings->raycast_ms += Ms(t0);
@@ -139,6 +145,8 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   const auto score = [](const IcpResult& r, double limit) {
     return r.fitness * r.rms + (1 - r.fitness) * limit;
   };
+  // One kd-tree of the class model for every alignment of this detection.
+  const IcpTarget target(model.points);
   std::vector<std::pair<double, IcpResult>> coarse;
   for (int k = 0; k < o.yaw_starts; ++k) {
     if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
@@ -147,7 +155,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
         Eigen::AngleAxisd(2 * std::numbers::pi * k / o.yaw_starts, Eigen::Vector3d::UnitZ())
             .toRotationMatrix();
     initial.translation() = start;
-    auto r = Icp(data, model.points, initial.inverse(), o.coarse, cancel);
+    auto r = Icp(data, target, initial.inverse(), o.coarse, cancel);
     if (!r.ok()) {
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
       continue;
@@ -167,7 +175,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   IcpResult best = coarse.front().second;
   double best_score = std::numeric_limits<double>::max();
   for (size_t k = 0; k < std::min<size_t>(coarse.size(), o.refined_starts); ++k) {
-    auto fine = Icp(data, model.points, coarse[k].second.pose, o.fine, cancel);
+    auto fine = Icp(data, target, coarse[k].second.pose, o.fine, cancel);
     if (!fine.ok()) {
       if (fine.status().code() == absl::StatusCode::kCancelled) return fine.status();
       continue;
