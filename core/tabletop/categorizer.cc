@@ -323,7 +323,7 @@ bln::World Categorizer::MakeWorld(const std::vector<ObjectFeatures>& objects) co
     }
     for (const auto& r : f.relations) {
       const std::vector<std::string> pair = {comps[r.first], comps[r.second]};
-      w.facts["before"].insert(pair);
+      w.facts["mainPart"].insert(pair);
       w.evidence[bln::GroundKey("level", pair)] = r.level;
       w.evidence[bln::GroundKey("depth", pair)] = r.depth;
     }

@@ -146,17 +146,27 @@ void Components(const cloud::Points& points, const ObjectCandidate& object, cons
     cf.range = (mean.cast<float>() - viewpoint).norm();
     f->components.push_back(cf);
   }
-  for (size_t i = 0; i < f->components.size(); ++i) {
-    for (size_t j = i + 1; j < f->components.size(); ++j) {
-      const double dh = f->components[i].height - f->components[j].height;
-      const double dr = f->components[i].range - f->components[j].range;
-      ComponentRelation r;
-      r.first = static_cast<int>(i);
-      r.second = static_cast<int>(j);
-      r.level = dh > o.same_level ? "above" : dh < -o.same_level ? "below" : "same";
-      r.depth = dr > o.same_depth ? "behind" : dr < -o.same_depth ? "front" : "same";
-      f->relations.push_back(r);
-    }
+  // Each other component against the main (largest) one: n - 1 relations
+  // that say where the parts lie around the object's body. (All n^2 / 2
+  // pairs would repeat the same evidence many times over for the objects
+  // with many small near parts - plates, merged clusters - and drown the
+  // other features.)
+  const auto& cs = f->components;
+  if (cs.size() < 2) return;
+  const size_t main = static_cast<size_t>(
+      std::max_element(cs.begin(), cs.end(),
+                       [](const auto& x, const auto& y) { return x.points < y.points; }) -
+      cs.begin());
+  for (size_t j = 0; j < cs.size(); ++j) {
+    if (j == main) continue;
+    const double dh = cs[main].height - cs[j].height;
+    const double dr = cs[main].range - cs[j].range;
+    ComponentRelation r;
+    r.first = static_cast<int>(main);
+    r.second = static_cast<int>(j);
+    r.level = dh > o.same_level ? "above" : dh < -o.same_level ? "below" : "same";
+    r.depth = dr > o.same_depth ? "behind" : dr < -o.same_depth ? "front" : "same";
+    f->relations.push_back(r);
   }
 }
 

@@ -80,7 +80,8 @@ struct Ellipse {
   double center_u = 0, center_v = 0, a = 0, b = 0, angle_deg = 0;  // In the colour image.
 };
 
-// Relations of components first < second (VI-A): the first's centroid is
+// Relations (VI-A) of an object's main (largest) component `first` to each
+// other component `second`: the first's centroid is
 // above / below / at the same level as the second's (same_level), and in
 // front of / behind / at the same depth as it from the viewpoint (same_depth).
 struct ComponentRelation {

@@ -551,6 +551,14 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
   if (o.use_amplitude && cloud.organized() && cloud.HasField("amplitude")) {
     auto amplitude = cloud::ReadFloatField(cloud, "amplitude");
     if (!amplitude.ok()) return amplitude.status();
+    if (o.range_compensated_amplitude) {
+      // a * r^2: the 1/r^2 fall-off of the modulated light removed, so that
+      // the table's amplitude statistics describe its reflectance rather
+      // than its distance (the SR-4000's own "convert to gray" mode).
+      for (size_t i = 0; i < amplitude->size(); ++i) {
+        (*amplitude)[i] *= ((*points)[i] - viewpoint).squaredNorm();
+      }
+    }
     AmplitudeInput in{cloud.width, cloud.height, &*amplitude, &*points, &seg};
     seg.amplitude = GrowAmplitudeRegions(in, o);
   }

@@ -90,6 +90,12 @@ struct SegmentationOptions {
   // are kept in the cluster but not listed as components.
   int min_component_points = 15;
   bool use_amplitude = true;  // False: geometry only even when amplitude is present.
+  // Region growing on amplitude * range^2 (metres): without it the 1/r^2
+  // fall-off across a table seen obliquely makes sigma of the table's
+  // amplitude a large share of its mean (~45 % on the simulated views), so
+  // the 2-sigma tests of section V separate nothing and flat objects with
+  // their own amplitude (silverware) are merged into the table.
+  bool range_compensated_amplitude = true;
 
   absl::Status Validate() const;
 };

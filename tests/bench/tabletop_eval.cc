@@ -5,6 +5,7 @@
 // one JSON object (for docs/benchmarks/tabletop.sh) and the tables on stderr.
 //
 //   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
+//                         [--dump FILE]   (every candidate's features, JSON)
 //
 // Training scenes use seeds 1..N (8 objects each), test scenes seeds
 // 100001.. (K objects, more touching: the paper's cluttered test scene).
@@ -16,12 +17,15 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/ml.hpp>
 
 #include "core/cloud/io.h"
@@ -192,6 +196,39 @@ nlohmann::json SegmentationByCategory(uint64_t first_seed, int count, int object
   return j;
 }
 
+// Every candidate's features and truth (for looking at the data: --dump).
+nlohmann::json DumpObjects(const Extracted& e, const Categorizer* c) {
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t v = 0; v < e.views.size(); ++v) {
+    std::vector<CategorizedObject> predicted;
+    if (c != nullptr) {
+      std::vector<ObjectFeatures> features;
+      for (const auto& o : e.views[v]) features.push_back(o.features);
+      if (auto r = c->Infer(features); r.ok()) predicted = *std::move(r);
+    }
+    for (size_t k = 0; k < e.views[v].size(); ++k) {
+      const LabeledObject& o = e.views[v][k];
+      nlohmann::json j = {
+          {"view", v}, {"category", kClasses[o.category]}, {"attributes", o.features.attributes}};
+      if (k < predicted.size()) {
+        j["predicted"] = kClasses[predicted[k].category];
+        j["posterior"] = predicted[k].posterior;
+      }
+      for (const auto& c : o.features.components)
+        j["components"].push_back({{"role", RoleName(c.role)},
+                                   {"points", c.points},
+                                   {"height", c.height},
+                                   {"range", c.range}});
+      for (const auto& r : o.features.relations)
+        j["relations"].push_back({r.first, r.second, r.level, r.depth});
+      for (const auto& x : o.features.ellipses)
+        j["ellipses"].push_back({{"ratio", x.ratio}, {"tilt", x.tilt_deg}, {"a", x.a}});
+      out.push_back(j);
+    }
+  }
+  return out;
+}
+
 nlohmann::json Row(const std::string& name, const eval::ConfusionMatrix& m) {
   std::fprintf(stderr, "%s\n%s\n", name.c_str(), PaperTable(m, "ambiguous").c_str());
   nlohmann::json j = PaperJson(m, "ambiguous");
@@ -225,7 +262,39 @@ nlohmann::json MosdJson() {
   return j;
 }
 
-int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed) {
+// The colour image of one view with every candidate's projected outline
+// (blue) and the ellipses kept on it (green): --image SEED FILE.
+int DrawView(uint64_t seed, const std::string& file) {
+  auto v = testing::SimulateView(seed, {{"objects", "12"}, {"touching_probability", "0.4"}});
+  if (!v.ok() || !v->images.color) return std::fprintf(stderr, "no view\n"), 1;
+  const CategorizerOptions options = testing::SimOptions();
+  auto seg = Segment(v->cloud, options.segmentation);
+  if (!seg.ok()) return std::fprintf(stderr, "%s\n", seg.status().ToString().c_str()), 1;
+  auto features = ComputeFeatures(v->cloud, *seg, v->images, options.features);
+  if (!features.ok()) return 1;
+  const CameraImage& cam = *v->images.color;
+  cv::Mat out = cam.image.clone();
+  auto points = cloud::ReadPoints(v->cloud);
+  const Eigen::Isometry3d to_camera = cam.camera_in_cloud.inverse();
+  for (size_t k = 0; k < seg->objects.size(); ++k) {
+    for (uint32_t i : seg->objects[k].indices) {
+      const Eigen::Vector3d c = to_camera * (*points)[i].cast<double>();
+      if (c.z() <= 0) continue;
+      cv::circle(out, {int(cam.fx * c.x() / c.z() + cam.cx), int(cam.fy * c.y() / c.z() + cam.cy)},
+                 1, {255, 0, 0}, -1);
+    }
+    for (const auto& e : (*features)[k].ellipses)
+      cv::ellipse(out,
+                  cv::RotatedRect({float(e.center_u), float(e.center_v)},
+                                  {float(2 * e.a), float(2 * e.b)}, float(e.angle_deg)),
+                  {0, 255, 0}, 1);
+  }
+  cv::imwrite(file, out);
+  return 0;
+}
+
+int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
+        const std::string& dump) {
   const CategorizerOptions options = testing::SimOptions();
   auto train = Extract(1, train_scenes, 8, 0.2, options);
   if (!train.ok()) return std::fprintf(stderr, "%s\n", train.status().ToString().c_str()), 1;
@@ -245,6 +314,11 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed)
     auto c = Categorizer::TrainOnObjects(train->views, kClasses, DefaultDeclarations(), o);
     if (!c.ok()) return std::fprintf(stderr, "%s\n", c.status().ToString().c_str()), 1;
     if (without.empty()) full_train_s = Since(start);
+    if (without.empty() && !dump.empty()) {
+      std::ofstream(dump) << nlohmann::json{{"train", DumpObjects(*train, &*c)},
+                                            {"test", DumpObjects(*test, &*c)}}
+                                 .dump();
+    }
     rows.push_back(Row(name, Score(*c, *test)));
   }
   rows.push_back(Row("decision tree", DecisionTree(*train, *test)));
@@ -275,11 +349,18 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed)
 int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
   uint64_t test_seed = 100001;
+  std::string dump;
   for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--validation") {
       test_seed = 200001;
       --i;
+      continue;
+    }
+    if (flag == "--image" && i + 2 < argc)
+      return percept::tabletop::DrawView(std::atoll(argv[i + 1]), argv[i + 2]);
+    if (flag == "--dump" && i + 1 < argc) {
+      dump = argv[i + 1];
       continue;
     }
     int* target = flag == "--train"          ? &train
@@ -290,5 +371,5 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
     *target = std::atoi(argv[i + 1]);
   }
-  return percept::tabletop::Run(train, test, objects, test_seed);
+  return percept::tabletop::Run(train, test, objects, test_seed, dump);
 }
