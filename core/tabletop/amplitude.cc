@@ -58,6 +58,7 @@ struct Region {
   std::vector<uint32_t> pixels;
   size_t table = 0;
   double amplitude = 0, height = 0;
+  size_t in_plane = 0;  // Points within plane_distance of the table plane.
   Eigen::Vector3f normal = Eigen::Vector3f::Zero();
 };
 
@@ -84,12 +85,14 @@ Region Grow(const AmplitudeInput& in, const AmplitudeStats& s, double gap, uint3
   return r;
 }
 
-void Describe(const AmplitudeInput& in, Region* r) {
+void Describe(const AmplitudeInput& in, double plane_distance, Region* r) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (uint32_t i : r->pixels) {
     if (in.seg->roles[i] == PointRole::kTable) ++r->table;
     r->amplitude += (*in.amplitude)[i];
-    r->height += in.seg->Height((*in.points)[i]);
+    const double h = in.seg->Height((*in.points)[i]);
+    r->height += h;
+    r->in_plane += std::abs(h) <= plane_distance;
     mean += (*in.points)[i].cast<double>();
   }
   const double n = static_cast<double>(r->pixels.size());
@@ -111,8 +114,12 @@ void Relabel(const AmplitudeInput& in, const AmplitudeStats& s, const Segmentati
   auto& roles = in.seg->roles;
   const bool distinctive = std::abs(r.amplitude - s.mean) > 2 * s.sigma;
   const bool mostly_table = 2 * r.table >= r.pixels.size();
-  const bool flat = r.normal.squaredNorm() == 0 || std::abs(r.normal.dot(in.seg->normal)) >=
-                                                       std::cos(o.merge_normal_deg * M_PI / 180.0);
+  // Flat: its normal agrees with the table's, or (small or strip-like
+  // regions, whose own normal is ill-defined) 90 % of it lies in the plane.
+  const bool flat =
+      r.normal.squaredNorm() == 0 ||
+      std::abs(r.normal.dot(in.seg->normal)) >= std::cos(o.merge_normal_deg * M_PI / 180.0) ||
+      10 * r.in_plane >= 9 * r.pixels.size();
   if (mostly_table && !distinctive && flat) {
     for (uint32_t i : r.pixels) {
       if (in.seg->Height((*in.points)[i]) < o.near_height) roles[i] = PointRole::kTable;
@@ -139,7 +146,7 @@ AmplitudeStats GrowAmplitudeRegions(const AmplitudeInput& in, const Segmentation
   for (uint32_t i = 0; i < in.seg->roles.size(); ++i) {
     if (visited[i] || !IsGrowable(in.seg->roles[i]) || !std::isfinite((*in.amplitude)[i])) continue;
     regions.push_back(Grow(in, s, o.cluster_tolerance, i, visited));
-    Describe(in, &regions.back());
+    Describe(in, o.plane_distance, &regions.back());
   }
   for (const Region& r : regions) Relabel(in, s, o, r);
   return s;

@@ -6,6 +6,8 @@
 //
 //   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
 //                         [--dump FILE]   (every candidate's features, JSON)
+//                         [--laplace X] [--max-clusters N]   (options to compare)
+//   percept_tabletop_eval --image SEED FILE   (a view's candidates and ellipses)
 //
 // Training scenes use seeds 1..N (8 objects each), test scenes seeds
 // 100001.. (K objects, more touching: the paper's cluttered test scene).
@@ -294,8 +296,10 @@ int DrawView(uint64_t seed, const std::string& file) {
 }
 
 int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
-        const std::string& dump) {
-  const CategorizerOptions options = testing::SimOptions();
+        const std::string& dump, double laplace, int max_clusters) {
+  CategorizerOptions options = testing::SimOptions();
+  if (laplace >= 0) options.laplace = laplace;
+  if (max_clusters > 0) options.discretizer.max_clusters = max_clusters;
   auto train = Extract(1, train_scenes, 8, 0.2, options);
   if (!train.ok()) return std::fprintf(stderr, "%s\n", train.status().ToString().c_str()), 1;
   auto test = Extract(test_seed, test_scenes, test_objects, 0.4, options);
@@ -350,6 +354,8 @@ int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
   uint64_t test_seed = 100001;
   std::string dump;
+  double laplace = -1;
+  int max_clusters = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--validation") {
@@ -359,6 +365,14 @@ int main(int argc, char** argv) {
     }
     if (flag == "--image" && i + 2 < argc)
       return percept::tabletop::DrawView(std::atoll(argv[i + 1]), argv[i + 2]);
+    if (flag == "--laplace" && i + 1 < argc) {
+      laplace = std::atof(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--max-clusters" && i + 1 < argc) {
+      max_clusters = std::atoi(argv[i + 1]);
+      continue;
+    }
     if (flag == "--dump" && i + 1 < argc) {
       dump = argv[i + 1];
       continue;
@@ -371,5 +385,5 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
     *target = std::atoi(argv[i + 1]);
   }
-  return percept::tabletop::Run(train, test, objects, test_seed, dump);
+  return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters);
 }
