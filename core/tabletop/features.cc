@@ -225,6 +225,56 @@ bool OnTable(const Ellipse& e, const Eigen::Vector3d& ray, const Eigen::Vector3d
   return cosine >= std::cos(max_error_deg * kDegree);
 }
 
+// A contour cut at its corners (the direction over `step` pixels turns by
+// more than max_turn_deg): the arcs of partly visible ellipses - the rim of
+// a vessel whose far half runs into the silhouette, a base seen in front -
+// each fitted on its own (section VI-B: partial ellipses are found too).
+std::vector<std::vector<cv::Point>> Arcs(const std::vector<cv::Point>& contour, int step,
+                                         double max_turn_deg) {
+  const int n = static_cast<int>(contour.size());
+  std::vector<std::vector<cv::Point>> arcs;
+  if (n < 4 * step) return arcs;
+  const auto direction = [&](int i) {
+    const cv::Point d = contour[(i + step) % n] - contour[i];
+    return std::atan2(static_cast<double>(d.y), static_cast<double>(d.x));
+  };
+  std::vector<char> corner(n, 0);
+  for (int i = 0; i < n; ++i) {
+    double turn = direction(i) - direction((i - step + n) % n);
+    turn = std::abs(std::remainder(turn, 2 * M_PI)) / kDegree;
+    corner[i] = turn > max_turn_deg;
+  }
+  int start = 0;
+  while (start < n && !corner[start]) ++start;
+  if (start == n) return arcs;  // No corner: the whole contour is tried as it is.
+  std::vector<cv::Point> arc;
+  for (int k = 1; k <= n; ++k) {
+    const int i = (start + k) % n;
+    if (corner[i]) {
+      if (!arc.empty()) arcs.push_back(std::move(arc));
+      arc.clear();
+    } else {
+      arc.push_back(contour[i]);
+    }
+  }
+  if (!arc.empty()) arcs.push_back(std::move(arc));
+  return arcs;
+}
+
+// Share of the ellipse's circumference (in its parameter angle, 10-degree
+// bins) that the points cover.
+double Coverage(const std::vector<cv::Point>& points, const cv::RotatedRect& e) {
+  const double a = e.size.width / 2, b = e.size.height / 2;
+  const double c = std::cos(e.angle * kDegree), s = std::sin(e.angle * kDegree);
+  std::vector<char> bins(36, 0);
+  for (const auto& p : points) {
+    const double dx = p.x - e.center.x, dy = p.y - e.center.y;
+    const double t = std::atan2((-s * dx + c * dy) / b, (c * dx + s * dy) / a);
+    bins[std::min(35, static_cast<int>((t + M_PI) / (2 * M_PI) * 36))] = 1;
+  }
+  return std::count(bins.begin(), bins.end(), 1) / 36.0;
+}
+
 std::vector<Ellipse> FindEllipses(const CameraImage& cam, const cloud::Points& points,
                                   const ObjectCandidate& object, const Segmentation& seg,
                                   const FeatureOptions& o) {
@@ -251,9 +301,15 @@ std::vector<Ellipse> FindEllipses(const CameraImage& cam, const cloud::Points& p
       Project(cam, to_camera, (centroid + 0.05 * seg.normal.cast<double>()).cast<float>(), &p1)) {
     normal_dir = p1 - p0;
   }
+  std::vector<std::vector<cv::Point>> pieces = contours;
   for (const auto& contour : contours) {
+    for (auto& arc : Arcs(contour, 3, o.max_arc_turn_deg)) pieces.push_back(std::move(arc));
+  }
+  for (const auto& contour : pieces) {
     if (static_cast<int>(contour.size()) < o.min_ellipse_points) continue;
     const cv::RotatedRect r = cv::fitEllipse(contour);
+    if (!(r.size.width > 0 && r.size.height > 0) || Coverage(contour, r) < o.min_arc_coverage)
+      continue;
     Ellipse e;
     e.center_u = r.center.x;
     e.center_v = r.center.y;
@@ -405,6 +461,9 @@ absl::Status FeatureOptions::Validate() const {
   if (dilate_pixels < 0) return absl::InvalidArgumentError("dilate_pixels: must be >= 0");
   if (min_ellipse_points < 5) return absl::InvalidArgumentError("min_ellipse_points: must be >= 5");
   if (max_ellipses < 0) return absl::InvalidArgumentError("max_ellipses: must be >= 0");
+  if (!(max_arc_turn_deg > 0) || !(min_arc_coverage >= 0 && min_arc_coverage <= 1))
+    return absl::InvalidArgumentError(
+        "max_arc_turn_deg: must be > 0; min_arc_coverage: must be in [0, 1]");
   return absl::OkStatus();
 }
 

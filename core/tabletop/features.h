@@ -63,6 +63,11 @@ struct FeatureOptions {
   double min_ellipse_axis = 4;         // Pixels, semi-minor axis at least.
   double max_ellipse_residual = 0.12;  // Mean |(x/a)^2 + (y/b)^2 - 1| of the contour.
   double max_tilt_error_deg = 25;      // Circle-on-table consistency (see features.cc).
+  // Contours are also cut at corners (turns of more than max_arc_turn_deg)
+  // into arcs fitted on their own; an ellipse must be covered by its points
+  // over at least min_arc_coverage of its circumference.
+  double max_arc_turn_deg = 45;
+  double min_arc_coverage = 0.25;
   int max_ellipses = 6;                // Per object, the largest kept.
   absl::Status Validate() const;
 };
