@@ -58,6 +58,32 @@ TEST(Features, DescribeABoxStandingOnTheTable) {
   EXPECT_GT(a.at("longness"), a.at("thickness"));
 }
 
+TEST(Features, RelationsGoFromTheMainComponentToEachOther) {
+  // A 20 cm box: its points below near_height (2 cm) are a `near`
+  // component, the rest the larger `outside` one, which lies above it.
+  const auto scene = MakeScene(1.0f, {{{0, 0, 0}, {0.1f, 0.1f, 0.2f}}});
+  auto seg = Segment(scene.cloud, {});
+  ASSERT_TRUE(seg.ok());
+  ASSERT_EQ(seg->objects.size(), 1u);
+  auto f = ComputeFeatures(scene.cloud, *seg, {}, {});
+  ASSERT_TRUE(f.ok()) << f.status();
+  const ObjectFeatures& o = (*f)[0];
+  ASSERT_GE(o.components.size(), 2u);
+  ASSERT_EQ(o.relations.size(), o.components.size() - 1);
+  size_t main = 0;
+  for (size_t k = 1; k < o.components.size(); ++k) {
+    if (o.components[k].points > o.components[main].points) main = k;
+  }
+  EXPECT_EQ(o.components[main].role, PointRole::kOutside);
+  for (const ComponentRelation& r : o.relations) {
+    EXPECT_EQ(r.first, static_cast<int>(main));
+    EXPECT_NE(r.second, static_cast<int>(main));
+    if (o.components[r.second].role == PointRole::kNear) {
+      EXPECT_EQ(r.level, "above");
+    }
+  }
+}
+
 TEST(Categorizer, LearnsFlatAgainstTallBoxesAndRoundTripsThroughProto) {
   const Data train = TrainingData(8);
   auto c = Categorizer::Train(train.views, {"flat", "tall"}, DefaultDeclarations(), {});
