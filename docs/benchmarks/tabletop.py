@@ -76,8 +76,9 @@ def main():
                   "above): found = a candidate with IoU >= 0.5; merged = one candidate holds "
                   "most of its points with other objects; partial = its largest share in any "
                   "candidate is under half; missed = in no candidate; scored points = mean "
-                  "per object. Glass passes most of the TOF light and silverware lies within "
-                  "the table plane's noise, so few of either are segmentable:", ""]
+                  "per object. Glass passes most of the TOF light, so few glasses are "
+                  "segmentable; silverware lies within the table plane's noise and is found "
+                  "by its amplitude alone (region growing on range-compensated amplitude):", ""]
         lines += segmentation(ev["test_segmentation"]) + [""]
     lines += ["Full model per class (Table I, top) and its confusion matrix (Table II):", ""]
     lines += per_class(full) + [""] + confusion(full) + [""]
