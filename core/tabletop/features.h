@@ -68,7 +68,7 @@ struct FeatureOptions {
   // over at least min_arc_coverage of its circumference.
   double max_arc_turn_deg = 45;
   double min_arc_coverage = 0.25;
-  int max_ellipses = 6;                // Per object, the largest kept.
+  int max_ellipses = 6;  // Per object, the largest kept.
   absl::Status Validate() const;
 };
 
