@@ -3,7 +3,9 @@
 #include "core/tabletop/segmentation.h"
 
 #include <gtest/gtest.h>
+#include <random>
 
+#include "core/cloud/point_cloud.h"
 #include "core/tabletop/scoring.h"
 #include "tests/core/tabletop/synthetic_scene.h"
 
@@ -71,6 +73,76 @@ TEST(Segmentation, RejectsBadOptionsNamingTheField) {
   auto seg = Segment(MakeScene(0.5f, {}).cloud, o);
   ASSERT_FALSE(seg.ok());
   EXPECT_NE(seg.status().message().find("plane_distance"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace percept::tabletop
+
+namespace percept::tabletop {
+namespace {
+
+// An organized 121 x 81 view of a 1.2 x 0.8 m table (1 cm grid) seen
+// obliquely from (0, -1.2, 0.8), amplitude = reflectance / r^2 with 3 %
+// noise: table 0.5, a flat 3 x 8 cm metal strip (a knife) 0.3 in its plane.
+cloud::PointCloud StripOnTable(std::vector<char>* strip) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 1);
+  const Eigen::Vector3f sensor(0, -1.2f, 0.8f);
+  const uint32_t w = 121, h = 81;
+  cloud::Points points;
+  std::vector<double> amplitude;
+  strip->clear();
+  for (uint32_t v = 0; v < h; ++v) {
+    for (uint32_t u = 0; u < w; ++u) {
+      const Eigen::Vector3f p(0.01f * u - 0.6f, 0.01f * v - 0.4f,
+                              0.001f * static_cast<float>(noise(rng)));
+      const bool metal = u >= 60 && u < 63 && v >= 40 && v < 48;
+      points.push_back(p);
+      strip->push_back(metal);
+      amplitude.push_back((metal ? 0.3 : 0.5) / (p - sensor).squaredNorm() *
+                          (1 + 0.03 * noise(rng)));
+    }
+  }
+  cloud::PointCloud c = cloud::FromPoints(points);
+  c.width = w;
+  c.height = h;
+  c.row_step = w * c.point_step;
+  c.sensor_origin.translation() = sensor.cast<double>();
+  return *cloud::WithField(c, "amplitude", cloud::DataType::kFloat32, amplitude);
+}
+
+// Points of `strip` in the candidate that holds most of them.
+size_t StripPointsFound(const Segmentation& seg, const std::vector<char>& strip) {
+  size_t best = 0;
+  for (const auto& o : seg.objects) {
+    size_t n = 0;
+    for (uint32_t i : o.indices) n += strip[i];
+    best = std::max(best, n);
+  }
+  return best;
+}
+
+TEST(Segmentation, RangeCompensatedAmplitudeFindsAFlatObjectInTheTablePlane) {
+  std::vector<char> strip;
+  const cloud::PointCloud cloud = StripOnTable(&strip);
+  SegmentationOptions o;
+  o.min_cluster_points = 15;
+  o.min_component_points = 5;
+  auto seg = Segment(cloud, o);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_TRUE(seg->table_found);
+  EXPECT_TRUE(seg->amplitude.used);
+  // Compensated, the table's sigma is its noise: the strip stands out.
+  EXPECT_LT(seg->amplitude.sigma, 0.1 * seg->amplitude.mean);
+  EXPECT_GE(StripPointsFound(*seg, strip), 20u);  // Of 24.
+
+  // Raw amplitude falls off ~3x across the table: sigma swamps the strip,
+  // which is merged into the table (what the simulated silverware suffered).
+  o.range_compensated_amplitude = false;
+  auto raw = Segment(cloud, o);
+  ASSERT_TRUE(raw.ok());
+  EXPECT_GT(raw->amplitude.sigma, 0.2 * raw->amplitude.mean);  // ~26 % here.
+  EXPECT_EQ(StripPointsFound(*raw, strip), 0u);
 }
 
 }  // namespace
