@@ -238,6 +238,7 @@ void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action)
   cmd->add_option("--option", o->options,
                   "Segmentation override KEY=VALUE (repeatable): up, plane_distance, near_height, "
                   "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
+                  "range_compensated_amplitude, "
                   "flying_pixel_jump");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback(

@@ -84,6 +84,7 @@ const std::vector<std::string>& SegmentationKeys() {
                                                 "min_cluster_points",
                                                 "min_component_points",
                                                 "use_amplitude",
+                                                "range_compensated_amplitude",
                                                 "flying_pixel_jump"};
   return keys;
 }
@@ -137,26 +138,33 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       return absl::InvalidArgumentError("use_amplitude: true or false");
     o.segmentation.use_amplitude = it->second == "true";
   }
+  if (auto it = p.find("range_compensated_amplitude"); it != p.end()) {
+    if (it->second != "true" && it->second != "false")
+      return absl::InvalidArgumentError("range_compensated_amplitude: true or false");
+    o.segmentation.range_compensated_amplitude = it->second == "true";
+  }
   if (auto s = o.Validate(); !s.ok()) return s;
   return o;
 }
 
 std::map<std::string, std::string> CategorizerOptions::ToParameters() const {
   const auto& u = segmentation.up;
-  return {{"laplace", absl::StrCat(laplace)},
-          {"min_iou", absl::StrCat(min_iou)},
-          {"ambiguous_class", ambiguous_class},
-          {"without", absl::StrJoin(without, ",")},
-          {"up", absl::StrCat(u.x(), ",", u.y(), ",", u.z())},
-          {"plane_distance", absl::StrCat(segmentation.plane_distance)},
-          {"near_height", absl::StrCat(segmentation.near_height)},
-          {"cluster_tolerance", absl::StrCat(segmentation.cluster_tolerance)},
-          {"min_cluster_points", absl::StrCat(segmentation.min_cluster_points)},
-          {"min_component_points", absl::StrCat(segmentation.min_component_points)},
-          {"use_amplitude", segmentation.use_amplitude ? "true" : "false"},
-          {"flying_pixel_jump", absl::StrCat(segmentation.flying_pixel_jump)},
-          {"max_clusters", absl::StrCat(discretizer.max_clusters)},
-          {"folds", absl::StrCat(discretizer.folds)}};
+  return {
+      {"laplace", absl::StrCat(laplace)},
+      {"min_iou", absl::StrCat(min_iou)},
+      {"ambiguous_class", ambiguous_class},
+      {"without", absl::StrJoin(without, ",")},
+      {"up", absl::StrCat(u.x(), ",", u.y(), ",", u.z())},
+      {"plane_distance", absl::StrCat(segmentation.plane_distance)},
+      {"near_height", absl::StrCat(segmentation.near_height)},
+      {"cluster_tolerance", absl::StrCat(segmentation.cluster_tolerance)},
+      {"min_cluster_points", absl::StrCat(segmentation.min_cluster_points)},
+      {"min_component_points", absl::StrCat(segmentation.min_component_points)},
+      {"use_amplitude", segmentation.use_amplitude ? "true" : "false"},
+      {"range_compensated_amplitude", segmentation.range_compensated_amplitude ? "true" : "false"},
+      {"flying_pixel_jump", absl::StrCat(segmentation.flying_pixel_jump)},
+      {"max_clusters", absl::StrCat(discretizer.max_clusters)},
+      {"folds", absl::StrCat(discretizer.folds)}};
 }
 
 absl::StatusOr<SegmentationOptions> CategorizerOptions::SegmentationFor(
