@@ -63,7 +63,12 @@ struct FeatureOptions {
   double min_ellipse_axis = 4;         // Pixels, semi-minor axis at least.
   double max_ellipse_residual = 0.12;  // Mean |(x/a)^2 + (y/b)^2 - 1| of the contour.
   double max_tilt_error_deg = 25;      // Circle-on-table consistency (see features.cc).
-  int max_ellipses = 6;                // Per object, the largest kept.
+  // Contours are also cut at corners (turns of more than max_arc_turn_deg)
+  // into arcs fitted on their own; an ellipse must be covered by its points
+  // over at least min_arc_coverage of its circumference.
+  double max_arc_turn_deg = 45;
+  double min_arc_coverage = 0.25;
+  int max_ellipses = 6;  // Per object, the largest kept.
   absl::Status Validate() const;
 };
 
@@ -80,7 +85,8 @@ struct Ellipse {
   double center_u = 0, center_v = 0, a = 0, b = 0, angle_deg = 0;  // In the colour image.
 };
 
-// Relations of components first < second (VI-A): the first's centroid is
+// Relations (VI-A) of an object's main (largest) component `first` to each
+// other component `second`: the first's centroid is
 // above / below / at the same level as the second's (same_level), and in
 // front of / behind / at the same depth as it from the viewpoint (same_depth).
 struct ComponentRelation {
