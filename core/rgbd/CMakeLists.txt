@@ -3,7 +3,7 @@
 # region graph (III-A), features and LVQ1 vocabularies (III-E), the MRF
 # energy (III-B, III-C) and its LP-relaxation inference with COIN-OR Clp
 # (III-D, EPL-2.0). PCL and OpenCV contrib only inside the .cc files.
-target_sources(percept_core PRIVATE datasets.cc evaluation.cc features.cc frame.cc geometric.cc hole_filling.cc
+target_sources(percept_core PRIVATE datasets.cc evaluation.cc features.cc frame.cc geometric.cc hole_filling.cc slic.cc
                lp_inference.cc model_proto.cc mrf.cc params.cc superpixels.cc
                vocabulary.cc)
 find_package(PkgConfig REQUIRED)

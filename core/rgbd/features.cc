@@ -10,9 +10,8 @@
 #include <opencv2/imgproc.hpp>
 
 namespace percept::rgbd {
-namespace {
 
-cv::Mat Appearance(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
+cv::Mat AppearanceFeatures(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   cv::Mat gray;
   cv::cvtColor(f.color, gray, cv::COLOR_BGR2GRAY);
   std::vector<cv::KeyPoint> keypoints;
@@ -41,7 +40,7 @@ cv::Mat Appearance(const Frame& f, const Superpixels& s, const FeatureOptions& o
   return out;
 }
 
-cv::Mat Shape(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
+cv::Mat ShapeFeatures(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   const int stride = o.surface_stride;
   auto surface = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   surface->width = static_cast<uint32_t>((f.width() + stride - 1) / stride);
@@ -102,8 +101,6 @@ cv::Mat Shape(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   return out;
 }
 
-}  // namespace
-
 absl::Status FeatureOptions::Validate() const {
   if (!(sift_size > 1)) return absl::InvalidArgumentError("sift_size: must be > 1 pixel");
   if (!(lab_weight >= 0)) return absl::InvalidArgumentError("lab_weight: must be >= 0");
@@ -119,8 +116,8 @@ absl::StatusOr<RegionFeatures> ComputeRegionFeatures(const Frame& f, const Super
     return absl::InvalidArgumentError("superpixels: label image size differs from the frame");
   }
   RegionFeatures r;
-  r.appearance = Appearance(f, s, o);
-  r.shape = Shape(f, s, o);
+  r.appearance = AppearanceFeatures(f, s, o);
+  r.shape = ShapeFeatures(f, s, o);
   return r;
 }
 

@@ -37,6 +37,13 @@ struct RegionFeatures {
   cv::Mat shape;       // CV_32F, regions x 33.
 };
 
+// The two halves (ComputeRegionFeatures runs both, in parallel), exposed
+// for the stage benchmarks: regions x 131 and regions x 33, CV_32F.
+cv::Mat AppearanceFeatures(const Frame& filled, const Superpixels& superpixels,
+                           const FeatureOptions& options);
+cv::Mat ShapeFeatures(const Frame& filled, const Superpixels& superpixels,
+                      const FeatureOptions& options);
+
 // On a hole-filled frame and its superpixels.
 absl::StatusOr<RegionFeatures> ComputeRegionFeatures(const Frame& filled,
                                                      const Superpixels& superpixels,

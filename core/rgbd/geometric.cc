@@ -1,6 +1,7 @@
 #include "core/rgbd/geometric.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <iterator>
 #include <limits>
@@ -22,6 +23,15 @@ namespace percept::rgbd {
 namespace {
 
 using Cloud = pcl::PointCloud<pcl::PointXYZ>;
+using Clock = std::chrono::steady_clock;
+
+// Seconds since `t`; restarts `t`.
+double Lap(Clock::time_point& t) {
+  const auto now = Clock::now();
+  const double s = std::chrono::duration<double>(now - t).count();
+  t = now;
+  return s;
+}
 
 double Rad(double deg) { return deg * M_PI / 180.0; }
 
@@ -253,6 +263,8 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
   if (n == 0 || frame.points.type() != CV_32FC3) {
     return absl::InvalidArgumentError("frame: no points");
   }
+  auto t = Clock::now();
+  GeometricSeconds seconds;
   std::vector<Eigen::Vector3f> world(n);
   const Eigen::Isometry3f to_world = frame.camera_to_world.cast<float>();
   for (size_t i = 0; i < n; ++i) {
@@ -265,6 +277,7 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
   GeometricResult r;
   r.voxels = static_cast<int>(voxels->size());
   if (voxels->size() < 10) return absl::InvalidArgumentError("frame: too few points with depth");
+  seconds.voxels = Lap(t);
 
   // Outliers on the voxels.
   pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor(true);
@@ -276,14 +289,14 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
   std::vector<char> is_kept(voxels->size(), 0);
   for (int i : kept) is_kept[i] = 1;
   r.outliers = static_cast<int>(voxels->size() - kept.size());
+  seconds.outliers = Lap(t);
   if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
 
   // Normals: integral-image normals of the organized frame (camera frame),
   // turned to the world and averaged per voxel.
   const std::vector<Eigen::Vector3f> normal =
       VoxelNormals(frame, pixel_voxel, voxels->size(), o.normal_smoothing);
-  auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  tree->setInputCloud(voxels, std::make_shared<pcl::Indices>(kept));
+  seconds.normals = Lap(t);
   const Eigen::Vector3f eye = frame.camera_to_world.translation().cast<float>();
 
   // Ground.
@@ -313,6 +326,7 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
       rest.push_back(i);
     }
   }
+  seconds.ground = Lap(t);
   if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
 
   // Walls, largest first: the connected pieces of a RANSAC plane that are
@@ -364,6 +378,8 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
     if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
   }
 
+  seconds.walls = Lap(t);
+
   // Objects: groups on the ground projection, split on their support planes.
   for (const auto& group : PlaneGroups(*voxels, rest, ground.n, o.cluster_tolerance)) {
     if (static_cast<int>(group.size()) < o.min_cluster_voxels) continue;
@@ -375,8 +391,12 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
     if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
   }
 
+  seconds.objects = Lap(t);
+
   // Outlier voxels take the nearest kept voxel's class and segment.
-  if (!kept.empty()) {
+  if (!kept.empty() && kept.size() < voxels->size()) {
+    auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
+    tree->setInputCloud(voxels, std::make_shared<pcl::Indices>(kept));
     pcl::Indices nearest(1);
     std::vector<float> distance(1);
     for (size_t i = 0; i < voxels->size(); ++i) {
@@ -392,6 +412,8 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
     r.labels[i] = voxel_class[pixel_voxel[i]];
     r.segments[i] = voxel_segment[pixel_voxel[i]];
   }
+  seconds.pixels = Lap(t);
+  r.seconds = seconds;
   return r;
 }
 

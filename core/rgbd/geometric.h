@@ -70,6 +70,12 @@ struct GeometricOptions {
   absl::Status Validate() const;
 };
 
+// Seconds of each stage of one SegmentGeometric call (wall clock).
+struct GeometricSeconds {
+  double voxels = 0, outliers = 0, normals = 0, ground = 0, walls = 0, objects = 0, pixels = 0;
+  double Total() const { return voxels + outliers + normals + ground + walls + objects + pixels; }
+};
+
 struct GeometricResult {
   // Per pixel (row-major): class index (frame.h), -1 without depth.
   std::vector<int32_t> labels;
@@ -78,6 +84,7 @@ struct GeometricResult {
   Eigen::Vector4d ground_plane = Eigen::Vector4d::Zero();
   int walls = 0, objects = 0;
   int voxels = 0, outliers = 0;
+  GeometricSeconds seconds;
 };
 
 // INVALID_ARGUMENT for bad options or when estimate_ground finds no plane;

@@ -8,6 +8,7 @@
 #include <opencv2/ximgproc/slic.hpp>
 
 #include "absl/strings/str_cat.h"
+#include "core/rgbd/slic.h"
 
 namespace percept::rgbd {
 namespace {
@@ -38,51 +39,62 @@ int Relabel(cv::Mat& labels) {
 
 std::vector<Region> RegionStats(const Frame& f, const cv::Mat& lab, const cv::Mat& labels,
                                 int count) {
+  const int w = labels.cols, h = labels.rows;
   std::vector<Region> regions(count);
-  std::vector<Eigen::Matrix3d> scatter(count, Eigen::Matrix3d::Zero());
-  std::vector<Eigen::Vector3d> sum(count, Eigen::Vector3d::Zero());
+  // Per region: sums of u, v, L, a, b, x, y, z and of the 6 products of x, y, z.
+  constexpr int kSums = 14;
+  std::vector<double> sums(static_cast<size_t>(count) * kSums, 0.0);
   // Distance to the region boundary: its maximum is the morphological centre.
-  cv::Mat inside(labels.size(), CV_8U, cv::Scalar(255));
-  for (int v = 0; v < labels.rows; ++v) {
-    for (int u = 0; u < labels.cols; ++u) {
-      const int l = labels.at<int>(v, u);
-      const bool edge = u == 0 || v == 0 || u + 1 == labels.cols || v + 1 == labels.rows ||
-                        labels.at<int>(v, u + 1) != l || labels.at<int>(v + 1, u) != l ||
-                        labels.at<int>(v, u - 1) != l || labels.at<int>(v - 1, u) != l;
-      if (edge) inside.at<uint8_t>(v, u) = 0;
+  cv::Mat inside(labels.size(), CV_8U);
+  for (int v = 0; v < h; ++v) {
+    const int* row = labels.ptr<int>(v);
+    const int* up = labels.ptr<int>(std::max(v - 1, 0));
+    const int* down = labels.ptr<int>(std::min(v + 1, h - 1));
+    uint8_t* in = inside.ptr<uint8_t>(v);
+    const bool border_row = v == 0 || v + 1 == h;
+    for (int u = 0; u < w; ++u) {
+      const int l = row[u];
+      const bool edge = border_row || u == 0 || u + 1 == w || row[u + 1] != l || row[u - 1] != l ||
+                        up[u] != l || down[u] != l;
+      in[u] = edge ? 0 : 255;
     }
   }
   cv::Mat distance;
   cv::distanceTransform(inside, distance, cv::DIST_L2, 3);
   std::vector<float> best(count, -1);
-  for (int v = 0; v < labels.rows; ++v) {
-    for (int u = 0; u < labels.cols; ++u) {
-      const int l = labels.at<int>(v, u);
-      Region& r = regions[l];
-      ++r.pixels;
-      r.centroid += Eigen::Vector2f(static_cast<float>(u), static_cast<float>(v));
-      const cv::Vec3f c = lab.at<cv::Vec3f>(v, u);
-      r.lab += Eigen::Vector3f(c[0], c[1], c[2]);
-      const cv::Vec3f p = f.points.at<cv::Vec3f>(v, u);
-      const Eigen::Vector3d q(p[0], p[1], p[2]);
-      sum[l] += q;
-      scatter[l] += q * q.transpose();
-      const float d = distance.at<float>(v, u);
-      if (d > best[l]) {
-        best[l] = d;
-        r.centre = {u, v};
+  for (int v = 0; v < h; ++v) {
+    const int* row = labels.ptr<int>(v);
+    const cv::Vec3f* c = lab.ptr<cv::Vec3f>(v);
+    const cv::Vec3f* p = f.points.ptr<cv::Vec3f>(v);
+    const float* d = distance.ptr<float>(v);
+    for (int u = 0; u < w; ++u) {
+      const int l = row[u];
+      double* a = &sums[static_cast<size_t>(l) * kSums];
+      const double x = p[u][0], y = p[u][1], z = p[u][2];
+      a[0] += u, a[1] += v;
+      a[2] += c[u][0], a[3] += c[u][1], a[4] += c[u][2];
+      a[5] += x, a[6] += y, a[7] += z;
+      a[8] += x * x, a[9] += x * y, a[10] += x * z, a[11] += y * y, a[12] += y * z, a[13] += z * z;
+      ++regions[l].pixels;
+      if (d[u] > best[l]) {
+        best[l] = d[u];
+        regions[l].centre = {u, v};
       }
     }
   }
   for (int l = 0; l < count; ++l) {
     Region& r = regions[l];
+    const double* a = &sums[static_cast<size_t>(l) * kSums];
     const double n = std::max(r.pixels, 1);
-    r.centroid /= static_cast<float>(n);
-    r.lab /= static_cast<float>(n);
-    const Eigen::Vector3d mean = sum[l] / n;
+    r.centroid = Eigen::Vector2f(static_cast<float>(a[0] / n), static_cast<float>(a[1] / n));
+    r.lab = Eigen::Vector3f(static_cast<float>(a[2] / n), static_cast<float>(a[3] / n),
+                            static_cast<float>(a[4] / n));
+    const Eigen::Vector3d mean(a[5] / n, a[6] / n, a[7] / n);
     r.point = mean.cast<float>();
     r.depth = r.point.z();
-    const Eigen::Matrix3d cov = scatter[l] / n - mean * mean.transpose();
+    Eigen::Matrix3d cov;
+    cov << a[8], a[9], a[10], a[9], a[11], a[12], a[10], a[12], a[13];
+    cov = cov / n - mean * mean.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(cov);
     Eigen::Vector3d normal = es.eigenvectors().col(0);
     if (normal.dot(-mean) < 0) normal = -normal;
@@ -91,33 +103,8 @@ std::vector<Region> RegionStats(const Frame& f, const cv::Mat& lab, const cv::Ma
   return regions;
 }
 
-}  // namespace
-
-absl::Status SlicOptions::Validate() const {
-  if (region_size < 2) return absl::InvalidArgumentError("region_size: must be >= 2 pixels");
-  if (!(compactness > 0)) return absl::InvalidArgumentError("compactness: must be > 0");
-  if (!(depth_scale >= 0)) return absl::InvalidArgumentError("depth_scale: must be >= 0");
-  if (iterations < 1) return absl::InvalidArgumentError("iterations: must be >= 1");
-  if (min_element_percent < 0 || min_element_percent > 100) {
-    return absl::InvalidArgumentError("min_element_percent: must be in [0, 100]");
-  }
-  if (!(metric_size > 0)) return absl::InvalidArgumentError("metric_size: must be > 0");
-  return absl::OkStatus();
-}
-
-absl::StatusOr<Superpixels> Oversegment(const Frame& f, const SlicOptions& o) {
-  if (auto st = o.Validate(); !st.ok()) return st;
-  if (f.color.empty() || f.points.size() != f.color.size() || f.points.type() != CV_32FC3) {
-    return absl::InvalidArgumentError("frame: colour and points must have the same size");
-  }
-  if (f.width() < 2 * o.region_size || f.height() < 2 * o.region_size) {
-    return absl::InvalidArgumentError(absl::StrCat(
-        "frame: ", f.width(), "x", f.height(), " is too small for region_size ", o.region_size));
-  }
-  if (f.ValidDepthPixels() != f.width() * f.height()) {
-    return absl::InvalidArgumentError("frame: every pixel needs a point (fill the holes first)");
-  }
-  const cv::Mat lab = LabImage(f.color);
+// OpenCV contrib's SuperpixelSLIC on the same channels (the reference; image window only).
+cv::Mat OpenCvSlic(const Frame& f, const cv::Mat& lab, const SlicOptions& o) {
   std::vector<cv::Mat> channels;
   cv::split(lab, channels);
   std::vector<cv::Mat> xyz;
@@ -135,9 +122,74 @@ absl::StatusOr<Superpixels> Oversegment(const Frame& f, const SlicOptions& o) {
   auto slic = cv::ximgproc::createSuperpixelSLIC(stacked, cv::ximgproc::SLIC, o.region_size, ruler);
   slic->iterate(o.iterations);
   if (o.min_element_percent > 0) slic->enforceLabelConnectivity(o.min_element_percent);
+  cv::Mat labels;
+  slic->getLabels(labels);
+  return labels;
+}
+
+}  // namespace
+
+absl::Status SlicOptions::Validate() const {
+  if (region_size < 2) return absl::InvalidArgumentError("region_size: must be >= 2 pixels");
+  if (!(compactness > 0)) return absl::InvalidArgumentError("compactness: must be > 0");
+  if (!(depth_scale >= 0)) return absl::InvalidArgumentError("depth_scale: must be >= 0");
+  if (iterations < 1) return absl::InvalidArgumentError("iterations: must be >= 1");
+  if (min_element_percent < 0 || min_element_percent > 100) {
+    return absl::InvalidArgumentError("min_element_percent: must be in [0, 100]");
+  }
+  if (!(metric_size > 0)) return absl::InvalidArgumentError("metric_size: must be > 0");
+  if (!(search_radius > 0)) return absl::InvalidArgumentError("search_radius: must be > 0");
+  if (search_3d && opencv) {
+    return absl::InvalidArgumentError("search_3d: OpenCV's SLIC searches the image window only");
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<Superpixels> Oversegment(const Frame& f, const SlicOptions& o) {
+  if (auto st = o.Validate(); !st.ok()) return st;
+  if (f.color.empty() || f.points.size() != f.color.size() || f.points.type() != CV_32FC3) {
+    return absl::InvalidArgumentError("frame: colour and points must have the same size");
+  }
+  if (f.width() < 2 * o.region_size || f.height() < 2 * o.region_size) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "frame: ", f.width(), "x", f.height(), " is too small for region_size ", o.region_size));
+  }
+  if (f.ValidDepthPixels() != f.width() * f.height()) {
+    return absl::InvalidArgumentError("frame: every pixel needs a point (fill the holes first)");
+  }
+  const cv::Mat lab = LabImage(f.color);
   Superpixels s;
-  slic->getLabels(s.labels);
-  s.count = Relabel(s.labels);
+  if (o.opencv) {
+    s.labels = OpenCvSlic(f, lab, o);
+    s.count = Relabel(s.labels);
+  } else {
+    // Per pixel [L, a, b, (m / S) z s] (equation (1)), or [L, a, b, k x, k y, k z] in metres.
+    const int channels = o.metric ? 6 : 4;
+    cv::Mat features(f.points.size(), CV_32FC(channels));
+    const float kz = static_cast<float>(o.compactness / o.region_size * o.depth_scale);
+    const float km = static_cast<float>(o.compactness / o.metric_size);
+    for (int v = 0; v < features.rows; ++v) {
+      const cv::Vec3f* c = lab.ptr<cv::Vec3f>(v);
+      const cv::Vec3f* p = f.points.ptr<cv::Vec3f>(v);
+      float* out = features.ptr<float>(v);
+      for (int u = 0; u < features.cols; ++u, out += channels) {
+        out[0] = c[u][0], out[1] = c[u][1], out[2] = c[u][2];
+        if (o.metric) {
+          out[3] = km * p[u][0], out[4] = km * p[u][1], out[5] = km * p[u][2];
+        } else {
+          out[3] = kz * p[u][2];
+        }
+      }
+    }
+    SlicKernelOptions k;
+    k.step = o.region_size;
+    const double ratio = o.compactness / o.region_size;
+    k.pixel_weight = o.metric ? 0.0 : ratio * ratio;
+    k.iterations = o.iterations;
+    k.min_pixels = o.region_size * o.region_size * o.min_element_percent / 100;
+    k.search_radius = o.search_3d ? o.search_radius : 0.0;
+    s.labels = SlicCluster(features, o.search_3d ? f.points : cv::Mat(), k, &s.count);
+  }
   s.regions = RegionStats(f, lab, s.labels, s.count);
   s.edges = RegionAdjacency(s.labels);
   return s;

@@ -1,13 +1,16 @@
 // Over-segmentation of an RGB-D frame (rgbd-mrf paper, section III-A):
-// SLIC adapted to depth, with OpenCV contrib's SuperpixelSLIC run on the
-// channels [L, a, b, (m / S) * z * depth_scale]: its distance sum_ch diff^2
-// + (m / S)^2 (dx^2 + dy^2) is then exactly equation (1), D^2 = d_c^2 +
-// (m / S)^2 d_s^2 with d_s over (x, y, z) (z in depth_scale units per metre;
-// the default 100 counts 1 cm of depth like one pixel). The improvement of
-// section V (`metric`): the spatial channels are the 3D point in metres,
-// scaled by m / metric_size, and the pixel term is switched off, so regions
-// are compact in metres rather than pixels (the search window stays 2S x 2S
-// pixels: OpenCV's SLIC searches the image grid).
+// SLIC adapted to depth (slic.h) on the channels [L, a, b, (m / S) * z *
+// depth_scale] with the pixel term (m / S)^2 (dx^2 + dy^2): the distance is
+// then exactly equation (1), D^2 = d_c^2 + (m / S)^2 d_s^2 with d_s over
+// (x, y, z) (z in depth_scale units per metre; the default 100 counts 1 cm
+// of depth like one pixel), searched in the paper's 2S x 2S window. The
+// improvements of section V: `metric`, the spatial channels are the 3D
+// point in metres scaled by m / metric_size and the pixel term is off, so
+// regions are compact in metres rather than pixels; `search_3d`, each pixel
+// is contested by the clusters whose 3D centre is within search_radius
+// metres instead of those of the image window ("search in the full 3D
+// neighbourhood"). `opencv` runs OpenCV contrib's SuperpixelSLIC on the
+// same channels instead (the reference, ~8x slower; image window only).
 //
 // Then the region adjacency graph (two regions are neighbours when they
 // share a boundary pixel, 4-connectivity) and per-region statistics.
@@ -32,6 +35,9 @@ struct SlicOptions {
   int min_element_percent = 25;  // Connectivity: smaller pieces join a neighbour (% of S^2).
   bool metric = false;           // Section V: 3D distances in metres.
   double metric_size = 0.06;     // Metres, the spatial scale when `metric`.
+  bool search_3d = false;        // Section V: 3D search neighbourhood.
+  double search_radius = 0.08;   // Metres, when search_3d.
+  bool opencv = false;           // OpenCV contrib's SuperpixelSLIC (reference).
   absl::Status Validate() const;
 };
 

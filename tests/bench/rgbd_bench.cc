@@ -1,14 +1,18 @@
 // Stages of the rgbd-mrf paper's two methods on one simulated 640 x 480
-// room frame (seed 700001; the MRF trained on 8 other rooms): hole filling,
-// depth-aware SLIC, region features, the whole MRF labeling (with the time
-// of each stage as counters: words, energy, LP inference) and the geometric
-// baseline.
+// room frame (seed 700001; the MRF trained on 8 other rooms, seeds
+// 710001..710008): hole filling, depth-aware SLIC, region features (SIFT and
+// FPFH halves), the whole MRF labeling (with the wall time of each stage as
+// counters: words, energy, LP inference) and the geometric baseline (its
+// stages as counters). CPU times are of the whole process (all threads), so
+// they stay meaningful on a loaded machine; wall times need a quiet one.
+// Run alone: build/tests/bench/percept_bench_rgbd (about a minute).
 #include <benchmark/benchmark.h>
 
 #include <cstdlib>
 #include <iostream>
 
 #include "core/rgbd/datasets.h"
+#include "core/rgbd/features.h"
 #include "core/rgbd/geometric.h"
 #include "core/rgbd/mrf.h"
 
@@ -45,15 +49,24 @@ void BM_HoleFilling(benchmark::State& state) {
   const Frame& f = TestFrame().frame;
   for (auto _ : state) benchmark::DoNotOptimize(FillDepthHoles(f, {}));
 }
-BENCHMARK(BM_HoleFilling)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HoleFilling)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
 
 void BM_Slic(benchmark::State& state) {
   const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
   SlicOptions o;
   o.metric = state.range(0) != 0;
+  o.iterations = static_cast<int>(state.range(1));
   for (auto _ : state) benchmark::DoNotOptimize(Oversegment(filled.frame, o));
 }
-BENCHMARK(BM_Slic)->Arg(0)->Arg(1)->ArgName("metric")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Slic)
+    ->Args({0, 10})
+    ->Args({0, 5})
+    ->Args({0, 1})
+    ->Args({1, 10})
+    ->ArgNames({"metric", "iterations"})
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Features(benchmark::State& state) {
   const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
@@ -61,7 +74,21 @@ void BM_Features(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(ComputeRegionFeatures(filled.frame, sp, {}));
   state.counters["regions"] = sp.count;
 }
-BENCHMARK(BM_Features)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Features)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_Sift(benchmark::State& state) {
+  const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
+  const Superpixels sp = *Oversegment(filled.frame, {});
+  for (auto _ : state) benchmark::DoNotOptimize(AppearanceFeatures(filled.frame, sp, {}));
+}
+BENCHMARK(BM_Sift)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_Fpfh(benchmark::State& state) {
+  const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
+  const Superpixels sp = *Oversegment(filled.frame, {});
+  for (auto _ : state) benchmark::DoNotOptimize(ShapeFeatures(filled.frame, sp, {}));
+}
+BENCHMARK(BM_Fpfh)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // The whole MRF labeling; counters: mean seconds of each stage.
 void BM_MrfFrame(benchmark::State& state) {
@@ -93,12 +120,35 @@ BENCHMARK(BM_MrfFrame)
     ->Arg(2)
     ->Arg(10)
     ->ArgName("regul_x10")
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 
+// The whole baseline; counters: mean seconds of each stage.
 void BM_Geometric(benchmark::State& state) {
-  for (auto _ : state) benchmark::DoNotOptimize(SegmentGeometric(TestFrame().frame, {}));
+  GeometricSeconds sum;
+  int n = 0;
+  for (auto _ : state) {
+    auto r = SegmentGeometric(TestFrame().frame, {});
+    if (!r.ok()) {
+      state.SkipWithError(std::string(r.status().message()).c_str());
+      return;
+    }
+    sum.voxels += r->seconds.voxels, sum.outliers += r->seconds.outliers;
+    sum.normals += r->seconds.normals, sum.ground += r->seconds.ground;
+    sum.walls += r->seconds.walls, sum.objects += r->seconds.objects;
+    sum.pixels += r->seconds.pixels;
+    ++n;
+  }
+  state.counters["voxels_s"] = sum.voxels / n;
+  state.counters["outliers_s"] = sum.outliers / n;
+  state.counters["normals_s"] = sum.normals / n;
+  state.counters["ground_s"] = sum.ground / n;
+  state.counters["walls_s"] = sum.walls / n;
+  state.counters["objects_s"] = sum.objects / n;
+  state.counters["pixels_s"] = sum.pixels / n;
 }
-BENCHMARK(BM_Geometric)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Geometric)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace percept::rgbd
