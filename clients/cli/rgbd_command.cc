@@ -20,13 +20,21 @@
 namespace percept::cli {
 namespace {
 
+// Test frames are seeds 700001.. (docs, acceptance); validation frames,
+// for choosing options, 800001.. (--validation; disjoint, as are the stage
+// benchmark's training seeds 710001..710008).
+constexpr uint64_t kTestFirstSeed = 700001;
+constexpr uint64_t kValidationFirstSeed = 800001;
+
 struct EvalRgbdOptions {
   int sim = 40;
-  uint64_t first_seed = 700001;
+  uint64_t first_seed = kTestFirstSeed;
   int folds = 5;
   std::string mosd;
   bool improved = false;
   bool json = false;
+  bool validation = false;
+  std::string only;
   std::vector<std::string> params;
 };
 
@@ -61,11 +69,18 @@ absl::StatusOr<std::vector<rgbd::TableRow>> Table(const std::vector<rgbd::Labele
   auto baseline = rgbd::EvaluateGeometric(frames, geometric, "Baseline (geometric)");
   if (!baseline.ok()) return baseline.status();
   rows.push_back(*std::move(baseline));
-  auto paper = rgbd::CrossValidateMrf(frames, mrf, rgbd::PaperSettings(), o.folds);
-  if (!paper.ok()) return paper.status();
-  for (auto& r : *paper) rows.push_back(std::move(r));
+  std::vector<rgbd::MrfSetting> settings;
+  for (const auto& s : rgbd::PaperSettings()) {
+    if (s.name.find(o.only) != std::string::npos) settings.push_back(s);
+  }
+  if (!settings.empty()) {
+    auto paper = rgbd::CrossValidateMrf(frames, mrf, settings, o.folds);
+    if (!paper.ok()) return paper.status();
+    for (auto& r : *paper) rows.push_back(std::move(r));
+  }
   if (o.improved) {
     for (const auto& v : Improvements(mrf)) {
+      if (v.name.find(o.only) == std::string::npos) continue;
       std::cerr << "eval rgbd: " << v.name << "\n";
       auto r = rgbd::CrossValidateMrf(frames, v.options, {{v.name, std::nullopt}}, o.folds);
       if (!r.ok()) return r.status();
@@ -92,25 +107,26 @@ int EvalRgbd(const EvalRgbdOptions& o) {
     if (eq == std::string::npos) return UsageError(absl::StrCat("--param ", p, ": KEY=VALUE"));
     params[p.substr(0, eq)] = p.substr(eq + 1);
   }
+  const uint64_t first_seed = o.validation ? kValidationFirstSeed : o.first_seed;
   rgbd::MrfOptions mrf;
   if (auto st = rgbd::SetMrfOptions(params, &mrf); !st.ok()) return UsageError(st.message());
   nlohmann::json out;
   if (o.sim > 0) {
     std::vector<rgbd::LabeledFrame> frames;
     for (int k = 0; k < o.sim; ++k) {
-      auto f = rgbd::SimRoomFrame(o.first_seed + k);
+      auto f = rgbd::SimRoomFrame(first_seed + k);
       if (!f.ok()) return Fail(f.status());
       frames.push_back(*std::move(f));
     }
     auto rows = Table(frames, {}, mrf, o);
     if (!rows.ok()) return Fail(rows.status());
     out["sim"] = {{"frames", o.sim},
-                  {"first_seed", o.first_seed},
+                  {"first_seed", first_seed},
                   {"folds", o.folds},
                   {"rows", RowsJson(*rows)}};
     if (!o.json) {
       std::cout << rgbd::TableText(
-                       absl::StrCat("Simulated rooms (", o.sim, " frames, seeds ", o.first_seed,
+                       absl::StrCat("Simulated rooms (", o.sim, " frames, seeds ", first_seed,
                                     "..; MRF: ", o.folds, "-fold cross-validation)"),
                        *rows)
                 << "\n";
@@ -165,6 +181,9 @@ void AddEvalRgbdCommand(CLI::App& eval, Action& action) {
       "stages}. --param KEY=VALUE sets MRF options (core/rgbd/params.h).");
   cmd->add_option("--sim", o->sim, "Simulated frames (0: none)")->check(CLI::NonNegativeNumber);
   cmd->add_option("--first-seed", o->first_seed, "Seed of the first simulated frame");
+  cmd->add_flag("--validation", o->validation,
+                "Validation frames (seeds 800001..) instead of the test frames: tune here");
+  cmd->add_option("--only", o->only, "Only the MRF rows whose name contains this");
   cmd->add_option("--folds", o->folds, "Cross-validation folds")->check(CLI::Range(2, 100));
   cmd->add_option("--mosd", o->mosd, "Folder of mOSD learnN.pcd scenes");
   cmd->add_flag("--improved", o->improved, "Add the section V improvements (simulated rooms)");

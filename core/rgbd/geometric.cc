@@ -9,14 +9,15 @@
 #include <utility>
 
 #include <pcl/features/integral_image_normal.h>
-#include <pcl/filters/statistical_outlier_removal.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
 #include <pcl/sample_consensus/model_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/segmentation/sac_segmentation.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
 
 namespace percept::rgbd {
@@ -35,71 +36,168 @@ double Lap(Clock::time_point& t) {
 
 double Rad(double deg) { return deg * M_PI / 180.0; }
 
-struct KeyHash {
-  size_t operator()(const Eigen::Vector3i& k) const {
-    return (static_cast<size_t>(k.x()) * 73856093u) ^ (static_cast<size_t>(k.y()) * 19349663u) ^
-           (static_cast<size_t>(k.z()) * 83492791u);
-  }
-};
-struct KeyEq {
-  bool operator()(const Eigen::Vector3i& a, const Eigen::Vector3i& b) const { return a == b; }
-};
-using VoxelMap = std::unordered_map<Eigen::Vector3i, int, KeyHash, KeyEq>;
+// Voxel keys packed into 64 bits (21 bits a coordinate: +-20 km at 2 cm).
+uint64_t Pack(const Eigen::Vector3i& k) {
+  constexpr int64_t kOffset = int64_t{1} << 20;
+  auto c = [](int v) { return static_cast<uint64_t>((v + kOffset) & 0x1fffff); };
+  return (c(k.x()) << 42) | (c(k.y()) << 21) | c(k.z());
+}
 
 Eigen::Vector3i KeyOf(const Eigen::Vector3f& p, double leaf) {
   return (p.cast<double>() / leaf).array().floor().cast<int>();
 }
 
+struct VoxelGrid {
+  Cloud::Ptr centroids;
+  std::vector<Eigen::Vector3i> keys;  // Per voxel.
+  absl::flat_hash_map<uint64_t, int> index;
+};
+
 // Voxel centroids of the world points of every pixel with depth; pixel_voxel[i] = voxel or -1.
-Cloud::Ptr Voxelize(const std::vector<Eigen::Vector3f>& world, double leaf,
-                    std::vector<int>* pixel_voxel) {
-  VoxelMap index;
+VoxelGrid Voxelize(const std::vector<Eigen::Vector3f>& world, double leaf,
+                   std::vector<int>* pixel_voxel) {
+  VoxelGrid g;
   std::vector<Eigen::Vector4d> sums;
   pixel_voxel->assign(world.size(), -1);
+  g.index.reserve(world.size() / 8);
   for (size_t i = 0; i < world.size(); ++i) {
     if (!world[i].allFinite()) continue;
-    auto [it, added] = index.try_emplace(KeyOf(world[i], leaf), static_cast<int>(sums.size()));
-    if (added) sums.emplace_back(Eigen::Vector4d::Zero());
+    const Eigen::Vector3i key = KeyOf(world[i], leaf);
+    auto [it, added] = g.index.try_emplace(Pack(key), static_cast<int>(sums.size()));
+    if (added) {
+      sums.emplace_back(Eigen::Vector4d::Zero());
+      g.keys.push_back(key);
+    }
     sums[it->second] += Eigen::Vector4d(world[i].x(), world[i].y(), world[i].z(), 1);
     (*pixel_voxel)[i] = it->second;
   }
-  auto voxels = std::make_shared<Cloud>();
-  voxels->resize(sums.size());
+  g.centroids = std::make_shared<Cloud>();
+  g.centroids->resize(sums.size());
   for (size_t v = 0; v < sums.size(); ++v) {
     const Eigen::Vector3d c = sums[v].head<3>() / sums[v].w();
-    (*voxels)[v].getVector3fMap() = c.cast<float>();
+    (*g.centroids)[v].getVector3fMap() = c.cast<float>();
   }
-  return voxels;
+  return g;
 }
 
+// Statistical outlier removal (as PCL's StatisticalOutlierRemoval: mean
+// distance to the k nearest other voxels, kept when within mean + stddev_mult
+// * stddev of all), the k nearest found exactly in the grid: rings of cells
+// around the voxel's cell until the k-th distance is inside the searched
+// block; the few voxels still unresolved after 3 rings use a k-d tree.
+pcl::Indices KeptVoxels(const VoxelGrid& g, double leaf, int k, double stddev_mult) {
+  const Cloud& c = *g.centroids;
+  const int n = static_cast<int>(c.size());
+  std::vector<float> mean_distance(n, 0.f);
+  std::vector<int> unresolved;
+  std::vector<float> d2;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Vector3f p = c[i].getVector3fMap();
+    const Eigen::Vector3i& key = g.keys[i];
+    // Distance from p to the faces of its own cell.
+    const Eigen::Vector3f lo = key.cast<float>() * static_cast<float>(leaf);
+    const Eigen::Vector3f frac = p - lo;
+    const float margin = std::min(frac.minCoeff(), static_cast<float>(leaf) - frac.maxCoeff());
+    d2.clear();
+    bool exact = false;
+    float kth = std::numeric_limits<float>::infinity();  // k-th smallest d2 found so far.
+    // Smallest distance from p to a cell `d` cells away along one axis.
+    auto gap = [&](int d, float f) {
+      if (d == 0) return 0.f;
+      const float lf = static_cast<float>(leaf);
+      return (std::abs(d) - 1) * lf + (d > 0 ? lf - f : f);
+    };
+    for (int r = 1; r <= 3 && !exact; ++r) {
+      for (int dz = -r; dz <= r; ++dz) {
+        const float gz = gap(dz, frac.z());
+        for (int dy = -r; dy <= r; ++dy) {
+          const float gy = gap(dy, frac.y());
+          for (int dx = -r; dx <= r; ++dx) {
+            if (std::max({std::abs(dx), std::abs(dy), std::abs(dz)}) != r) continue;  // Shell.
+            const float gx = gap(dx, frac.x());
+            if (gx * gx + gy * gy + gz * gz >= kth) continue;  // Nothing there can be closer.
+            const auto it = g.index.find(Pack(key + Eigen::Vector3i(dx, dy, dz)));
+            if (it == g.index.end()) continue;
+            d2.push_back((c[it->second].getVector3fMap() - p).squaredNorm());
+          }
+        }
+      }
+      if (static_cast<int>(d2.size()) >= k) {
+        std::nth_element(d2.begin(), d2.begin() + (k - 1), d2.end());
+        kth = d2[k - 1];
+        const float bound = static_cast<float>(r * leaf) + std::max(0.f, margin);
+        exact = kth <= bound * bound;
+      }
+    }
+    if (!exact) {
+      unresolved.push_back(i);
+      continue;
+    }
+    double sum = 0;
+    for (int j = 0; j < k; ++j) sum += std::sqrt(d2[j]);
+    mean_distance[i] = static_cast<float>(sum / k);
+  }
+  if (!unresolved.empty()) {
+    pcl::search::KdTree<pcl::PointXYZ> tree(false);
+    tree.setInputCloud(g.centroids);
+    pcl::Indices nearest;
+    std::vector<float> distance;
+    for (int i : unresolved) {
+      const int found = tree.nearestKSearch(c[i], k + 1, nearest, distance);
+      double sum = 0;
+      for (int j = 1; j < found; ++j) sum += std::sqrt(distance[j]);
+      mean_distance[i] = static_cast<float>(found > 1 ? sum / (found - 1) : 0.0);
+    }
+  }
+  double sum = 0, sq = 0;
+  for (float d : mean_distance) sum += d, sq += static_cast<double>(d) * d;
+  const double mean = sum / n;
+  const double variance = n > 1 ? (sq - sum * sum / n) / (n - 1) : 0.0;
+  const double threshold = mean + stddev_mult * std::sqrt(std::max(variance, 0.0));
+  pcl::Indices kept;
+  for (int i = 0; i < n; ++i) {
+    if (mean_distance[i] <= threshold) kept.push_back(i);
+  }
+  return kept;
+}
+
+// Integral-image normals on every stride-th pixel (camera frame), each
+// pixel taking its sample's normal, turned to the world and averaged per voxel.
 std::vector<Eigen::Vector3f> VoxelNormals(const Frame& frame, const std::vector<int>& pixel_voxel,
-                                          size_t voxels, double smoothing) {
+                                          size_t voxels, double smoothing, int stride) {
+  const int w = frame.width(), h = frame.height();
   auto organized = std::make_shared<Cloud>();
-  organized->width = static_cast<uint32_t>(frame.width());
-  organized->height = static_cast<uint32_t>(frame.height());
+  organized->width = static_cast<uint32_t>((w + stride - 1) / stride);
+  organized->height = static_cast<uint32_t>((h + stride - 1) / stride);
   organized->is_dense = false;
-  organized->resize(pixel_voxel.size());
-  for (size_t i = 0; i < pixel_voxel.size(); ++i) {
-    const cv::Vec3f p = frame.points.at<cv::Vec3f>(static_cast<int>(i / frame.width()),
-                                                   static_cast<int>(i % frame.width()));
-    (*organized)[i].getVector3fMap() = Eigen::Vector3f(p[0], p[1], p[2]);
+  organized->resize(static_cast<size_t>(organized->width) * organized->height);
+  for (uint32_t v = 0; v < organized->height; ++v) {
+    const cv::Vec3f* row = frame.points.ptr<cv::Vec3f>(static_cast<int>(v) * stride);
+    for (uint32_t u = 0; u < organized->width; ++u) {
+      const cv::Vec3f& p = row[u * stride];
+      organized->at(u, v).getVector3fMap() = Eigen::Vector3f(p[0], p[1], p[2]);
+    }
   }
   pcl::IntegralImageNormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
   ne.setNormalEstimationMethod(ne.COVARIANCE_MATRIX);
   ne.setMaxDepthChangeFactor(0.03f);
-  ne.setNormalSmoothingSize(static_cast<float>(smoothing));
+  ne.setNormalSmoothingSize(static_cast<float>(std::max(1.0, smoothing / stride)));
   ne.setInputCloud(organized);
   pcl::PointCloud<pcl::Normal> normals;
   ne.compute(normals);
   const Eigen::Matrix3f rotation = frame.camera_to_world.linear().cast<float>();
   std::vector<Eigen::Vector3f> sum(voxels, Eigen::Vector3f::Zero());
-  for (size_t i = 0; i < pixel_voxel.size(); ++i) {
-    if (pixel_voxel[i] < 0) continue;
-    Eigen::Vector3f n = normals[i].getNormalVector3fMap();
-    if (!n.allFinite()) continue;
-    // Towards the camera (the optical centre is the origin of the camera frame).
-    if (n.dot((*organized)[i].getVector3fMap()) > 0) n = -n;
-    sum[pixel_voxel[i]] += rotation * n;
+  for (int v = 0; v < h; ++v) {
+    for (int u = 0; u < w; ++u) {
+      const int voxel = pixel_voxel[static_cast<size_t>(v) * w + u];
+      if (voxel < 0) continue;
+      const size_t sample = static_cast<size_t>(v / stride) * organized->width + u / stride;
+      Eigen::Vector3f n = normals[sample].getNormalVector3fMap();
+      if (!n.allFinite()) continue;
+      // Towards the camera (the optical centre is the origin of the camera frame).
+      if (n.dot((*organized)[sample].getVector3fMap()) > 0) n = -n;
+      sum[voxel] += rotation * n;
+    }
   }
   for (auto& n : sum) {
     const float norm = n.norm();
@@ -250,6 +348,7 @@ absl::Status GeometricOptions::Validate() const {
   }
   if (!(wall_behind_share >= 0))
     return absl::InvalidArgumentError("wall_behind_share: must be >= 0");
+  if (normal_stride < 1) return absl::InvalidArgumentError("normal_stride: must be >= 1");
   if (max_walls < 0) return absl::InvalidArgumentError("max_walls: must be >= 0");
   if (min_cluster_voxels < 1) return absl::InvalidArgumentError("min_cluster_voxels: must be >= 1");
   if (min_plane_voxels < 3) return absl::InvalidArgumentError("min_plane_voxels: must be >= 3");
@@ -273,30 +372,33 @@ absl::StatusOr<GeometricResult> SegmentGeometric(const Frame& frame, const Geome
     world[i] = to_world * Eigen::Vector3f(p[0], p[1], p[2]);
   }
   std::vector<int> pixel_voxel;
-  Cloud::Ptr voxels = Voxelize(world, o.voxel_size, &pixel_voxel);
+  const VoxelGrid grid = Voxelize(world, o.voxel_size, &pixel_voxel);
+  const Cloud::Ptr voxels = grid.centroids;
   GeometricResult r;
   r.voxels = static_cast<int>(voxels->size());
   if (voxels->size() < 10) return absl::InvalidArgumentError("frame: too few points with depth");
   seconds.voxels = Lap(t);
 
-  // Outliers on the voxels.
-  pcl::StatisticalOutlierRemoval<pcl::PointXYZ> sor(true);
-  sor.setInputCloud(voxels);
-  sor.setMeanK(o.outlier_neighbours);
-  sor.setStddevMulThresh(o.outlier_stddev);
+  // Outliers on the voxels and normals (independent: one thread each).
   pcl::Indices kept;
-  sor.filter(kept);
+  std::vector<Eigen::Vector3f> normal;
+  cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+    for (int task = range.start; task < range.end; ++task) {
+      if (task == 0) {
+        kept = KeptVoxels(grid, o.voxel_size, o.outlier_neighbours, o.outlier_stddev);
+      } else {
+        // Integral-image normals of the organized frame (camera frame),
+        // turned to the world and averaged per voxel.
+        normal =
+            VoxelNormals(frame, pixel_voxel, voxels->size(), o.normal_smoothing, o.normal_stride);
+      }
+    }
+  });
   std::vector<char> is_kept(voxels->size(), 0);
   for (int i : kept) is_kept[i] = 1;
   r.outliers = static_cast<int>(voxels->size() - kept.size());
   seconds.outliers = Lap(t);
   if (cancel.Cancelled()) return absl::CancelledError("geometric segmentation cancelled");
-
-  // Normals: integral-image normals of the organized frame (camera frame),
-  // turned to the world and averaged per voxel.
-  const std::vector<Eigen::Vector3f> normal =
-      VoxelNormals(frame, pixel_voxel, voxels->size(), o.normal_smoothing);
-  seconds.normals = Lap(t);
   const Eigen::Vector3f eye = frame.camera_to_world.translation().cast<float>();
 
   // Ground.

@@ -3,7 +3,9 @@
 // training. On the frame's points in the world frame:
 //   1. a voxel grid of voxel_size (2 cm) and statistical outlier removal on
 //      the voxels (the paper filters first and then resamples; filtering the
-//      ~20x fewer voxels gives the same outliers at a fraction of the cost);
+//      ~20x fewer voxels gives the same outliers at a fraction of the cost;
+//      PCL's criterion, the k nearest neighbours found exactly in the grid
+//      instead of a k-d tree);
 //   2. ground: voxels within ground_distance of the calibrated ground plane
 //      whose normal is within ground_normal_deg of its normal;
 //   3. walls: planes found by iterated RANSAC with normals perpendicular to
@@ -53,6 +55,7 @@ struct GeometricOptions {
   double ground_distance = 0.04;  // Metres from the plane.
   double ground_normal_deg = 30;  // Normal to plane normal.
   double normal_smoothing = 10;   // Integral-image normal smoothing window, pixels.
+  int normal_stride = 2;          // Normals on every normal_stride-th pixel (4x faster at 2).
   double wall_distance = 0.04;    // RANSAC inlier distance and removal band, metres.
   double wall_angle_deg = 8;      // Wall normal off horizontal, at most.
   // A plane with more voxels behind it (seen from the camera, beyond twice
@@ -70,10 +73,11 @@ struct GeometricOptions {
   absl::Status Validate() const;
 };
 
-// Seconds of each stage of one SegmentGeometric call (wall clock).
+// Seconds of each stage of one SegmentGeometric call (wall clock);
+// `outliers` runs the outlier removal and the normals side by side.
 struct GeometricSeconds {
-  double voxels = 0, outliers = 0, normals = 0, ground = 0, walls = 0, objects = 0, pixels = 0;
-  double Total() const { return voxels + outliers + normals + ground + walls + objects + pixels; }
+  double voxels = 0, outliers = 0, ground = 0, walls = 0, objects = 0, pixels = 0;
+  double Total() const { return voxels + outliers + ground + walls + objects + pixels; }
 };
 
 struct GeometricResult {

@@ -397,6 +397,7 @@ absl::StatusOr<MrfLabeling> LabelPrepared(const MrfModel& m, const Prepared& p,
   out.seconds.inference = Since(t);
   out.regions = p.sp.count;
   out.integral = lp->integral;
+  out.lp_nodes = lp->lp_nodes;
   out.lower_bound = lp->lower_bound;
   out.energy = lp->energy;
   std::vector<int32_t> region_label(out.regions);

@@ -99,6 +99,7 @@ struct MrfLabeling {
   int regions = 0;
   std::vector<std::array<double, kNumClasses>> region_confidence;  // phi_i, sums to 1.
   bool integral = false;  // LP solution integral (relaxation tight).
+  int lp_nodes = 0;       // Regions left to Clp after dead-end elimination.
   double lower_bound = 0, energy = 0;
   StageSeconds seconds;
 };

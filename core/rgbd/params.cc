@@ -66,6 +66,7 @@ sim::ParamList GeometricParams(GeometricOptions& o) {
           {"ground_distance", &o.ground_distance},
           {"ground_normal_deg", &o.ground_normal_deg},
           {"normal_smoothing", &o.normal_smoothing},
+          {"normal_stride", &o.normal_stride},
           {"wall_distance", &o.wall_distance},
           {"wall_angle_deg", &o.wall_angle_deg},
           {"wall_behind_share", &o.wall_behind_share},

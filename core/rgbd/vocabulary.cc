@@ -6,6 +6,8 @@
 #include <numeric>
 #include <random>
 
+#include <opencv2/core.hpp>
+
 #include "absl/strings/str_cat.h"
 
 namespace percept::rgbd {
@@ -114,7 +116,34 @@ absl::StatusOr<Vocabulary> TrainVocabulary(const cv::Mat& vectors,
 std::vector<int32_t> Quantize(const Vocabulary& v, const cv::Mat& vectors) {
   std::vector<int32_t> words(vectors.rows, 0);
   if (v.codebook.empty() || vectors.cols != v.codebook.cols) return {};
-  for (int i = 0; i < vectors.rows; ++i) words[i] = Nearest(v.codebook, vectors.ptr<float>(i));
+  if (vectors.rows == 0) return words;
+  // |x - m|^2 = |x|^2 - 2 x.m + |m|^2: the nearest word minimizes |m|^2 - 2 x.m,
+  // one matrix product for all vectors (near-ties re-checked exactly).
+  cv::Mat dot;
+  cv::gemm(vectors, v.codebook, 1.0, cv::noArray(), 0.0, dot, cv::GEMM_2_T);
+  std::vector<float> norm(v.codebook.rows);
+  for (int w = 0; w < v.codebook.rows; ++w) {
+    const cv::Mat row = v.codebook.row(w);
+    norm[w] = static_cast<float>(row.dot(row));
+  }
+  for (int i = 0; i < vectors.rows; ++i) {
+    const float* d = dot.ptr<float>(i);
+    int best = 0, second = -1;
+    float best_s = std::numeric_limits<float>::max(), second_s = best_s;
+    for (int w = 0; w < v.codebook.rows; ++w) {
+      const float s = norm[w] - 2 * d[w];
+      if (s < best_s) {
+        second = best, second_s = best_s, best = w, best_s = s;
+      } else if (s < second_s) {
+        second = w, second_s = s;
+      }
+    }
+    // Float cancellation can swap two almost equal words: decide those exactly.
+    if (second >= 0 && second_s - best_s < 1e-4f * (1 + std::abs(best_s))) {
+      best = Nearest(v.codebook, vectors.ptr<float>(i));
+    }
+    words[i] = best;
+  }
   return words;
 }
 

@@ -86,9 +86,18 @@ BENCHMARK(BM_Sift)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMil
 void BM_Fpfh(benchmark::State& state) {
   const FilledFrame filled = *FillDepthHoles(TestFrame().frame, {});
   const Superpixels sp = *Oversegment(filled.frame, {});
-  for (auto _ : state) benchmark::DoNotOptimize(ShapeFeatures(filled.frame, sp, {}));
+  FeatureOptions o;
+  o.surface_stride = static_cast<int>(state.range(0));
+  for (auto _ : state) benchmark::DoNotOptimize(ShapeFeatures(filled.frame, sp, o));
 }
-BENCHMARK(BM_Fpfh)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Fpfh)
+    ->Arg(4)
+    ->Arg(6)
+    ->Arg(8)
+    ->ArgName("stride")
+    ->MeasureProcessCPUTime()
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 // The whole MRF labeling; counters: mean seconds of each stage.
 void BM_MrfFrame(benchmark::State& state) {
@@ -96,7 +105,7 @@ void BM_MrfFrame(benchmark::State& state) {
   MrfWeights w = m.options.weights;
   w.normals = w.depth = state.range(0) / 10.0;
   StageSeconds sum;
-  int n = 0;
+  int n = 0, lp_nodes = 0;
   for (auto _ : state) {
     auto r = LabelMrf(m, TestFrame().frame, {}, &w);
     if (!r.ok()) {
@@ -106,6 +115,7 @@ void BM_MrfFrame(benchmark::State& state) {
     sum.holes += r->seconds.holes, sum.slic += r->seconds.slic;
     sum.features += r->seconds.features, sum.words += r->seconds.words;
     sum.energy += r->seconds.energy, sum.inference += r->seconds.inference;
+    lp_nodes = r->lp_nodes;
     ++n;
   }
   state.counters["holes_s"] = sum.holes / n;
@@ -114,6 +124,7 @@ void BM_MrfFrame(benchmark::State& state) {
   state.counters["words_s"] = sum.words / n;
   state.counters["energy_s"] = sum.energy / n;
   state.counters["inference_s"] = sum.inference / n;
+  state.counters["lp_nodes"] = lp_nodes;
 }
 BENCHMARK(BM_MrfFrame)
     ->Arg(0)
@@ -127,7 +138,7 @@ BENCHMARK(BM_MrfFrame)
 // The whole baseline; counters: mean seconds of each stage.
 void BM_Geometric(benchmark::State& state) {
   GeometricSeconds sum;
-  int n = 0;
+  int n = 0, voxels = 0;
   for (auto _ : state) {
     auto r = SegmentGeometric(TestFrame().frame, {});
     if (!r.ok()) {
@@ -135,18 +146,19 @@ void BM_Geometric(benchmark::State& state) {
       return;
     }
     sum.voxels += r->seconds.voxels, sum.outliers += r->seconds.outliers;
-    sum.normals += r->seconds.normals, sum.ground += r->seconds.ground;
+    sum.ground += r->seconds.ground;
     sum.walls += r->seconds.walls, sum.objects += r->seconds.objects;
     sum.pixels += r->seconds.pixels;
+    voxels = r->voxels;
     ++n;
   }
   state.counters["voxels_s"] = sum.voxels / n;
   state.counters["outliers_s"] = sum.outliers / n;
-  state.counters["normals_s"] = sum.normals / n;
   state.counters["ground_s"] = sum.ground / n;
   state.counters["walls_s"] = sum.walls / n;
   state.counters["objects_s"] = sum.objects / n;
   state.counters["pixels_s"] = sum.pixels / n;
+  state.counters["voxels"] = voxels;
 }
 BENCHMARK(BM_Geometric)->MeasureProcessCPUTime()->UseRealTime()->Unit(benchmark::kMillisecond);
 

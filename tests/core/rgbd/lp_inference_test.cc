@@ -108,6 +108,38 @@ TEST(LpInference, FrustratedCycleIsFractional) {
   for (double m : r->marginals) EXPECT_NEAR(m, 0.5, 1e-9);
 }
 
+TEST(LpInference, DeadEndEliminationKeepsTheLpOptimum) {
+  // A 6 x 6 grid (cyclic) with unaries of spread 6 and pairwise of spread 1:
+  // many labels are dominated; the reduced LP must reach the full LP's optimum.
+  std::vector<std::pair<int, int>> edges;
+  for (int v = 0; v < 6; ++v) {
+    for (int u = 0; u < 6; ++u) {
+      if (u + 1 < 6) edges.emplace_back(v * 6 + u, v * 6 + u + 1);
+      if (v + 1 < 6) edges.emplace_back(v * 6 + u, (v + 1) * 6 + u);
+    }
+  }
+  int reduced = 0;
+  for (uint64_t seed = 1; seed <= 20; ++seed) {
+    PairwiseEnergy e = RandomEnergy(36, 3, edges, seed);
+    for (double& u : e.unary) u *= 3;
+    for (double& p : e.pairwise) p *= 0.25;
+    LpOptions full;
+    full.eliminate_dominated = false;
+    auto a = SolveLpRelaxation(e, {}, full);
+    auto b = SolveLpRelaxation(e);
+    ASSERT_TRUE(a.ok() && b.ok());
+    EXPECT_EQ(a->lp_nodes, 36);
+    EXPECT_NEAR(a->lower_bound, b->lower_bound, 1e-7) << "seed " << seed;
+    EXPECT_LE(b->lp_nodes, 36);
+    reduced += b->lp_nodes < 36;
+    if (a->integral && b->integral) {
+      EXPECT_NEAR(a->energy, b->energy, 1e-7) << "seed " << seed;
+    }
+    ExpectRowsSumToOne(*b, 3);
+  }
+  EXPECT_EQ(reduced, 20);  // Elimination fixes some nodes on every one of these.
+}
+
 TEST(LpInference, RejectsInconsistentEnergies) {
   PairwiseEnergy e = RandomEnergy(3, 2, {{0, 1}}, 1);
   e.unary.pop_back();
