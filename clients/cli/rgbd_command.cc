@@ -57,6 +57,11 @@ std::vector<Variant> Improvements(const rgbd::MrfOptions& base) {
   add("MRF, all improvements", [](auto& o) {
     o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
   });
+  // Beyond the paper: the geometric baseline's label as a unary cue.
+  add("MRF, all + baseline cue", [](auto& o) {
+    o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
+    o.baseline_cue = true;
+  });
   return out;
 }
 

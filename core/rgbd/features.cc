@@ -2,10 +2,11 @@
 
 #include <cmath>
 
-#include <pcl/features/fpfh.h>
+#include <pcl/features/fpfh_omp.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
@@ -77,7 +78,8 @@ cv::Mat ShapeFeatures(const Frame& f, const Superpixels& s, const FeatureOptions
     centres->push_back(q);
   }
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  pcl::FPFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh;
+  // Two OpenMP threads: the critical path of the features (SIFT runs beside it).
+  pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh(2);
   fpfh.setInputCloud(centres);
   fpfh.setSearchSurface(surface);
   fpfh.setInputNormals(normals);
@@ -116,8 +118,16 @@ absl::StatusOr<RegionFeatures> ComputeRegionFeatures(const Frame& f, const Super
     return absl::InvalidArgumentError("superpixels: label image size differs from the frame");
   }
   RegionFeatures r;
-  r.appearance = AppearanceFeatures(f, s, o);
-  r.shape = ShapeFeatures(f, s, o);
+  // The halves are independent: one thread each.
+  cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+    for (int half = range.start; half < range.end; ++half) {
+      if (half == 0) {
+        r.appearance = AppearanceFeatures(f, s, o);
+      } else {
+        r.shape = ShapeFeatures(f, s, o);
+      }
+    }
+  });
   return r;
 }
 

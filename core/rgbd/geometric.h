@@ -55,7 +55,7 @@ struct GeometricOptions {
   double ground_distance = 0.04;  // Metres from the plane.
   double ground_normal_deg = 30;  // Normal to plane normal.
   double normal_smoothing = 10;   // Integral-image normal smoothing window, pixels.
-  int normal_stride = 2;          // Normals on every normal_stride-th pixel (4x faster at 2).
+  int normal_stride = 1;          // Normals on every normal_stride-th pixel (2: 4x less work).
   double wall_distance = 0.04;    // RANSAC inlier distance and removal band, metres.
   double wall_angle_deg = 8;      // Wall normal off horizontal, at most.
   // A plane with more voxels behind it (seen from the camera, beyond twice

@@ -61,6 +61,7 @@ void MrfToProto(const MrfModel& model, v1::RgbdMrfParams* m) {
   m->set_edge_bins(static_cast<uint32_t>(model.edge_bins));
   m->mutable_pair_cost()->Add(model.pair_cost.begin(), model.pair_cost.end());
   m->set_regions_trained(static_cast<uint32_t>(model.regions_trained));
+  m->mutable_baseline_cost()->Add(model.baseline_cost.begin(), model.baseline_cost.end());
 }
 
 absl::StatusOr<MrfModel> MrfFromProto(const v1::RgbdMrfParams& m) {
@@ -95,6 +96,7 @@ absl::StatusOr<MrfModel> MrfFromProto(const v1::RgbdMrfParams& m) {
   model.edge_bins = static_cast<int>(m.edge_bins());
   model.pair_cost.assign(m.pair_cost().begin(), m.pair_cost().end());
   model.regions_trained = static_cast<int>(m.regions_trained());
+  model.baseline_cost.assign(m.baseline_cost().begin(), m.baseline_cost().end());
   if (auto st = ValidateModel(model); !st.ok()) {
     return absl::InvalidArgumentError(absl::StrCat("rgbd_mrf: ", st.message()));
   }

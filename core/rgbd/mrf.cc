@@ -5,7 +5,10 @@
 #include <cmath>
 #include <numeric>
 
+#include <opencv2/core/utility.hpp>
+
 #include "absl/strings/str_cat.h"
+#include "core/rgbd/geometric.h"
 
 namespace percept::rgbd {
 namespace {
@@ -22,6 +25,7 @@ struct Prepared {
   Superpixels sp;
   RegionFeatures features;
   std::vector<int32_t> word_a, word_s;
+  std::vector<int32_t> word_b;  // baseline_cue: per region, 0..kBaselineWords-1.
   std::vector<Eigen::Vector2d> position;
   std::vector<std::pair<int, int>> edges;
   std::vector<int> edge_bin;
@@ -34,6 +38,45 @@ int EdgeBins(const MrfOptions& o) { return o.angle_bins * (o.height_edges ? 3 : 
 absl::StatusOr<Prepared> Prepare(const Frame& frame, const MrfOptions& o,
                                  const CancelToken& cancel) {
   Prepared p;
+  if (o.baseline_cue) {
+    // The baseline on one thread, the superpixels and features on the other.
+    absl::StatusOr<Prepared> main = absl::UnknownError("not run");
+    absl::StatusOr<GeometricResult> base = absl::UnknownError("not run");
+    double base_seconds = 0;
+    MrfOptions plain = o;
+    plain.baseline_cue = false;
+    cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+      for (int task = range.start; task < range.end; ++task) {
+        if (task == 0) {
+          main = Prepare(frame, plain, cancel);
+        } else {
+          const auto t0 = Clock::now();
+          GeometricOptions g;
+          if ((o.up.normalized() - Eigen::Vector3d::UnitZ()).norm() > 1e-6) {
+            g.estimate_ground = true;
+            g.up = o.up;
+          }
+          base = SegmentGeometric(frame, g, cancel);
+          base_seconds = Since(t0);
+        }
+      }
+    });
+    if (!main.ok()) return main.status();
+    if (!base.ok()) return base.status();
+    p = *std::move(main);
+    p.seconds.baseline = base_seconds;
+    std::vector<std::array<int, kBaselineWords>> votes(p.sp.count,
+                                                       std::array<int, kBaselineWords>{});
+    const int* region = p.sp.labels.ptr<int>(0);
+    for (size_t i = 0; i < base->labels.size(); ++i) {
+      const int l = base->labels[i];
+      ++votes[region[i]][l >= 0 && l < kNumClasses ? l : kNumClasses];
+    }
+    for (const auto& v : votes) {
+      p.word_b.push_back(static_cast<int32_t>(std::max_element(v.begin(), v.end()) - v.begin()));
+    }
+    return p;
+  }
   auto t = Clock::now();
   auto filled = FillDepthHoles(frame, o.holes);
   if (!filled.ok()) return filled.status();
@@ -134,6 +177,9 @@ PairwiseEnergy BuildEnergy(const MrfModel& m, const MrfWeights& w, const Prepare
       e.unary[i * kL + l] = w.color * m.appearance_cost[l * words_a + p.word_a[i]] +
                             w.shape * m.shape_cost[l * words_s + p.word_s[i]] +
                             w.geom * GaussianCost(m, l, p.position[i]) + w.prior * m.prior_cost[l];
+      if (o.baseline_cue) {
+        e.unary[i * kL + l] += w.baseline * m.baseline_cost[l * kBaselineWords + p.word_b[i]];
+      }
     }
   }
   if (w.normals == 0 && w.depth == 0) return e;
@@ -185,6 +231,7 @@ absl::Status FitModel(std::vector<Prepared>& frames,
 
   const int ka = m->appearance.words(), ks = m->shape.words(), bins = EdgeBins(o);
   std::vector<double> count_a(kL * ka, 0), count_s(kL * ks, 0), prior(kL, 0);
+  std::vector<double> count_b(kL * kBaselineWords, 0);
   std::vector<double> pair(static_cast<size_t>(bins) * kL * kL, 0), bin_total(bins, 0);
   std::vector<Eigen::Vector2d> sum(kL, Eigen::Vector2d::Zero());
   std::vector<Eigen::Matrix2d> scatter(kL, Eigen::Matrix2d::Zero());
@@ -198,6 +245,7 @@ absl::Status FitModel(std::vector<Prepared>& frames,
       if (l < 0) continue;
       ++count_a[l * ka + p.word_a[i]];
       ++count_s[l * ks + p.word_s[i]];
+      if (o.baseline_cue) ++count_b[l * kBaselineWords + p.word_b[i]];
       ++prior[l];
       sum[l] += p.position[i];
       scatter[l] += p.position[i] * p.position[i].transpose();
@@ -231,6 +279,13 @@ absl::Status FitModel(std::vector<Prepared>& frames,
           -std::log((count_s[l * ks + w] + alpha) / (prior[l] + alpha * ks));
     }
     m->prior_cost[l] = -std::log((prior[l] + alpha) / (total + alpha * kL));
+    if (o.baseline_cue) {
+      m->baseline_cost.resize(kL * kBaselineWords);
+      for (int w = 0; w < kBaselineWords; ++w) {
+        m->baseline_cost[l * kBaselineWords + w] = -std::log(
+            (count_b[l * kBaselineWords + w] + alpha) / (prior[l] + alpha * kBaselineWords));
+      }
+    }
     // A class with fewer than 2 training regions (e.g. no walls on a
     // tabletop) takes the pooled position Gaussian; its prior keeps it rare.
     const bool own = prior[l] >= 2;
@@ -280,8 +335,10 @@ absl::StatusOr<MrfWeights> LearnWeights(const MrfModel& m, std::vector<Prepared>
   if (!score.ok()) return score.status();
   double best_score = *score;
   const double grid[] = {0, 0.5, 1, 2};
-  double MrfWeights::*fields[] = {&MrfWeights::color, &MrfWeights::shape,   &MrfWeights::geom,
-                                  &MrfWeights::prior, &MrfWeights::normals, &MrfWeights::depth};
+  std::vector<double MrfWeights::*> fields = {&MrfWeights::color,   &MrfWeights::shape,
+                                              &MrfWeights::geom,    &MrfWeights::prior,
+                                              &MrfWeights::normals, &MrfWeights::depth};
+  if (m.options.baseline_cue) fields.push_back(&MrfWeights::baseline);
   for (int pass = 0; pass < 1; ++pass) {
     for (auto field : fields) {
       for (double v : grid) {
@@ -311,7 +368,8 @@ absl::Status MrfOptions::Validate() const {
                          {"weights.geom", weights.geom},
                          {"weights.prior", weights.prior},
                          {"weights.normals", weights.normals},
-                         {"weights.depth", weights.depth}}) {
+                         {"weights.depth", weights.depth},
+                         {"weights.baseline", weights.baseline}}) {
     if (!(v >= 0) || !std::isfinite(v)) {
       return absl::InvalidArgumentError(absl::StrCat(name, ": must be finite and >= 0"));
     }
@@ -473,6 +531,7 @@ absl::Status ValidateModel(const MrfModel& m) {
       m.shape_cost.size() != static_cast<size_t>(kL) * ks || m.prior_cost.size() != kL ||
       m.position_mean.size() != kL || m.position_cov.size() != kL ||
       m.edge_bins != EdgeBins(m.options) ||
+      m.baseline_cost.size() != (m.options.baseline_cue ? size_t{kL} * kBaselineWords : 0) ||
       m.pair_cost.size() != static_cast<size_t>(m.edge_bins) * kL * kL) {
     return absl::InvalidArgumentError("model: table sizes disagree with the options");
   }
@@ -480,7 +539,7 @@ absl::Status ValidateModel(const MrfModel& m) {
     return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
   };
   if (!finite(m.appearance_cost) || !finite(m.shape_cost) || !finite(m.prior_cost) ||
-      !finite(m.pair_cost)) {
+      !finite(m.pair_cost) || !finite(m.baseline_cost)) {
     return absl::InvalidArgumentError("model: non-finite cost");
   }
   for (int l = 0; l < kL; ++l) {

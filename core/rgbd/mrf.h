@@ -22,6 +22,13 @@
 //                     along `up`) in world metres instead of pixels;
 //   height_edges      richer edge potentials: P(x_i, x_j | angle bin,
 //                     vertical order of i and j: below / level / above);
+//   baseline_cue      (ours, beyond the paper) the geometric baseline
+//                     (geometric.h) run on the frame and its majority label
+//                     in each region used as one more word: E^B = -log
+//                     P(baseline label | x), Laplace-smoothed counts over
+//                     {wall, ground, object, none}, weight lambda_baseline;
+//                     the baseline's ground is the calibrated world z = 0
+//                     plane, or estimated per frame when `up` is not z;
 //   learn_weights     the six lambdas chosen by one pass of coordinate
 //                     search over {0, 0.5, 1, 2} on a validation share of
 //                     the training frames (pixel accuracy), then the tables
@@ -49,6 +56,7 @@ namespace percept::rgbd {
 struct MrfWeights {
   double color = 1, shape = 1, geom = 1, prior = 1;  // The paper: all 1.0.
   double normals = 0.2, depth = 0.2;  // Regularization; the paper's 0, 0.2 (default), 1.0.
+  double baseline = 1;                // E^B, with baseline_cue only.
 };
 
 struct MrfOptions {
@@ -69,6 +77,7 @@ struct MrfOptions {
   Eigen::Vector3d up{0, 0, 1};  // World up (core/sim: z); tabletop camera frames: (0, -1, 0).
   bool height_edges = false;
   double level_height = 0.05;  // Metres: closer heights are "level".
+  bool baseline_cue = false;
   bool learn_weights = false;
   double validation_share = 0.25;
   absl::Status Validate() const;
@@ -82,13 +91,19 @@ struct MrfModel {
   std::vector<Eigen::Vector2d> position_mean;  // Per class.
   std::vector<Eigen::Matrix2d> position_cov;
   std::vector<double> prior_cost;  // Per class: -log P(l).
+  // baseline_cue: classes x kBaselineWords, -log P(baseline label | l); else empty.
+  std::vector<double> baseline_cost;
   int edge_bins = 0;
   std::vector<double> pair_cost;  // edge_bins x classes x classes: -log P(l, l' | bin).
   int regions_trained = 0;
 };
 
+// Baseline labels as words: wall, ground, object, none (no depth).
+constexpr int kBaselineWords = kNumClasses + 1;
+
 struct StageSeconds {
   double holes = 0, slic = 0, features = 0, words = 0, energy = 0, inference = 0;
+  double baseline = 0;  // baseline_cue: the geometric baseline, beside holes..features.
   double Total() const { return holes + slic + features + words + energy + inference; }
 };
 

@@ -33,6 +33,8 @@ sim::ParamList MrfParams(MrfOptions& o) {
           {"prior", &o.weights.prior},
           {"normals", &o.weights.normals},
           {"depth", &o.weights.depth},
+          {"baseline", &o.weights.baseline},
+          {"baseline_cue", &o.baseline_cue},
           {"depth_delta", &o.depth_delta},
           {"depth_sigma", &o.depth_sigma},
           {"angle_bins", &o.angle_bins},

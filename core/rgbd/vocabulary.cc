@@ -6,6 +6,7 @@
 #include <numeric>
 #include <random>
 
+#include <Eigen/Core>
 #include <opencv2/core.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -119,15 +120,15 @@ std::vector<int32_t> Quantize(const Vocabulary& v, const cv::Mat& vectors) {
   if (vectors.rows == 0) return words;
   // |x - m|^2 = |x|^2 - 2 x.m + |m|^2: the nearest word minimizes |m|^2 - 2 x.m,
   // one matrix product for all vectors (near-ties re-checked exactly).
-  cv::Mat dot;
-  cv::gemm(vectors, v.codebook, 1.0, cv::noArray(), 0.0, dot, cv::GEMM_2_T);
-  std::vector<float> norm(v.codebook.rows);
-  for (int w = 0; w < v.codebook.rows; ++w) {
-    const cv::Mat row = v.codebook.row(w);
-    norm[w] = static_cast<float>(row.dot(row));
-  }
+  using RowMajor = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  const cv::Mat x = vectors.isContinuous() ? vectors : vectors.clone();
+  const cv::Mat m = v.codebook.isContinuous() ? v.codebook : v.codebook.clone();
+  const Eigen::Map<const RowMajor> xs(x.ptr<float>(0), x.rows, x.cols);
+  const Eigen::Map<const RowMajor> ms(m.ptr<float>(0), m.rows, m.cols);
+  const RowMajor dot = xs * ms.transpose();
+  const Eigen::VectorXf norm = ms.rowwise().squaredNorm();
   for (int i = 0; i < vectors.rows; ++i) {
-    const float* d = dot.ptr<float>(i);
+    const float* d = dot.row(i).data();
     int best = 0, second = -1;
     float best_s = std::numeric_limits<float>::max(), second_s = best_s;
     for (int w = 0; w < v.codebook.rows; ++w) {

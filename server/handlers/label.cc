@@ -2,10 +2,13 @@
 #include <chrono>
 #include <memory>
 
+#include <opencv2/imgproc.hpp>
+
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "core/cloud/io.h"
 #include "core/cloud/proto_convert.h"
+#include "core/rgbd/frame.h"
 #include "server/base/status.h"
 #include "server/handlers/handlers.h"
 #include "server/kinds/kind.h"
@@ -142,6 +145,104 @@ void AddSegments(const std::vector<int32_t>& ids, const std::vector<int32_t>& la
   }
 }
 
+// One image of a LabelRequest as a cv::Mat (copied): rgb8, bgr8, rgba8,
+// bgra8, mono8, 16UC1 / mono16 (depth, millimetres) or 32FC1 (depth, metres).
+absl::StatusOr<cv::Mat> DecodeImage(const v1::Image& image, const std::string& what) {
+  const std::string& e = image.encoding();
+  int type = -1;
+  if (e == "rgb8" || e == "bgr8") type = CV_8UC3;
+  if (e == "rgba8" || e == "bgra8") type = CV_8UC4;
+  if (e == "mono8") type = CV_8UC1;
+  if (e == "16UC1" || e == "mono16") type = CV_16UC1;
+  if (e == "32FC1") type = CV_32FC1;
+  if (type < 0) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        what, ".encoding: '", e, "' (rgb8, bgr8, rgba8, bgra8, mono8, 16UC1, mono16, 32FC1)"));
+  }
+  const int w = static_cast<int>(image.width()), h = static_cast<int>(image.height());
+  if (w <= 0 || h <= 0) return absl::InvalidArgumentError(absl::StrCat(what, ": empty image"));
+  const size_t row = static_cast<size_t>(w) * CV_ELEM_SIZE(type);
+  const size_t step = image.step() ? image.step() : row;
+  if (step < row) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(what, ".step: ", step, " bytes is less than a row of ", row));
+  }
+  if (image.data().size() < step * (h - 1) + row) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(what, ".data: ", image.data().size(), " bytes for ", w, "x", h, " ", e));
+  }
+  const cv::Mat wrapped(h, w, type, const_cast<char*>(image.data().data()), step);
+  cv::Mat out;
+  if (e == "rgb8") {
+    cv::cvtColor(wrapped, out, cv::COLOR_RGB2BGR);
+  } else if (e == "rgba8") {
+    cv::cvtColor(wrapped, out, cv::COLOR_RGBA2BGR);
+  } else if (e == "bgra8") {
+    cv::cvtColor(wrapped, out, cv::COLOR_BGRA2BGR);
+  } else if (e == "mono8") {
+    cv::cvtColor(wrapped, out, cv::COLOR_GRAY2BGR);
+  } else {
+    out = wrapped.clone();
+  }
+  return out;
+}
+
+// The organized cloud (world frame: the depth camera's camera_in_cloud, or
+// the optical frame) of one COLOR and one DEPTH image of the same size, with
+// the depth image's intrinsics (the colour image's when those are unset).
+absl::StatusOr<cloud::PointCloud> CloudFromImages(
+    const google::protobuf::RepeatedPtrField<v1::Image>& images) {
+  const v1::Image *color = nullptr, *depth = nullptr;
+  for (const auto& im : images) {
+    const v1::Image** slot = im.role() == v1::Image::COLOR   ? &color
+                             : im.role() == v1::Image::DEPTH ? &depth
+                                                             : nullptr;
+    if (!slot) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("images: role ", v1::Image::Role_Name(im.role()), " (COLOR and DEPTH)"));
+    }
+    if (*slot) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("images: two ", v1::Image::Role_Name(im.role()), " images"));
+    }
+    *slot = &im;
+  }
+  if (!color || !depth) {
+    return absl::InvalidArgumentError("images: needs one COLOR and one DEPTH image");
+  }
+  auto c = DecodeImage(*color, "images.color");
+  if (!c.ok()) return c.status();
+  auto d = DecodeImage(*depth, "images.depth");
+  if (!d.ok()) return d.status();
+  if (d->type() != CV_16UC1 && d->type() != CV_32FC1) {
+    return absl::InvalidArgumentError(absl::StrCat("images.depth.encoding: '", depth->encoding(),
+                                                   "' is no depth encoding (16UC1, 32FC1)"));
+  }
+  if (c->size() != d->size()) {
+    return absl::InvalidArgumentError(absl::StrCat("images: colour ", c->cols, "x", c->rows,
+                                                   " and depth ", d->cols, "x", d->rows,
+                                                   " differ in size"));
+  }
+  const v1::CameraIntrinsics& k =
+      depth->intrinsics().fx() > 0 ? depth->intrinsics() : color->intrinsics();
+  if ((k.width() || k.height()) &&
+      (static_cast<int>(k.width()) != d->cols || static_cast<int>(k.height()) != d->rows)) {
+    return absl::InvalidArgumentError(absl::StrCat("images: intrinsics of ", k.width(), "x",
+                                                   k.height(), " for ", d->cols, "x", d->rows,
+                                                   " images"));
+  }
+  rgbd::Intrinsics in;
+  in.fx = k.fx(), in.fy = k.fy(), in.cx = k.cx(), in.cy = k.cy();
+  const Eigen::Isometry3d pose = depth->has_camera_in_cloud()
+                                     ? cloud::FromProto(depth->camera_in_cloud())
+                                     : Eigen::Isometry3d::Identity();
+  auto frame = rgbd::FrameFromImages(*c, *d, in, pose);
+  if (!frame.ok()) {
+    return absl::InvalidArgumentError(absl::StrCat("images: ", frame.status().message()));
+  }
+  return rgbd::FrameToCloud(*frame);
+}
+
 }  // namespace
 
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
@@ -164,13 +265,25 @@ absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::Label
                                                       kinds::KindName(info.kind()),
                                                       ", which cannot label points"));
   }
-  if (!request.images().empty()) {
+  const bool rgbd_kind = info.kind() == v1::RGBD_MRF || info.kind() == v1::GEOMETRIC;
+  if (!request.images().empty() && !rgbd_kind) {
     return absl::InvalidArgumentError(
         absl::StrCat("images: model kind ", kinds::KindName(info.kind()), " takes no images"));
   }
 
   const Stopwatch decode;
-  auto cloud = ResolveCloud(s, request.cloud(), "cloud");
+  absl::StatusOr<std::shared_ptr<const cloud::PointCloud>> cloud;
+  if (!request.images().empty()) {
+    // Colour + depth images with intrinsics: labeled as their organized cloud.
+    if (request.cloud().source_case() != v1::CloudSource::SOURCE_NOT_SET) {
+      return absl::InvalidArgumentError("images: give either a cloud or images, not both");
+    }
+    auto from_images = CloudFromImages(request.images());
+    if (!from_images.ok()) return from_images.status();
+    cloud = std::make_shared<const cloud::PointCloud>(*std::move(from_images));
+  } else {
+    cloud = ResolveCloud(s, request.cloud(), "cloud");
+  }
   if (!cloud.ok()) return cloud.status();
   const double decode_s = decode.Seconds();
 
