@@ -44,7 +44,11 @@ def main():
               "on the other frames); the geometric baseline needs no training. Furniture counts as "
               "object (the paper's database labels desks and shelves as objects). Rows starting "
               "with + are the paper's default MRF (regularization 0.2) with one improvement of "
-              "section V; the paper's figures (its own CAROTTE database) in italics.", ""]
+              "section V; `MRF, all improvements` has all of them and learned weights; `MRF, all + "
+              "baseline cue` adds ours: the geometric baseline's label of each region as one more "
+              "unary word (-log P(baseline label | class)). Options were chosen on the validation "
+              "seeds 800001.. (`percept eval rgbd --validation`), never on these. The paper's "
+              "figures (its own CAROTTE database) in italics.", ""]
     lines += table(s["rows"], PAPER) + [""]
     m = ev.get("mosd")
     if m:
@@ -54,18 +58,37 @@ def main():
                   "over the scenes.", ""]
         lines += table(m["rows"]) + [""]
     lines += ["### Time per 640 x 480 frame", "",
-              "One simulated room (Google Benchmark, mean of its iterations; MRF trained on 8 "
-              "other rooms). Stage columns (ms, wall) are the MRF's own timers. This run shared the "
-              "2 cores with other work (load 5-10): wall times are 2-4x the CPU times; the "
-              "targets (MRF < 500 ms, baseline < 300 ms) are not demonstrated here.", "",
-              "| benchmark | wall ms | CPU ms | hole filling | SLIC | features | words | energy | LP inference |",
-              "|---|---|---|---|---|---|---|---|---|"]
+              "One simulated room (seed 700001; Google Benchmark, mean of its iterations; MRF "
+              "trained on the 8 rooms 710001..710008). Wall ms is real time, CPU ms the CPU time "
+              "of the whole process (all threads: SIFT runs beside FPFH, the outlier removal "
+              "beside the normals, SLIC's loops on both cores), so CPU ms can exceed wall ms on "
+              "a quiet machine and wall ms inflates on a loaded one; the load average of this "
+              "run is in the header. Stage columns (ms, wall) are the methods' own timers. "
+              "Targets: MRF < 500 ms, baseline < 300 ms wall on this 2-core machine; rerun alone "
+              "with `build/tests/bench/percept_bench_rgbd` (about a minute).", "",
+              "| benchmark | wall ms | CPU ms | hole filling | SLIC | features | words | energy | LP inference | LP nodes |",
+              "|---|---|---|---|---|---|---|---|---|---|"]
+    geometric = []
     for name, r in bench.items():
         ms = r["real_time"] if r["time_unit"] == "ms" else r["real_time"] / 1e6
+        cpu = r["cpu_time"] if r["time_unit"] == "ms" else r["cpu_time"] / 1e6
+        short = name.replace("/process_time/real_time", "")
+        if "voxels_s" in r:
+            geometric.append((short, ms, cpu, r))
+            continue
         stages = ["holes_s", "slic_s", "features_s", "words_s", "energy_s", "inference_s"]
         cells = [f"{1000 * r[k]:.0f}" if k in r else "" for k in stages]
-        cpu = r["cpu_time"] if r["time_unit"] == "ms" else r["cpu_time"] / 1e6
-        lines.append(f"| {name} | {ms:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
+        cells.append(f"{r['lp_nodes']:.0f}" if "lp_nodes" in r else "")
+        lines.append(f"| {short} | {ms:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
+    if geometric:
+        lines += ["", "Geometric baseline stages (ms, wall; `outliers` runs the statistical "
+                  "outlier removal and the integral-image normals side by side):", "",
+                  "| benchmark | wall ms | CPU ms | voxels | outliers + normals | ground | walls | objects | pixels |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for short, ms, cpu, r in geometric:
+            stages = ["voxels_s", "outliers_s", "ground_s", "walls_s", "objects_s", "pixels_s"]
+            cells = [f"{1000 * r[k]:.0f}" if k in r else "" for k in stages]
+            lines.append(f"| {short} | {ms:.0f} | {cpu:.0f} | " + " | ".join(cells) + " |")
     lines += ["", "### Pictures", "",
               "Colour, geometric baseline, MRF (wall blue, ground green, object red, unknown grey, "
               "no depth black). Real frames without labels; the MRF of these is trained on "

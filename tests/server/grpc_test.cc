@@ -3,6 +3,7 @@
 // RPC with the exact status code it must get.
 #include <chrono>
 #include <cmath>
+#include <cstring>
 #include <filesystem>
 #include <functional>
 #include <future>
@@ -16,6 +17,7 @@
 #include "absl/strings/match.h"
 #include "core/cloud/io.h"
 #include "core/cloud/proto_convert.h"
+#include "core/rgbd/datasets.h"
 #include "percept/v1/perception.grpc.pb.h"
 #include "server/server.h"
 #include "tests/server/test_util.h"
@@ -412,6 +414,107 @@ TEST_F(GrpcTest, LabelRejectsBadInputWithExactCodes) {
   const grpc::Status nan_status = Label(LabelInline(Message(nan_cloud)));
   EXPECT_TRUE(absl::StrContains(nan_status.error_message(), "finite"))
       << nan_status.error_message();
+}
+
+// A simulated room frame as the two images of a LabelRequest: bgr8 colour
+// and 16UC1 depth in millimetres with the intrinsics and the camera pose.
+v1::LabelRequest RoomImages(const rgbd::Frame& f, const std::string& model) {
+  v1::LabelRequest request;
+  request.mutable_model()->set_name(model);
+  v1::Image* color = request.add_images();
+  color->set_role(v1::Image::COLOR);
+  color->set_width(static_cast<uint32_t>(f.width()));
+  color->set_height(static_cast<uint32_t>(f.height()));
+  color->set_encoding("bgr8");
+  color->set_data(std::string(reinterpret_cast<const char*>(f.color.data), f.color.total() * 3));
+  v1::Image* depth = request.add_images();
+  depth->set_role(v1::Image::DEPTH);
+  depth->set_width(color->width());
+  depth->set_height(color->height());
+  depth->set_encoding("16UC1");
+  std::string mm(f.color.total() * 2, '\0');
+  for (int v = 0; v < f.height(); ++v) {
+    for (int u = 0; u < f.width(); ++u) {
+      const float z = f.points.at<cv::Vec3f>(v, u)[2];
+      const uint16_t d =
+          std::isfinite(z) && z > 0 ? static_cast<uint16_t>(std::lround(z * 1000)) : 0;
+      std::memcpy(&mm[(static_cast<size_t>(v) * f.width() + u) * 2], &d, 2);
+    }
+  }
+  depth->set_data(mm);
+  auto* k = depth->mutable_intrinsics();
+  k->set_fx(f.intrinsics.fx), k->set_fy(f.intrinsics.fy);
+  k->set_cx(f.intrinsics.cx), k->set_cy(f.intrinsics.cy);
+  cloud::ToProto(f.camera_to_world, depth->mutable_camera_in_cloud());
+  return request;
+}
+
+TEST_F(GrpcTest, LabelTakesColourAndDepthImagesWithIntrinsics) {
+  const auto room = rgbd::SimRoomFrame(940001);
+  ASSERT_TRUE(room.ok()) << room.status();
+  v1::TrainRequest train;
+  train.set_kind(v1::GEOMETRIC);
+  train.set_model_name("geo");
+  // Train needs a cloud; the baseline learns nothing from it.
+  const std::vector<double> truth(room->truth.begin(), room->truth.end());
+  auto labeled = cloud::WithField(rgbd::FrameToCloud(room->frame), "label",
+                                  cloud::DataType::kInt32, truth);
+  ASSERT_TRUE(labeled.ok()) << labeled.status();
+  *train.add_clouds() = Message(*labeled);
+  v1::Job job;
+  const grpc::Status trained = stub_->Train(Context().get(), train, &job);
+  ASSERT_TRUE(trained.ok()) << trained.error_message();
+  const v1::Job done = WaitForJob(job.id());
+  ASSERT_EQ(done.state(), v1::Job::SUCCEEDED) << done.error();
+  v1::LabelResponse response;
+  const grpc::Status ok = Label(RoomImages(room->frame, "geo"), &response);
+  ASSERT_TRUE(ok.ok()) << ok.error_message();
+  ASSERT_EQ(response.labels_size(), room->frame.width() * room->frame.height());
+  size_t right = 0, scored = 0;
+  for (size_t i = 0; i < room->truth.size(); ++i) {
+    if (room->truth[i] < 0) continue;
+    ++scored;
+    right += response.labels(static_cast<int>(i)) == room->truth[i];
+  }
+  EXPECT_GT(static_cast<double>(right) / scored, 0.9);
+  EXPECT_GT(response.segments_size(), 2);
+
+  // Each malformed request is INVALID_ARGUMENT with the reason named.
+  const v1::LabelRequest good = RoomImages(room->frame, "geo");
+  auto expect = [&](v1::LabelRequest request, const std::string& reason) {
+    const grpc::Status status = Label(request);
+    EXPECT_EQ(status.error_code(), grpc::INVALID_ARGUMENT) << reason;
+    EXPECT_TRUE(absl::StrContains(status.error_message(), reason)) << status.error_message();
+  };
+  v1::LabelRequest r = good;
+  r.mutable_images(0)->set_encoding("yuv422");
+  expect(r, "encoding");
+  r = good;
+  r.mutable_images(1)->set_encoding("mono8");
+  expect(r, "no depth encoding");
+  r = good;
+  r.mutable_images(1)->set_width(r.images(1).width() / 2);
+  r.mutable_images(1)->mutable_intrinsics()->set_cx(100);
+  expect(r, "differ in size");
+  r = good;
+  r.mutable_images(1)->mutable_data()->resize(100);
+  expect(r, "bytes for");
+  r = good;
+  r.mutable_images()->RemoveLast();
+  expect(r, "one COLOR and one DEPTH");
+  r = good;
+  r.mutable_images(1)->set_data(std::string(r.images(1).data().size(), '\0'));
+  expect(r, "no depth");
+  r = good;
+  r.mutable_images(1)->mutable_intrinsics()->set_width(10);
+  r.mutable_images(1)->mutable_intrinsics()->set_height(10);
+  expect(r, "intrinsics");
+  r = good;
+  *r.mutable_cloud()->mutable_cloud() = Message(TwoPlanes(1));
+  expect(r, "not both");
+  r = good;
+  r.mutable_model()->set_name("tiny");
+  expect(r, "takes no images");
 }
 
 TEST_F(GrpcTest, PartlyNaNCloudGetsMinusOneWhereInvalid) {
