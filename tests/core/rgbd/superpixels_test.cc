@@ -79,6 +79,25 @@ TEST(Superpixels, FollowColourAndDepthEdges) {
   auto d = Oversegment(depth, metric);
   ASSERT_TRUE(d.ok()) << d.status();
   EXPECT_EQ(Straddling(*d, 52), 0);
+  // Section V's 3D search: a cluster contests only pixels within
+  // search_radius in 3D, so none reaches across the 0.5 m step.
+  SlicOptions search = metric;
+  search.search_3d = true;
+  auto e = Oversegment(depth, search);
+  ASSERT_TRUE(e.ok()) << e.status();
+  EXPECT_EQ(Straddling(*e, 52), 0);
+  EXPECT_GT(e->count, 20);
+  int pixels = 0;
+  for (const auto& r : e->regions) pixels += r.pixels;
+  EXPECT_EQ(pixels, 150 * 90);
+  // OpenCV's SLIC (the reference) agrees on the colour edge.
+  SlicOptions reference;
+  reference.opencv = true;
+  auto f = Oversegment(colour, reference);
+  ASSERT_TRUE(f.ok()) << f.status();
+  EXPECT_EQ(Straddling(*f, 52), 0);
+  reference.search_3d = true;
+  EXPECT_EQ(Oversegment(colour, reference).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST(Superpixels, RejectsHolesAndBadOptions) {
