@@ -457,8 +457,8 @@ TEST_F(GrpcTest, LabelTakesColourAndDepthImagesWithIntrinsics) {
   train.set_model_name("geo");
   // Train needs a cloud; the baseline learns nothing from it.
   const std::vector<double> truth(room->truth.begin(), room->truth.end());
-  auto labeled = cloud::WithField(rgbd::FrameToCloud(room->frame), "label",
-                                  cloud::DataType::kInt32, truth);
+  auto labeled =
+      cloud::WithField(rgbd::FrameToCloud(room->frame), "label", cloud::DataType::kInt32, truth);
   ASSERT_TRUE(labeled.ok()) << labeled.status();
   *train.add_clouds() = Message(*labeled);
   v1::Job job;
