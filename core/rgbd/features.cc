@@ -2,17 +2,17 @@
 
 #include <cmath>
 
-#include <pcl/features/fpfh.h>
+#include <pcl/features/fpfh_omp.h>
 #include <pcl/features/integral_image_normal.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
+#include <opencv2/core/utility.hpp>
 #include <opencv2/features2d.hpp>
 #include <opencv2/imgproc.hpp>
 
 namespace percept::rgbd {
-namespace {
 
-cv::Mat Appearance(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
+cv::Mat AppearanceFeatures(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   cv::Mat gray;
   cv::cvtColor(f.color, gray, cv::COLOR_BGR2GRAY);
   std::vector<cv::KeyPoint> keypoints;
@@ -41,7 +41,7 @@ cv::Mat Appearance(const Frame& f, const Superpixels& s, const FeatureOptions& o
   return out;
 }
 
-cv::Mat Shape(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
+cv::Mat ShapeFeatures(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   const int stride = o.surface_stride;
   auto surface = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   surface->width = static_cast<uint32_t>((f.width() + stride - 1) / stride);
@@ -78,7 +78,8 @@ cv::Mat Shape(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
     centres->push_back(q);
   }
   auto tree = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  pcl::FPFHEstimation<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh;
+  // Two OpenMP threads: the critical path of the features (SIFT runs beside it).
+  pcl::FPFHEstimationOMP<pcl::PointXYZ, pcl::Normal, pcl::FPFHSignature33> fpfh(2);
   fpfh.setInputCloud(centres);
   fpfh.setSearchSurface(surface);
   fpfh.setInputNormals(normals);
@@ -102,8 +103,6 @@ cv::Mat Shape(const Frame& f, const Superpixels& s, const FeatureOptions& o) {
   return out;
 }
 
-}  // namespace
-
 absl::Status FeatureOptions::Validate() const {
   if (!(sift_size > 1)) return absl::InvalidArgumentError("sift_size: must be > 1 pixel");
   if (!(lab_weight >= 0)) return absl::InvalidArgumentError("lab_weight: must be >= 0");
@@ -119,8 +118,16 @@ absl::StatusOr<RegionFeatures> ComputeRegionFeatures(const Frame& f, const Super
     return absl::InvalidArgumentError("superpixels: label image size differs from the frame");
   }
   RegionFeatures r;
-  r.appearance = Appearance(f, s, o);
-  r.shape = Shape(f, s, o);
+  // The halves are independent: one thread each.
+  cv::parallel_for_(cv::Range(0, 2), [&](const cv::Range& range) {
+    for (int half = range.start; half < range.end; ++half) {
+      if (half == 0) {
+        r.appearance = AppearanceFeatures(f, s, o);
+      } else {
+        r.shape = ShapeFeatures(f, s, o);
+      }
+    }
+  });
   return r;
 }
 
