@@ -12,8 +12,6 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "absl/strings/numbers.h"
-#include "absl/strings/str_split.h"
 #include "clients/cli/rpc.h"
 #include "core/cloud/proto_convert.h"
 #include "server/server.h"
@@ -27,19 +25,6 @@ namespace {
 using namespace std::chrono_literals;
 using testing::TempDir;
 using testing::TinyPointwiseModel;
-
-std::map<std::string, double> Parse(const std::string& text) {
-  std::map<std::string, double> samples;
-  for (absl::string_view line : absl::StrSplit(text, '\n')) {
-    if (line.empty() || line[0] == '#') continue;
-    const size_t space = line.rfind(' ');
-    double value = 0;
-    if (space != absl::string_view::npos && absl::SimpleAtod(line.substr(space + 1), &value)) {
-      samples[std::string(line.substr(0, space))] = value;
-    }
-  }
-  return samples;
-}
 
 class CancelTest : public ::testing::Test {
  protected:
@@ -77,7 +62,7 @@ class CancelTest : public ::testing::Test {
 
   std::map<std::string, double> Scrape() {
     const auto response = http_->Get("/metrics");
-    return response && response->status == 200 ? Parse(response->body)
+    return response && response->status == 200 ? testing::ParseMetrics(response->body)
                                                : std::map<std::string, double>();
   }
 

@@ -11,8 +11,6 @@
 #include <grpcpp/grpcpp.h>
 #include <gtest/gtest.h>
 
-#include "absl/strings/numbers.h"
-#include "absl/strings/str_split.h"
 #include "clients/cli/rpc.h"
 #include "core/cloud/proto_convert.h"
 #include "server/server.h"
@@ -26,20 +24,6 @@ namespace {
 using namespace std::chrono_literals;
 using testing::TempDir;
 using testing::TinyPointwiseModel;
-
-// "name{labels}" -> value for every sample line of an exposition.
-std::map<std::string, double> Parse(const std::string& text) {
-  std::map<std::string, double> samples;
-  for (absl::string_view line : absl::StrSplit(text, '\n')) {
-    if (line.empty() || line[0] == '#') continue;
-    const size_t space = line.rfind(' ');
-    double value = 0;
-    if (space != absl::string_view::npos && absl::SimpleAtod(line.substr(space + 1), &value)) {
-      samples[std::string(line.substr(0, space))] = value;
-    }
-  }
-  return samples;
-}
 
 class MetricsTest : public ::testing::Test {
  protected:
@@ -70,7 +54,7 @@ class MetricsTest : public ::testing::Test {
     if (!response) return {};
     EXPECT_EQ(response->status, 200);
     EXPECT_EQ(response->get_header_value("Content-Type").rfind("text/plain; version=0.0.4", 0), 0u);
-    return Parse(response->body);
+    return testing::ParseMetrics(response->body);
   }
 
   int Status(const std::string& path) {

@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,10 @@ void MakeAllNaN(cloud::PointCloud& cloud);
 // A loadable POINTWISE model with zero weights (every point gets class 0)
 // over the default features, with `classes` classes named "c0", "c1", ...
 v1::Model TinyPointwiseModel(int classes = 2);
+
+// A Prometheus text exposition as "name{labels}" -> value, one entry per
+// sample line (what /metrics serves).
+std::map<std::string, double> ParseMetrics(const std::string& text);
 
 // Writes `bytes` to `path`, creating parent directories.
 void WriteFile(const std::filesystem::path& path, const std::string& bytes);
