@@ -170,14 +170,10 @@ void Fill(const cloud::Points& points, const tabletop::Categorizer& categorizer,
 absl::Status Categorize(const Services& s, const v1::CategorizeRequest& request,
                         v1::CategorizeResponse* response, CallScope& call) {
   const auto start = std::chrono::steady_clock::now();
-  auto key = ParseModelRef(request.model(), "model");
-  if (!key.ok()) return key.status();
-  call.set_model(key->ToString());
-  auto version = s.store->Resolve(*key);
+  auto version = ResolveModel(s, request.model(), call);
   if (!version.ok()) return version.status();
   const v1::ModelInfo& info = (*version)->info;
   const std::string model = absl::StrCat(info.name(), ":", info.version());
-  call.set_model(model);
   const tabletop::Categorizer* categorizer = (*version)->runtime->categorizer();
   if (categorizer == nullptr) {
     return absl::FailedPreconditionError(absl::StrCat("Categorize: model '", model, "' is of kind ",

@@ -24,10 +24,7 @@ struct Labeled {
 
 absl::StatusOr<Labeled> ModelLabels(const Services& s, const v1::CompleteOcclusionsRequest& request,
                                     const cloud::PointCloud& cloud, CallScope& call) {
-  auto key = ParseModelRef(request.model(), "model");
-  if (!key.ok()) return key.status();
-  call.set_model(key->ToString());
-  auto version = s.store->Resolve(*key);
+  auto version = ResolveModel(s, request.model(), call);
   if (!version.ok()) return version.status();
   const v1::ModelInfo& info = (*version)->info;
   if (!(*version)->runtime->CanLabel()) {

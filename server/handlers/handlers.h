@@ -99,6 +99,12 @@ grpc::ServerReadReactor<v1::CloudChunk>* UploadCloud(const Services& s,
                                                      v1::Upload* response);
 absl::Status DeleteUpload(const Services& s, const v1::DeleteUploadRequest& request);
 
+// The stored model a perception request names (NOT_FOUND, UNAVAILABLE while
+// it loads, INVALID_ARGUMENT for a bad reference), recorded on `call` as
+// "name:version" for the logs.
+absl::StatusOr<VersionPtr> ResolveModel(const Services& s, const v1::ModelRef& ref,
+                                        CallScope& call);
+
 // The cloud a perception request names, decoded and checked: inline (layout
 // validated), server_path (confined to the data roots) or upload_id (a
 // cloud held by s.uploads, shared, not copied; NOT_FOUND once expired).

@@ -82,6 +82,17 @@ absl::Status CheckCloud(const cloud::PointCloud& cloud, absl::string_view field)
   return absl::OkStatus();
 }
 
+absl::StatusOr<VersionPtr> ResolveModel(const Services& s, const v1::ModelRef& ref,
+                                        CallScope& call) {
+  auto key = ParseModelRef(ref, "model");
+  if (!key.ok()) return key.status();
+  call.set_model(key->ToString());
+  auto version = s.store->Resolve(*key);
+  if (!version.ok()) return version.status();
+  call.set_model(absl::StrCat((*version)->info.name(), ":", (*version)->info.version()));
+  return version;
+}
+
 absl::StatusOr<std::shared_ptr<const cloud::PointCloud>> ResolveCloud(const Services& s,
                                                                       const v1::CloudSource& source,
                                                                       absl::string_view field) {
@@ -248,18 +259,14 @@ absl::StatusOr<cloud::PointCloud> CloudFromImages(
 absl::Status Label(const Services& s, const v1::LabelRequest& request, v1::LabelResponse* response,
                    CallScope& call) {
   const Stopwatch total;
-  auto key = ParseModelRef(request.model(), "model");
-  if (!key.ok()) return key.status();
-  call.set_model(key->ToString());
   if (!request.options().empty()) {
     return absl::InvalidArgumentError(
         absl::StrCat("options: unknown option '", request.options().begin()->first, "'"));
   }
-  auto version = s.store->Resolve(*key);
+  auto version = ResolveModel(s, request.model(), call);
   if (!version.ok()) return version.status();
   const v1::ModelInfo& info = (*version)->info;
   const std::string model = absl::StrCat(info.name(), ":", info.version());
-  call.set_model(model);
   if (!(*version)->runtime->CanLabel()) {
     return absl::FailedPreconditionError(absl::StrCat("model '", model, "' is of kind ",
                                                       kinds::KindName(info.kind()),

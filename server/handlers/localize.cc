@@ -102,14 +102,10 @@ void Fill(const std::vector<localize::ClassModel>& classes, const localize::Loca
 absl::Status Localize(const Services& s, const v1::LocalizeRequest& request,
                       v1::LocalizeResponse* response, CallScope& call) {
   const auto start = std::chrono::steady_clock::now();
-  auto key = ParseModelRef(request.model(), "model");
-  if (!key.ok()) return key.status();
-  call.set_model(key->ToString());
-  auto version = s.store->Resolve(*key);
+  auto version = ResolveModel(s, request.model(), call);
   if (!version.ok()) return version.status();
   const v1::ModelInfo& info = (*version)->info;
   const std::string model = absl::StrCat(info.name(), ":", info.version());
-  call.set_model(model);
   const localize::LocalizerModel* localizer = (*version)->runtime->localizer();
   if (localizer == nullptr) {
     return absl::FailedPreconditionError(absl::StrCat("Localize: model '", model, "' is of kind ",
