@@ -61,6 +61,8 @@ std::vector<Variant> Improvements(const rgbd::MrfOptions& base) {
   add("MRF, all + baseline cue", [](auto& o) {
     o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
     o.baseline_cue = true;
+    o.object_bias =
+        4;  // Chosen on the validation seeds: object recall 98.8 -> 99.4, overall 99.6 -> 99.7.
   });
   return out;
 }

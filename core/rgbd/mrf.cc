@@ -177,6 +177,7 @@ PairwiseEnergy BuildEnergy(const MrfModel& m, const MrfWeights& w, const Prepare
       e.unary[i * kL + l] = w.color * m.appearance_cost[l * words_a + p.word_a[i]] +
                             w.shape * m.shape_cost[l * words_s + p.word_s[i]] +
                             w.geom * GaussianCost(m, l, p.position[i]) + w.prior * m.prior_cost[l];
+      if (l == kObject) e.unary[i * kL + l] -= o.object_bias;
       if (o.baseline_cue) {
         e.unary[i * kL + l] += w.baseline * m.baseline_cost[l * kBaselineWords + p.word_b[i]];
       }
@@ -387,6 +388,7 @@ absl::Status MrfOptions::Validate() const {
   if (!up.allFinite() || !(up.norm() > 0))
     return absl::InvalidArgumentError("up: must be non-zero");
   if (!(level_height >= 0)) return absl::InvalidArgumentError("level_height: must be >= 0");
+  if (!std::isfinite(object_bias)) return absl::InvalidArgumentError("object_bias: must be finite");
   if (!(validation_share > 0 && validation_share < 1)) {
     return absl::InvalidArgumentError("validation_share: must be in (0, 1)");
   }

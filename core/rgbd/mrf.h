@@ -29,6 +29,9 @@
 //                     {wall, ground, object, none}, weight lambda_baseline;
 //                     the baseline's ground is the calibrated world z = 0
 //                     plane, or estimated per frame when `up` is not z;
+//   object_bias       (ours) nats taken off every region's object cost: the
+//                     operating point between object recall and precision
+//                     (0 = the MAP labeling of equation (11));
 //   learn_weights     the six lambdas chosen by one pass of coordinate
 //                     search over {0, 0.5, 1, 2} on a validation share of
 //                     the training frames (pixel accuracy), then the tables
@@ -78,6 +81,7 @@ struct MrfOptions {
   bool height_edges = false;
   double level_height = 0.05;  // Metres: closer heights are "level".
   bool baseline_cue = false;
+  double object_bias = 0;  // Nats.
   bool learn_weights = false;
   double validation_share = 0.25;
   absl::Status Validate() const;

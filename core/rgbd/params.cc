@@ -35,6 +35,7 @@ sim::ParamList MrfParams(MrfOptions& o) {
           {"depth", &o.weights.depth},
           {"baseline", &o.weights.baseline},
           {"baseline_cue", &o.baseline_cue},
+          {"object_bias", &o.object_bias},
           {"depth_delta", &o.depth_delta},
           {"depth_sigma", &o.depth_sigma},
           {"angle_bins", &o.angle_bins},

@@ -46,7 +46,8 @@ def main():
               "with + are the paper's default MRF (regularization 0.2) with one improvement of "
               "section V; `MRF, all improvements` has all of them and learned weights; `MRF, all + "
               "baseline cue` adds ours: the geometric baseline's label of each region as one more "
-              "unary word (-log P(baseline label | class)). Options were chosen on the validation "
+              "unary word (-log P(baseline label | class)) and an object bias of 4 nats (the "
+              "operating point between object recall and precision, option object_bias). Options were chosen on the validation "
               "seeds 800001.. (`percept eval rgbd --validation`), never on these. The paper's "
               "figures (its own CAROTTE database) in italics.", ""]
     lines += table(s["rows"], PAPER) + [""]
@@ -57,13 +58,17 @@ def main():
                   f"(RANSAC, normal near the camera's up); MRF: {m['folds']}-fold cross-validation "
                   "over the scenes.", ""]
         lines += table(m["rows"]) + [""]
+    context = json.load(open(a.bench)).get("context", {})
+    bench_load = (f"these benchmarks ran at {context['date'][:16].replace('T', ' ')} UTC with "
+                  "load average " + " ".join(f"{x:.2f}" for x in context["load_avg"])
+                  if "load_avg" in context else "the load average of this run is in the header")
     lines += ["### Time per 640 x 480 frame", "",
               "One simulated room (seed 700001; Google Benchmark, mean of its iterations; MRF "
               "trained on the 8 rooms 710001..710008). Wall ms is real time, CPU ms the CPU time "
               "of the whole process (all threads: SIFT runs beside FPFH, the outlier removal "
               "beside the normals, SLIC's loops on both cores), so CPU ms can exceed wall ms on "
-              "a quiet machine and wall ms inflates on a loaded one; the load average of this "
-              "run is in the header. Stage columns (ms, wall) are the methods' own timers. "
+              "a quiet machine and wall ms inflates on a loaded one; "
+              f"{bench_load}. Stage columns (ms, wall) are the methods' own timers. "
               "Targets: MRF < 500 ms, baseline < 300 ms wall on this 2-core machine; rerun alone "
               "with `build/tests/bench/percept_bench_rgbd` (about a minute).", "",
               "| benchmark | wall ms | CPU ms | hole filling | SLIC | features | words | energy | LP inference | LP nodes |",

@@ -14,8 +14,14 @@ sim="${RGBD_SIM_FRAMES:-15}"
 
 cmake --build "$build" --target percept percept_bench_rgbd percept_rgbd_render >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
-echo "rgbd: stage benchmarks (load average $load) ..." >&2
-"$build/tests/bench/percept_bench_rgbd" --benchmark_format=json >"$out/bench.json"
+# RGBD_BENCH_JSON: a percept_bench_rgbd --benchmark_format=json run made
+# earlier on a quiet machine (its own load average is in its context).
+if [ -n "${RGBD_BENCH_JSON:-}" ]; then
+  cp "$RGBD_BENCH_JSON" "$out/bench.json"
+else
+  echo "rgbd: stage benchmarks (load average $load) ..." >&2
+  "$build/tests/bench/percept_bench_rgbd" --benchmark_format=json >"$out/bench.json"
+fi
 echo "rgbd: Table I on $sim simulated rooms and mOSD ..." >&2
 "$build/bin/percept" eval rgbd --sim "$sim" --folds 5 --improved --json >"$out/sim.json"
 "$build/bin/percept" eval rgbd --sim 0 --folds 5 --mosd "$PERCEPT_SHARED_DATA/mosd" --json \

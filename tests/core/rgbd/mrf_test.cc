@@ -1,5 +1,8 @@
 #include "core/rgbd/mrf.h"
 
+#include <algorithm>
+#include <limits>
+
 #include <gtest/gtest.h>
 
 #include "core/eval/confusion.h"
@@ -85,6 +88,26 @@ TEST_F(MrfTest, NoRegularizationIsTheUnaryArgmin) {
   auto r = LabelMrf(*model_, f->frame, {}, &w);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_TRUE(r->integral);  // Independent nodes: the LP is exact.
+}
+
+TEST_F(MrfTest, ObjectBiasTradesWallAndGroundForObject) {
+  ASSERT_NE(model_, nullptr);
+  auto f = testing::SimRoom(910102);
+  ASSERT_TRUE(f.ok());
+  auto count_objects = [&](double bias) {
+    MrfModel m = *model_;
+    m.options.object_bias = bias;
+    auto r = LabelMrf(m, f->frame);
+    EXPECT_TRUE(r.ok()) << r.status();
+    return r.ok() ? std::count(r->labels.begin(), r->labels.end(), kObject) : 0;
+  };
+  const auto none = count_objects(0), some = count_objects(4), all = count_objects(1e6);
+  EXPECT_LE(none, some);
+  EXPECT_LT(some, all);
+  EXPECT_EQ(all, static_cast<long>(f->truth.size()));  // Every region, holes filled.
+  MrfOptions o;
+  o.object_bias = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
 }
 
 TEST_F(MrfTest, ClearErrors) {
