@@ -85,7 +85,9 @@ const std::vector<std::string>& SegmentationKeys() {
                                                 "min_component_points",
                                                 "use_amplitude",
                                                 "range_compensated_amplitude",
-                                                "flying_pixel_jump"};
+                                                "flying_pixel_jump",
+                                                "low_confidence_share",
+                                                "low_confidence_depth"};
   return keys;
 }
 
@@ -119,6 +121,8 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       ParseDouble(p, "near_height", &o.segmentation.near_height),
       ParseDouble(p, "cluster_tolerance", &o.segmentation.cluster_tolerance),
       ParseDouble(p, "flying_pixel_jump", &o.segmentation.flying_pixel_jump),
+      ParseDouble(p, "low_confidence_share", &o.segmentation.low_confidence_share),
+      ParseDouble(p, "low_confidence_depth", &o.segmentation.low_confidence_depth),
       ParseInt(p, "min_cluster_points", &o.segmentation.min_cluster_points),
       ParseInt(p, "min_component_points", &o.segmentation.min_component_points),
       ParseInt(p, "max_clusters", &o.discretizer.max_clusters),
@@ -163,6 +167,8 @@ std::map<std::string, std::string> CategorizerOptions::ToParameters() const {
       {"use_amplitude", segmentation.use_amplitude ? "true" : "false"},
       {"range_compensated_amplitude", segmentation.range_compensated_amplitude ? "true" : "false"},
       {"flying_pixel_jump", absl::StrCat(segmentation.flying_pixel_jump)},
+      {"low_confidence_share", absl::StrCat(segmentation.low_confidence_share)},
+      {"low_confidence_depth", absl::StrCat(segmentation.low_confidence_depth)},
       {"max_clusters", absl::StrCat(discretizer.max_clusters)},
       {"folds", absl::StrCat(discretizer.folds)}};
 }

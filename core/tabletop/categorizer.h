@@ -38,7 +38,8 @@ struct CategorizerOptions {
   // Keys: laplace, min_iou, ambiguous_class, without (comma-separated),
   // up (x,y,z), plane_distance, near_height, cluster_tolerance,
   // min_cluster_points, min_component_points, use_amplitude,
-  // range_compensated_amplitude, flying_pixel_jump, max_clusters, folds.
+  // range_compensated_amplitude, flying_pixel_jump, low_confidence_share,
+  // low_confidence_depth, max_clusters, folds.
   static absl::StatusOr<CategorizerOptions> FromParameters(
       const std::map<std::string, std::string>& parameters);
   std::map<std::string, std::string> ToParameters() const;

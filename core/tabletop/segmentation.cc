@@ -22,6 +22,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/tabletop/amplitude.h"
 #include "core/tabletop/flying_pixels.h"
+#include "core/tabletop/low_confidence.h"
 
 namespace percept::tabletop {
 namespace {
@@ -512,6 +513,10 @@ absl::Status SegmentationOptions::Validate() const {
   if (!(cluster_tolerance > 0)) return absl::InvalidArgumentError("cluster_tolerance: must be > 0");
   if (min_cluster_points < 1 || max_cluster_points < min_cluster_points)
     return absl::InvalidArgumentError("min_cluster_points: needs 1 <= min <= max_cluster_points");
+  if (!(low_confidence_share >= 0 && low_confidence_share <= 1))
+    return absl::InvalidArgumentError("low_confidence_share: must be in [0, 1]");
+  if (!(low_confidence_depth >= 0))
+    return absl::InvalidArgumentError("low_confidence_depth: must be >= 0");
   if (min_component_points < 1)
     return absl::InvalidArgumentError("min_component_points: must be >= 1");
   return absl::OkStatus();
@@ -564,24 +569,55 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
   }
   if (cancel.Cancelled()) return Cancelled();
 
+  std::vector<std::vector<uint32_t>> low_regions;  // Cloud indices.
+  std::vector<char> in_low(cloud.size(), 0);
+  if (o.use_amplitude && o.low_confidence_share > 0 && cloud.organized() &&
+      cloud.HasField("confidence")) {
+    auto confidence = cloud::ReadFloatField(cloud, "confidence");
+    if (!confidence.ok()) return confidence.status();
+    std::vector<char> usable(cloud.size(), 0);
+    for (uint32_t i : f.index) usable[i] = 1;
+    const LowConfidenceInput in{cloud.width, cloud.height, &*confidence, &*points,
+                                &usable,     &seg,         viewpoint};
+    low_regions = LowConfidenceRegions(in, o);
+    for (const auto& region : low_regions) {
+      for (uint32_t i : region) {
+        in_low[i] = 1;
+        PointRole& r = seg.roles[i];
+        if (r == PointRole::kTable || r == PointRole::kOther) {
+          r = std::abs(seg.Height((*points)[i])) < o.near_height ? PointRole::kNear
+                                                                 : PointRole::kOutside;
+        }
+      }
+    }
+  }
+
   std::vector<uint32_t> object_points;
   for (size_t i = 0; i < f.index.size(); ++i) {
     const PointRole r = seg.roles[f.index[i]];
+    if (in_low[f.index[i]]) continue;
     if (r == PointRole::kOutside || r == PointRole::kNear || r == PointRole::kShadow)
       object_points.push_back(static_cast<uint32_t>(i));
   }
   std::vector<char> clustered(cloud.size(), 0);
   auto clusters =
       Clusters(f, object_points, o.cluster_tolerance, o.min_cluster_points, o.max_cluster_points);
-  if (o.merge_overlap <= 1) {
-    for (auto& c : clusters) {
-      for (uint32_t& i : c) i = f.index[i];
-    }
-    MergeOccludedParts(*points, seg, o, &clusters);
-    if (cloud.organized() && o.occlusion_max_gap > 0) {
-      MergeAroundOccluders(cloud, *points, o, &clusters);
-    }
-    if (o.fragment_share > 0) MergeFragments(*points, o, &clusters);
+  for (auto& c : clusters) {
+    for (uint32_t& i : c) i = f.index[i];
+  }
+  // Low-confidence regions take the clusters inside their outline and then
+  // stay out of the 3D merges: their points' positions are not their
+  // objects' (displaced below the table, noisy), so no 3D test applies.
+  AttachLowConfidenceRegions(cloud.width, cloud.height, &low_regions, &clusters);
+  if (o.merge_overlap <= 1) MergeOccludedParts(*points, seg, o, &clusters);
+  if (cloud.organized() && o.occlusion_max_gap > 0) {
+    MergeAroundOccluders(cloud, *points, o, &clusters);
+  }
+  if (o.fragment_share > 0) MergeFragments(*points, o, &clusters);
+  for (auto& region : low_regions) clusters.push_back(std::move(region));
+  std::stable_sort(clusters.begin(), clusters.end(),
+                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  {
     std::vector<uint32_t> position(cloud.size(), 0);
     for (size_t i = 0; i < f.index.size(); ++i) position[f.index[i]] = static_cast<uint32_t>(i);
     for (auto& c : clusters) {

@@ -89,6 +89,14 @@ struct SegmentationOptions {
   // Components (connected points of one role in a cluster) smaller than this
   // are kept in the cluster but not listed as components.
   int min_component_points = 15;
+  // Organized clouds with a `confidence` field: pixels whose confidence is
+  // below low_confidence_share of the table's median, whose ray crosses the
+  // table plane inside its hull, from max_height down to low_confidence_depth
+  // (metres) below the plane, connected in the image, are object candidates
+  // (low_confidence.h: glasses return little light, much of it displaced
+  // below the table; metal gets low confidence). 0 disables it.
+  double low_confidence_share = 0.5;
+  double low_confidence_depth = 0.25;
   bool use_amplitude = true;  // False: geometry only even when amplitude is present.
   // Region growing on amplitude * range^2 (metres): without it the 1/r^2
   // fall-off across a table seen obliquely makes sigma of the table's

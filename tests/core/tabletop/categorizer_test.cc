@@ -163,7 +163,8 @@ TEST(Categorizer, OnlySegmentationOptionsChangePerRequest) {
   EXPECT_EQ(trained->SegmentationFor({{"laplace", "2"}}).status().message(),
             "'laplace' cannot be set per request (known: up, plane_distance, near_height, "
             "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
-            "range_compensated_amplitude, flying_pixel_jump; the others are fixed by "
+            "range_compensated_amplitude, flying_pixel_jump, low_confidence_share, "
+            "low_confidence_depth; the others are fixed by "
             "training)");
   EXPECT_EQ(trained->SegmentationFor({{"plane_distance", "-1"}}).status().code(),
             absl::StatusCode::kInvalidArgument);

@@ -3,6 +3,7 @@
 #include "core/tabletop/segmentation.h"
 
 #include <gtest/gtest.h>
+#include <algorithm>
 #include <random>
 
 #include "core/cloud/point_cloud.h"
@@ -143,6 +144,72 @@ TEST(Segmentation, RangeCompensatedAmplitudeFindsAFlatObjectInTheTablePlane) {
   ASSERT_TRUE(raw.ok());
   EXPECT_GT(raw->amplitude.sigma, 0.2 * raw->amplitude.mean);  // ~26 % here.
   EXPECT_EQ(StripPointsFound(*raw, strip), 0u);
+}
+
+// The same table view with a 10 x 10 pixel glass seen by a TOF camera: two
+// thirds of its pixels return light from the table behind it, displaced
+// 10 cm farther (below the table) with low confidence (0.2 against the
+// table's 0.9) and a third of the amplitude; the rest passed through and
+// hit the table. No geometric method sees it (bln paper, Fig. 4).
+cloud::PointCloud GlassOnTable(std::vector<char>* glass) {
+  std::mt19937 rng(5);
+  std::normal_distribution<double> noise(0, 1);
+  const Eigen::Vector3f sensor(0, -1.2f, 0.8f);
+  const uint32_t w = 121, h = 81;
+  cloud::Points points;
+  std::vector<double> amplitude, confidence;
+  glass->clear();
+  for (uint32_t v = 0; v < h; ++v) {
+    for (uint32_t u = 0; u < w; ++u) {
+      Eigen::Vector3f p(0.01f * u - 0.6f, 0.01f * v - 0.4f,
+                        0.001f * static_cast<float>(noise(rng)));
+      const bool displaced = u >= 55 && u < 65 && v >= 35 && v < 45 && (u + v) % 3 != 0;
+      double a = 0.5 / (p - sensor).squaredNorm() * (1 + 0.03 * noise(rng));
+      if (displaced) {
+        p += 0.1f * (p - sensor).normalized();
+        a *= 0.3;
+      }
+      points.push_back(p);
+      glass->push_back(displaced);
+      amplitude.push_back(a);
+      confidence.push_back(displaced ? 0.2 : 0.9);
+    }
+  }
+  cloud::PointCloud c = cloud::FromPoints(points);
+  c.width = w;
+  c.height = h;
+  c.row_step = w * c.point_step;
+  c.sensor_origin.translation() = sensor.cast<double>();
+  c = *cloud::WithField(c, "amplitude", cloud::DataType::kFloat32, amplitude);
+  return *cloud::WithField(c, "confidence", cloud::DataType::kFloat32, confidence);
+}
+
+TEST(Segmentation, ALowConfidenceGlassPatchBecomesACandidate) {
+  std::vector<char> glass;
+  const cloud::PointCloud cloud = GlassOnTable(&glass);
+  const size_t pixels = std::count(glass.begin(), glass.end(), 1);
+  ASSERT_EQ(pixels, 66u);
+  SegmentationOptions o;
+  o.min_cluster_points = 15;
+  o.min_component_points = 5;
+  auto seg = Segment(cloud, o);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_TRUE(seg->table_found);
+  ASSERT_EQ(seg->objects.size(), 1u);  // The glass only: no table pieces.
+  size_t in_glass = 0;
+  for (uint32_t i : seg->objects[0].indices) in_glass += glass[i];
+  EXPECT_EQ(in_glass, pixels);                        // Every displaced return ...
+  EXPECT_EQ(seg->objects[0].indices.size(), pixels);  // ... and nothing else.
+  EXPECT_EQ(seg->roles[seg->objects[0].indices[0]], PointRole::kOutside);  // ~6 cm below.
+
+  // Without it the glass is lost: its returns lie below the prism.
+  o.low_confidence_share = 0;
+  auto geometric = Segment(cloud, o);
+  ASSERT_TRUE(geometric.ok());
+  EXPECT_TRUE(geometric->objects.empty());
+
+  o.low_confidence_share = 1.5;
+  EXPECT_EQ(Segment(cloud, o).status().code(), absl::StatusCode::kInvalidArgument);
 }
 
 }  // namespace
