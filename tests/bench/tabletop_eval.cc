@@ -6,7 +6,8 @@
 //
 //   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
 //                         [--dump FILE]   (every candidate's features, JSON)
-//                         [--laplace X] [--max-clusters N]   (options to compare)
+//                         [--laplace X] [--max-clusters N] [--low-confidence X]
+//                                          (options to compare, on --validation)
 //   percept_tabletop_eval --image SEED FILE   (a view's candidates and ellipses)
 //
 // Training scenes use seeds 1..N (8 objects each), test scenes seeds
@@ -173,7 +174,8 @@ nlohmann::json SegmentationByCategory(uint64_t first_seed, int count, int object
       }
       auto best = std::max_element(shares.begin(), shares.end(),
                                    [](auto& a, auto& b) { return a.second < b.second; });
-      const double candidate = seg->objects[best->first].indices.size();
+      double candidate = 0;  // Scored points of the candidate (as MatchInstance counts).
+      for (uint32_t i : seg->objects[best->first].indices) candidate += v->instance[i] != kUnscored;
       const double iou = best->second / (candidate + n - best->second);
       if (iou >= 0.5)
         ++o.found;
@@ -296,8 +298,9 @@ int DrawView(uint64_t seed, const std::string& file) {
 }
 
 int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
-        const std::string& dump, double laplace, int max_clusters) {
+        const std::string& dump, double laplace, int max_clusters, double low_confidence) {
   CategorizerOptions options = testing::SimOptions();
+  if (low_confidence >= 0) options.segmentation.low_confidence_share = low_confidence;
   if (laplace >= 0) options.laplace = laplace;
   if (max_clusters > 0) options.discretizer.max_clusters = max_clusters;
   auto train = Extract(1, train_scenes, 8, 0.2, options);
@@ -354,7 +357,7 @@ int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
   uint64_t test_seed = 100001;
   std::string dump;
-  double laplace = -1;
+  double laplace = -1, low_confidence = -1;
   int max_clusters = 0;
   for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
@@ -367,6 +370,10 @@ int main(int argc, char** argv) {
       return percept::tabletop::DrawView(std::atoll(argv[i + 1]), argv[i + 2]);
     if (flag == "--laplace" && i + 1 < argc) {
       laplace = std::atof(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--low-confidence" && i + 1 < argc) {
+      low_confidence = std::atof(argv[i + 1]);
       continue;
     }
     if (flag == "--max-clusters" && i + 1 < argc) {
@@ -385,5 +392,6 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
     *target = std::atoi(argv[i + 1]);
   }
-  return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters);
+  return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters,
+                                low_confidence);
 }

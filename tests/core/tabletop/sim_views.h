@@ -76,7 +76,6 @@ inline CategorizerOptions SimOptions() {
   CategorizerOptions o;
   o.segmentation.up = Eigen::Vector3f::UnitZ();
   o.segmentation.min_cluster_points = 20;
-  o.segmentation.min_component_points = 5;
   return o;
 }
 
