@@ -76,9 +76,13 @@ def main():
                   "above): found = a candidate with IoU >= 0.5; merged = one candidate holds "
                   "most of its points with other objects; partial = its largest share in any "
                   "candidate is under half; missed = in no candidate; scored points = mean "
-                  "per object. Glass passes most of the TOF light, so few glasses are "
-                  "segmentable; silverware lies within the table plane's noise and is found "
-                  "by its amplitude alone (region growing on range-compensated amplitude):", ""]
+                  "per object. Glass passes most of the TOF light and returns the rest "
+                  "weakly or displaced below the table, with low confidence; glasses, glass "
+                  "bottles and silverware (low-confidence metal, within the table plane's "
+                  "noise) are found as low-confidence regions of the TOF image and by "
+                  "range-compensated amplitude region growing. A glass keeps few scored "
+                  "points (its surface returns), so touching neighbours easily break the "
+                  "IoU:", ""]
         lines += segmentation(ev["test_segmentation"]) + [""]
     lines += ["Full model per class (Table I, top) and its confusion matrix (Table II):", ""]
     lines += per_class(full) + [""] + confusion(full) + [""]
