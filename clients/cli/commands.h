@@ -22,6 +22,8 @@ void AddJobsCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddLabelCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action);
 void AddCompleteCommand(CLI::App& app, const Globals& globals, Action& action);
+// `percept eval completion` under the eval command (complete_command.cc).
+void AddEvalCompletionCommand(CLI::App& eval, const Globals& globals, Action& action);
 // percept categorize, and `percept eval tabletop` under the eval command
 // (categorize_command.cc).
 void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action);

@@ -295,10 +295,11 @@ void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
   eval->add_flag("--json", o->json, "Print one JSON object instead of tables");
   AddEvalTabletopCommand(*eval, globals, action);
   AddEvalLocalizeCommand(*eval, globals, action);
+  AddEvalCompletionCommand(*eval, globals, action);
   AddEvalRgbdCommand(*eval, action);
   eval->callback([eval, &globals, o, &action] {
     if (eval->got_subcommand("tabletop") || eval->got_subcommand("rgbd") ||
-        eval->got_subcommand("localize"))
+        eval->got_subcommand("localize") || eval->got_subcommand("completion"))
       return;
     if (o->model.empty() || o->data.empty()) {
       action = [] { return UsageError("eval: --model and --data are required"); };

@@ -16,9 +16,6 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-// Inlier shares closer than this are a tie between two sub-classes.
-constexpr double kTie = 0.02;
-
 double Since(Clock::time_point start) {
   return std::chrono::duration<double>(Clock::now() - start).count();
 }
@@ -89,7 +86,7 @@ struct Work {
     e.label = label;
     e.indices = std::move(indices);
     entity_points.push_back(Gather(points, e.indices));
-    e.box = FitBox(entity_points.back());
+    e.box = FitPlaneBox(entity_points.back(), options.plane_distance);
     entities.push_back(std::move(e));
   }
 
@@ -114,37 +111,45 @@ struct Work {
     return refs;
   }
 
-  // Assigns every member of `members` to a reference (by matching) or to a
-  // prototype of its own; returns the members per sub-class, reference first.
-  std::vector<std::vector<int>> Assign(const std::vector<int>& members,
-                                       const std::vector<int>& refs,
+  // The sub-classes of one class: every feature cluster with two members
+  // or more is one, its members matched onto its reference for their
+  // poses; an entity alone in its feature cluster (an occluded one, or a
+  // piece cut off by an occluder) is matched against every reference and
+  // joins the one it fits best when at least min_inlier_share of its
+  // points lie on it, else it is a sub-class of its own. Returns the
+  // members per sub-class, reference first.
+  std::vector<std::vector<int>> Assign(const std::vector<int>& refs,
                                        const std::vector<std::vector<int>>& clusters) {
-    std::map<int, int> cluster_of;
-    for (size_t c = 0; c < clusters.size(); ++c) {
-      for (int e : clusters[c]) cluster_of[e] = static_cast<int>(c);
-    }
     std::vector<MatchTarget> targets;
     for (int r : refs) targets.emplace_back(entity_points[r], entities[r].box, options.match);
     std::vector<std::vector<int>> groups(refs.size());
     for (size_t s = 0; s < refs.size(); ++s) groups[s].push_back(refs[s]);
+    const auto place = [&](int e, const Match& m, size_t s) {
+      entities[e].prototype_to_entity = m.entity_to_reference.inverse();
+      entities[e].match_error = m.rms;
+      entities[e].inlier_share = m.inlier_share;
+      groups[s].push_back(e);
+    };
     std::vector<std::vector<int>> singles;
-    for (int e : members) {
-      if (std::find(refs.begin(), refs.end(), e) != refs.end()) continue;
+    size_t s = 0;
+    for (const auto& cluster : clusters) {
+      if (cluster.size() < 2) continue;
+      for (int e : cluster) {
+        if (e != refs[s]) place(e, targets[s].Align(entity_points[e], entities[e].box), s);
+      }
+      ++s;
+    }
+    for (const auto& cluster : clusters) {
+      if (cluster.size() >= 2) continue;
+      const int e = cluster.front();
       int best = -1;
       Match match;
-      for (size_t s = 0; s < refs.size(); ++s) {
-        const Match m = targets[s].Align(entity_points[e], entities[e].box);
-        const bool own = cluster_of[refs[s]] == cluster_of[e];
-        const double margin = own ? -kTie : kTie;  // Near-ties go to the entity's own cluster.
-        if (best < 0 || m.inlier_share > match.inlier_share + margin) {
-          best = static_cast<int>(s), match = m;
-        }
+      for (size_t r = 0; r < refs.size(); ++r) {
+        const Match m = targets[r].Align(entity_points[e], entities[e].box);
+        if (best < 0 || m.inlier_share > match.inlier_share) best = static_cast<int>(r), match = m;
       }
       if (best >= 0 && match.inlier_share >= options.min_inlier_share) {
-        entities[e].prototype_to_entity = match.entity_to_reference.inverse();
-        entities[e].match_error = match.rms;
-        entities[e].inlier_share = match.inlier_share;
-        groups[best].push_back(e);
+        place(e, match, best);
       } else {
         singles.push_back({e});
       }
@@ -192,7 +197,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
     into.indices.insert(into.indices.end(), piece.indices.begin(), piece.indices.end());
     std::sort(into.indices.begin(), into.indices.end());
     w.entity_points[*same] = Gather(w.points, into.indices);
-    into.box = FitBox(w.entity_points[*same]);
+    into.box = FitPlaneBox(w.entity_points[*same], w.options.plane_distance);
     piece.indices.clear();
   }
   return kept;
@@ -203,6 +208,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
 absl::Status Options::Validate() const {
   if (!(tolerance >= 0)) return absl::InvalidArgumentError("tolerance must be >= 0 metres");
   if (min_points < 1) return absl::InvalidArgumentError("min_points must be >= 1");
+  if (!(plane_distance > 0)) return absl::InvalidArgumentError("plane_distance must be > 0 metres");
   if (!(subclass_threshold >= 0))
     return absl::InvalidArgumentError("subclass_threshold must be >= 0");
   if (!(match.voxel > 0)) return absl::InvalidArgumentError("match_voxel must be > 0 metres");
@@ -230,6 +236,7 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
   const std::map<std::string, std::variant<double*, int*>> fields = {
       {"tolerance", &o.tolerance},
       {"min_points", &o.min_points},
+      {"plane_distance", &o.plane_distance},
       {"subclass_threshold", &o.subclass_threshold},
       {"match_voxel", &o.match.voxel},
       {"icp_distance", &o.match.max_distance},
@@ -289,8 +296,7 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
     if (members.empty()) continue;
     const auto clusters = FeatureClusters(features, members, options.subclass_threshold);
     const auto match_start = Clock::now();
-    std::vector<std::vector<int>> groups =
-        w.Assign(members, w.References(clusters, features), clusters);
+    std::vector<std::vector<int>> groups = w.Assign(w.References(clusters, features), clusters);
     matching += Since(match_start);
     int subclass = 0;
     for (const auto& group : groups) {

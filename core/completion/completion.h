@@ -35,16 +35,19 @@ struct Options {
   // point spacing, entities.h) and the smallest entity.
   double tolerance = 0;
   int min_points = 30;
+  // Entity boxes (shape.h FitPlaneBox): RANSAC inlier distance of the
+  // dominant plane, metres (about three times the range noise).
+  double plane_distance = 0.03;
   // Sub-classes: single-linkage growth in the feature space of shape.h
   // (distance below subclass_threshold joins two entities).
-  double subclass_threshold = 0.15;
+  double subclass_threshold = 0.2;
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
   double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
   MeshOptions mesh;
 
   absl::Status Validate() const;  // Names the first bad field.
-  // Keys: tolerance, min_points, subclass_threshold, match_voxel,
+  // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
   // min_inlier_share, prototype_voxel, mesh_cell, mesh_sigma, iso_fraction.
   // Unknown keys and bad values are INVALID_ARGUMENT naming the key.

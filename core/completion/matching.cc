@@ -33,6 +33,8 @@ Cloud::Ptr Voxelized(const cloud::Points& points, double voxel) {
 }
 
 constexpr double kAutoInlierSpacings = 1.5;
+// An entity's box edge under this share of the reference's is occluded.
+constexpr float kShorter = 0.9f;
 
 // Median nearest-neighbour distance in `cloud` (over up to 1000 points).
 double MedianSpacing(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& cloud) {
@@ -90,13 +92,36 @@ struct MatchTarget::Impl {
     return {share, inliers ? std::sqrt(sum / inliers) : 0};
   }
 
+  // Share of the reference's points within the inlier distance of
+  // `source` (searched by `source_tree`) once moved by `t`: how much of the
+  // reference the entity explains. A planar part (a window's curtain)
+  // keeps its inliers when the entity slides along it; this share does not.
+  double Coverage(const pcl::KdTreeFLANN<pcl::PointXYZ>& source_tree,
+                  const Eigen::Isometry3f& t) const {
+    pcl::Indices index(1);
+    std::vector<float> distance(1);
+    const double limit = options.inlier_distance * options.inlier_distance;
+    const Eigen::Isometry3f back = t.inverse();
+    size_t covered = 0;
+    for (const auto& p : *cloud) {
+      const Eigen::Vector3f q = back * p.getVector3fMap();
+      if (source_tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) > 0 &&
+          distance[0] <= limit)
+        ++covered;
+    }
+    return cloud->empty() ? 0 : static_cast<double>(covered) / cloud->size();
+  }
+
   std::vector<Eigen::Isometry3f> Starts(const OrientedBox& entity) const {
     std::vector<Eigen::Isometry3f> starts;
     const Eigen::Vector3f half_ref = box.size / 2;
     for (const Eigen::Matrix3f& s : BoxSymmetries()) {
       const Eigen::Vector3f half = (s * entity.size).cwiseAbs() / 2;  // Entity extents, ref axes.
-      for (int a0 = -1; a0 <= 1; ++a0) {
-        for (int a1 = -1; a1 <= 1; ++a1) {
+      // A side anchor only along an axis where the entity is shorter (occluded).
+      const int r0 = half[0] < kShorter * half_ref[0] ? 1 : 0;
+      const int r1 = half[1] < kShorter * half_ref[1] ? 1 : 0;
+      for (int a0 = -r0; a0 <= r0; ++a0) {
+        for (int a1 = -r1; a1 <= r1; ++a1) {
           const Eigen::Vector3f shift(a0 * (half_ref[0] - half[0]), a1 * (half_ref[1] - half[1]),
                                       0);
           Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
@@ -168,28 +193,37 @@ MatchTarget::MatchTarget(MatchTarget&&) noexcept = default;
 Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) const {
   const Impl& m = *impl_;
   const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  pcl::KdTreeFLANN<pcl::PointXYZ> source_tree;
+  source_tree.setInputCloud(source);
+  // A start's score: its inlier share plus the share of the reference it
+  // covers (both in [0, 1]).
+  const auto score = [&](const Eigen::Isometry3f& t) {
+    const auto [share, rms] = m.Score(*source, t);
+    return std::make_tuple(share + m.Coverage(source_tree, t), share, rms);
+  };
   std::vector<std::pair<double, Eigen::Isometry3f>> scored;
-  for (const auto& start : m.Starts(box)) scored.emplace_back(m.Score(*source, start).first, start);
+  for (const auto& start : m.Starts(box)) scored.emplace_back(std::get<0>(score(start)), start);
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   scored.resize(std::min<size_t>(scored.size(), std::max(1, m.options.refined_starts)));
 
   Match best;
-  best.inlier_share = -1;
+  double best_score = -1;
   Icp icp;
   Configure(icp, m.cloud, m.search, m.options.max_distance, m.options.iterations, source);
   Cloud aligned;
-  for (const auto& [share, start] : scored) {
+  for (const auto& [start_score, start] : scored) {
     icp.align(aligned, start.matrix());
     Eigen::Isometry3f t(icp.getFinalTransformation());
-    auto [refined_share, rms] = m.Score(*source, t);
-    if (refined_share < share) {
+    auto [refined_score, share, rms] = score(t);
+    if (refined_score < start_score) {
       t = start;
-      std::tie(refined_share, rms) = m.Score(*source, t);
+      std::tie(refined_score, share, rms) = score(t);
     }
-    if (refined_share > best.inlier_share + 1e-9 ||
-        (std::abs(refined_share - best.inlier_share) <= 1e-9 && rms < best.rms)) {
-      best = {t, refined_share, rms};
+    if (refined_score > best_score + 1e-9 ||
+        (std::abs(refined_score - best_score) <= 1e-9 && rms < best.rms)) {
+      best_score = refined_score;
+      best = {t, share, rms};
     }
   }
   return Refine(m, entity, best);

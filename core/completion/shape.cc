@@ -3,7 +3,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numeric>
+#include <optional>
 
+#include <pcl/ModelCoefficients.h>
+#include <pcl/point_types.h>
+#include <pcl/sample_consensus/method_types.h>
+#include <pcl/sample_consensus/model_types.h>
+#include <pcl/segmentation/sac_segmentation.h>
 #include <Eigen/Eigenvalues>
 
 namespace percept::completion {
@@ -41,14 +47,84 @@ OrientedBox FitBox(const cloud::Points& points) {
   return box;
 }
 
+namespace {
+
+// The unit normal of the plane that most points lie on, or nullopt.
+std::optional<Eigen::Vector3f> DominantNormal(const cloud::Points& points, double distance) {
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  pcl::SACSegmentation<pcl::PointXYZ> sac;
+  sac.setModelType(pcl::SACMODEL_PLANE);
+  sac.setMethodType(pcl::SAC_RANSAC);
+  sac.setDistanceThreshold(distance);
+  sac.setMaxIterations(200);
+  sac.setOptimizeCoefficients(true);
+  sac.setInputCloud(cloud);
+  pcl::PointIndices inliers;
+  pcl::ModelCoefficients plane;
+  sac.segment(inliers, plane);
+  if (plane.values.size() < 3 || 3 * inliers.indices.size() < points.size()) return std::nullopt;
+  const Eigen::Vector3f normal(plane.values[0], plane.values[1], plane.values[2]);
+  if (!(normal.norm() > 0.5f)) return std::nullopt;
+  return normal.normalized();
+}
+
+}  // namespace
+
+OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
+  if (points.size() < 10) return FitBox(points);
+  const auto normal = DominantNormal(points, plane_distance);
+  if (!normal) return FitBox(points);
+  // Any two in-plane axes, then the principal ones of the projection.
+  Eigen::Vector3f u = normal->unitOrthogonal(), v = normal->cross(u);
+  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+  for (const auto& p : points) mean += Eigen::Vector2d(u.dot(p), v.dot(p));
+  mean /= static_cast<double>(points.size());
+  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
+  for (const auto& p : points) {
+    const Eigen::Vector2d d = Eigen::Vector2d(u.dot(p), v.dot(p)) - mean;
+    covariance += d * d.transpose();
+  }
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(covariance);
+  const Eigen::Vector2f major = solver.eigenvectors().col(1).cast<float>();
+  const Eigen::Vector3f a = (major.x() * u + major.y() * v).normalized();
+  Eigen::Matrix3f axes;
+  axes << a, normal->cross(a), *normal;
+  Eigen::Vector3f low = Eigen::Vector3f::Constant(INFINITY), high = -low;
+  for (const auto& p : points) {
+    const Eigen::Vector3f q = axes.transpose() * p;
+    low = low.cwiseMin(q);
+    high = high.cwiseMax(q);
+  }
+  Eigen::Vector3f size = high - low;
+  if (size[1] > size[0]) {  // The projection's principal axis is not the longer edge.
+    axes.col(0).swap(axes.col(1));
+    axes.col(2) = -axes.col(2);
+    std::swap(size[0], size[1]);
+    std::swap(low[0], low[1]);
+    std::swap(high[0], high[1]);
+    low[2] = -low[2], high[2] = -high[2];
+    std::swap(low[2], high[2]);
+  }
+  OrientedBox box;
+  box.frame.linear() = axes;
+  box.frame.translation() = axes * ((low + high) / 2);
+  box.size = size;
+  return box;
+}
+
 std::array<double, 3> EntityFeatures(const cloud::Points& points, const OrientedBox& box) {
-  const Eigen::Vector3d edges = box.size.cast<double>().cwiseMax(0.01);
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& p : points) centroid += p.cast<double>();
+  const double a = std::max(0.01, static_cast<double>(box.size[0]));
+  const double b = std::max(0.01, static_cast<double>(box.size[1]));
+  const Eigen::Matrix<float, 2, 3> to_plane = box.frame.linear().leftCols<2>().transpose();
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  for (const auto& p : points) centroid += (to_plane * p).cast<double>();
   centroid /= static_cast<double>(points.size());
   double radius = 0.01;
-  for (const auto& p : points) radius = std::max(radius, (p.cast<double>() - centroid).norm());
-  return {std::log(edges.prod()) / 3, edges[1] / edges[0], std::log(radius)};
+  for (const auto& p : points) {
+    radius = std::max(radius, ((to_plane * p).cast<double>() - centroid).norm());
+  }
+  return {std::log(a * b) / 2, std::min(a, b) / std::max(a, b), std::log(radius)};
 }
 
 }  // namespace percept::completion

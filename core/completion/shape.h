@@ -24,15 +24,35 @@ struct OrientedBox {
 // right-handed.
 OrientedBox FitBox(const cloud::Points& points);
 
-// The three entity features of section 3.1, made scale-free so that one
-// clustering threshold works for windows and buildings alike:
-//   [0] ln(volume of B) / 3, with each edge at least 1 cm (a planar
-//       entity still has a volume): the log of the box's mean edge;
-//   [1] second-longest / longest edge of B, in [0, 1];
+// The box of an entity whose third axis is the normal of the entity's
+// dominant plane (PCL's RANSAC plane fit, inliers within
+// `plane_distance` metres) and whose first two axes are the principal
+// axes of the points projected onto that plane, the longer first; `size`
+// holds the two in-plane edges and then the extent along the normal.
+// Why: a window's points lie on its frame and on what is seen through the
+// glass, up to the niche's depth behind it; how deep the laser sees
+// depends on the view angle, so the depth is often as long as the
+// window's width and the principal axes of FitBox swap between entities
+// of one kind. The dominant plane (the curtain or the frame, parallel to
+// the facade) fixes the frame. Falls back to FitBox for fewer than 10
+// points or when no plane holds a third of them.
+OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance);
+
+// The three entity features of section 3.1 on the box `box` of
+// FitPlaneBox, made scale-free so that one clustering threshold works for
+// windows and buildings alike:
+//   [0] ln(area of B's face in the dominant plane) / 2 (the log of the
+//       face's mean edge; each edge at least 1 cm). The paper uses the
+//       volume of B; its depth edge is how far the sensor saw into the
+//       entity (through a window's glass), which varies with the view
+//       angle by a factor of two between windows of one kind, so it is
+//       left out;
+//   [1] second-longest / longest in-plane edge of B, in [0, 1];
 //   [2] ln(radius), radius = the largest distance of a point to the
-//       centroid of P, at least 1 cm.
+//       centroid of P, both projected onto the dominant plane (for the
+//       same reason), at least 1 cm.
 // A distance of t between two entities' features means their sizes differ
-// by a factor of about e^t (t = 0.15: 16 %) or their edge ratios by t.
+// by a factor of about e^t (t = 0.2: 22 %) or their edge ratios by t.
 std::array<double, 3> EntityFeatures(const cloud::Points& points, const OrientedBox& box);
 
 }  // namespace percept::completion

@@ -1,1 +1,1 @@
-target_sources(percept_core PRIVATE confusion.cc surface_distance.cc)
+target_sources(percept_core PRIVATE adjusted_rand.cc confusion.cc surface_distance.cc)

@@ -85,3 +85,9 @@ target_link_libraries(percept_localize_eval PRIVATE percept_core percept_warning
 # Real data: ICP of 3DTK scan001 onto scan000 from their pose files, with D.
 add_executable(percept_localize_real localize_real.cc)
 target_link_libraries(percept_localize_real PRIVATE percept_core percept_warnings)
+# occlusion completion (amn paper, sections 3-4): label + complete a
+# 100 k-point simulated facade, stage times (percept_bench_completion).
+add_executable(percept_bench_completion completion_bench.cc)
+target_link_libraries(percept_bench_completion PRIVATE percept_core percept_warnings
+                      benchmark::benchmark)
+target_compile_definitions(percept_bench_completion PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

@@ -34,6 +34,7 @@
 #include "core/cloud/label_map.h"
 #include "core/completion/completion.h"
 #include "core/completion/hole_filling.h"
+#include "core/eval/adjusted_rand.h"
 #include "core/eval/confusion.h"
 #include "core/eval/surface_distance.h"
 #include "core/sim/labels.h"
@@ -68,6 +69,7 @@ struct Args {
   std::vector<uint64_t> train = {1, 2, 3}, test = {101, 102, 103};
   std::map<std::string, std::string> amn, completion;
   double baseline_cell = 0.1;
+  bool entities = false;  // --entities 1: every window entity's features in the output.
 };
 
 std::vector<uint64_t> Seeds(const std::string& text) {
@@ -94,6 +96,8 @@ Args Parse(int argc, char** argv) {
     } else if (flag == "--baseline-cell") {
       if (!absl::SimpleAtod(value, &args.baseline_cell) || !(args.baseline_cell > 0))
         Fail("--baseline-cell needs metres > 0");
+    } else if (flag == "--entities") {
+      args.entities = value == "1";
     } else if ((flag == "--param" || flag == "--option") && eq != std::string::npos) {
       (flag == "--param" ? args.amn : args.completion)[value.substr(0, eq)] = value.substr(eq + 1);
     } else {
@@ -162,21 +166,6 @@ completion::TriangleMesh TrueSurface(const sim::Scene& scene, int32_t instance) 
   return out;
 }
 
-// Adjusted Rand index of two labelings of the same items.
-double AdjustedRand(const std::vector<int>& a, const std::vector<int>& b) {
-  std::map<std::pair<int, int>, double> joint;
-  std::map<int, double> rows, cols;
-  for (size_t i = 0; i < a.size(); ++i) ++joint[{a[i], b[i]}], ++rows[a[i]], ++cols[b[i]];
-  const auto pairs = [](double n) { return n * (n - 1) / 2; };
-  double index = 0, sum_a = 0, sum_b = 0;
-  for (const auto& [key, n] : joint) index += pairs(n);
-  for (const auto& [key, n] : rows) sum_a += pairs(n);
-  for (const auto& [key, n] : cols) sum_b += pairs(n);
-  const double expected = sum_a * sum_b / pairs(static_cast<double>(a.size()));
-  const double maximum = (sum_a + sum_b) / 2;
-  return maximum == expected ? 1.0 : (index - expected) / (maximum - expected);
-}
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -209,6 +198,7 @@ int main(int argc, char** argv) {
   std::vector<int> true_kind, found_subclass;
   std::map<std::string, int> kinds;
   nlohmann::json seeds = nlohmann::json::array();
+  nlohmann::json entity_rows = nlohmann::json::array();
   for (uint64_t seed : args.test) {
     const sim::Scene scene = Check(sim::MakeFacade(scene_options, seed));
     const Scan occluded = ScanScene(scene, seed);
@@ -227,6 +217,63 @@ int main(int argc, char** argv) {
                      {"complete_seconds", Since(start)},
                      {"stages", result.seconds}});
 
+    if (args.entities) {
+      // The object most of an entity's points belong to.
+      const auto top_instance = [&](const completion::Entity& e) {
+        std::map<int32_t, int> instances;
+        for (uint32_t i : e.indices) ++instances[occluded.instance[i]];
+        int32_t top = -1;
+        for (const auto& [instance, n] : instances) {
+          if (top < 0 || n > instances[top]) top = instance;
+        }
+        return std::make_pair(top, static_cast<double>(instances[top]) / e.indices.size());
+      };
+      const auto object_of = [&](int32_t instance) -> const sim::Object* {
+        for (const sim::Object& object : scene.objects) {
+          if (object.instance == instance) return &object;
+        }
+        return nullptr;
+      };
+      for (const auto& e : result.entities) {
+        if (e.label != window) continue;
+        cloud::Points pts;
+        int deep = 0;
+        for (uint32_t i : e.indices) {
+          pts.push_back(occluded.points[i]);
+          if (occluded.points[i].y() > 0.2f) ++deep;
+        }
+        const auto [top, purity] = top_instance(e);
+        const sim::Object* object = object_of(top);
+        std::string kind = "none";
+        if (object) kind = object->label == facade::kWindow ? object->kind : "other";
+        // Pose error: the reference's true frame moved by the found pose
+        // against the entity's true frame.
+        double position_error = -1, angle_error = -1;
+        for (const auto& proto : result.prototypes) {
+          if (proto.label != window || proto.subclass != e.subclass) continue;
+          const sim::Object* ref = object_of(top_instance(result.entities[proto.reference]).first);
+          if (!ref || !object) continue;
+          const Eigen::Isometry3d moved = e.prototype_to_entity.cast<double>() * ref->pose;
+          position_error = (moved.translation() - object->pose.translation()).norm();
+          angle_error =
+              Eigen::AngleAxisd(moved.linear().transpose() * object->pose.linear()).angle();
+        }
+        entity_rows.push_back({{"seed", seed},
+                               {"entity", e.id},
+                               {"kind", kind},
+                               {"instance", top},
+                               {"purity", purity},
+                               {"points", pts.size()},
+                               {"deep_share", static_cast<double>(deep) / pts.size()},
+                               {"box", {e.box.size[0], e.box.size[1], e.box.size[2]}},
+                               {"features", completion::EntityFeatures(pts, e.box)},
+                               {"subclass", e.subclass},
+                               {"inlier_share", e.inlier_share},
+                               {"rms", e.match_error},
+                               {"position_error", position_error},
+                               {"angle_error", angle_error}});
+      }
+    }
     for (const sim::Object& object : scene.objects) {
       if (object.label != facade::kWindow) continue;
       cloud::Points seen, unoccluded;
@@ -247,8 +294,10 @@ int main(int argc, char** argv) {
         if (object.Contains(centre.cast<double>(), 0.1)) entity = &e;
       }
       if (entity) {
-        kinds.emplace(object.kind, static_cast<int>(kinds.size()));
-        true_kind.push_back(kinds[object.kind]);
+        // Sub-classes are found per scene, so the true kinds are per scene too.
+        const std::string key = std::to_string(seed) + "/" + object.kind;
+        kinds.emplace(key, static_cast<int>(kinds.size()));
+        true_kind.push_back(kinds[key]);
         found_subclass.push_back(static_cast<int>(seed) * 1000 + entity->subclass);  // Per scene.
       }
       if (occlusion < 0.2 || occlusion > 0.6) continue;
@@ -312,10 +361,10 @@ int main(int argc, char** argv) {
       {"mean_completeness_interpolated", mean("completeness_interpolated")},
       {"mean_accuracy_interpolated", mean("accuracy_interpolated")},
       {"mean_completeness_observed", mean("completeness_observed")},
-      {"subclass_adjusted_rand",
-       true_kind.size() > 1 ? AdjustedRand(true_kind, found_subclass) : 0.0},
+      {"subclass_adjusted_rand", eval::AdjustedRandIndex(true_kind, found_subclass).value_or(0.0)},
       {"windows_matched", true_kind.size()},
       {"scenes", seeds}};
+  if (args.entities) out["entities"] = entity_rows;
   std::cout << out.dump(2) << "\n";
   return 0;
 }
