@@ -75,19 +75,33 @@ OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
   if (points.size() < 10) return FitBox(points);
   const auto normal = DominantNormal(points, plane_distance);
   if (!normal) return FitBox(points);
-  // Any two in-plane axes, then the principal ones of the projection.
-  Eigen::Vector3f u = normal->unitOrthogonal(), v = normal->cross(u);
-  Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-  for (const auto& p : points) mean += Eigen::Vector2d(u.dot(p), v.dot(p));
-  mean /= static_cast<double>(points.size());
-  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
-  for (const auto& p : points) {
-    const Eigen::Vector2d d = Eigen::Vector2d(u.dot(p), v.dot(p)) - mean;
-    covariance += d * d.transpose();
+  // Any two in-plane axes, then the rotation in the plane whose bounding
+  // rectangle has the least area (a search in 1-degree steps, refined to
+  // 0.1 degree): principal axes tilt when one side holds more points.
+  const Eigen::Vector3f u = normal->unitOrthogonal(), v = normal->cross(u);
+  std::vector<Eigen::Vector2f> flat;
+  flat.reserve(points.size());
+  for (const auto& p : points) flat.emplace_back(u.dot(p), v.dot(p));
+  const auto area = [&](float angle) {
+    const Eigen::Vector2f a(std::cos(angle), std::sin(angle)), b(-a.y(), a.x());
+    float lo_a = INFINITY, hi_a = -INFINITY, lo_b = INFINITY, hi_b = -INFINITY;
+    for (const auto& q : flat) {
+      lo_a = std::min(lo_a, a.dot(q)), hi_a = std::max(hi_a, a.dot(q));
+      lo_b = std::min(lo_b, b.dot(q)), hi_b = std::max(hi_b, b.dot(q));
+    }
+    return (hi_a - lo_a) * (hi_b - lo_b);
+  };
+  constexpr float kDegree = 3.14159265f / 180;
+  float best = 0;
+  for (int d = 1; d < 90; ++d) {
+    if (area(d * kDegree) < area(best)) best = d * kDegree;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(covariance);
-  const Eigen::Vector2f major = solver.eigenvectors().col(1).cast<float>();
-  const Eigen::Vector3f a = (major.x() * u + major.y() * v).normalized();
+  const float coarse = best;
+  for (int d = -10; d <= 10; ++d) {
+    const float angle = coarse + 0.1f * d * kDegree;
+    if (area(angle) < area(best)) best = angle;
+  }
+  const Eigen::Vector3f a = std::cos(best) * u + std::sin(best) * v;
   Eigen::Matrix3f axes;
   axes << a, normal->cross(a), *normal;
   Eigen::Vector3f low = Eigen::Vector3f::Constant(INFINITY), high = -low;
@@ -97,7 +111,7 @@ OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
     high = high.cwiseMax(q);
   }
   Eigen::Vector3f size = high - low;
-  if (size[1] > size[0]) {  // The projection's principal axis is not the longer edge.
+  if (size[1] > size[0]) {  // The longer in-plane edge first.
     axes.col(0).swap(axes.col(1));
     axes.col(2) = -axes.col(2);
     std::swap(size[0], size[1]);

@@ -26,8 +26,9 @@ OrientedBox FitBox(const cloud::Points& points);
 
 // The box of an entity whose third axis is the normal of the entity's
 // dominant plane (PCL's RANSAC plane fit, inliers within
-// `plane_distance` metres) and whose first two axes are the principal
-// axes of the points projected onto that plane, the longer first; `size`
+// `plane_distance` metres) and whose first two axes are those of the
+// least-area rectangle around the points projected onto that plane, the
+// longer first; `size`
 // holds the two in-plane edges and then the extent along the normal.
 // Why: a window's points lie on its frame and on what is seen through the
 // glass, up to the niche's depth behind it; how deep the laser sees

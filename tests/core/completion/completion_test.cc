@@ -9,6 +9,7 @@
 
 #include "core/completion/entities.h"
 #include "core/completion/mesh.h"
+#include "core/completion/shape.h"
 #include "core/eval/surface_distance.h"
 
 namespace percept::completion {
@@ -204,6 +205,56 @@ TEST(FindEntities, SplitsByGapsAndDropsSmallRegions) {
   EXPECT_EQ(automatic->size(), 2u);
   EXPECT_EQ((*regions)[0].indices.size(), 50u);
   EXPECT_EQ((*regions)[1].indices.front(), 50u);
+}
+
+}  // namespace
+}  // namespace percept::completion
+
+namespace percept::completion {
+namespace {
+
+// A 1.0 x 1.4 m opening in the plane y = 0 whose back (what a laser sees
+// through the glass) is `depth` metres behind it, with a bottom and a side
+// reveal seen at a grazing angle (points twice as far apart).
+cloud::Points OpeningSeenTo(float depth) {
+  cloud::Points out;
+  const float w = 1.0f, h = 1.4f, step = 0.03f;
+  for (float u = -w / 2; u <= w / 2; u += step) {
+    for (float v = -h / 2; v <= h / 2; v += step) out.emplace_back(u, depth, v);
+  }
+  for (float d = 0; d < depth; d += 2 * step) {
+    for (float u = -w / 2; u <= w / 2; u += 2 * step) out.emplace_back(u, d, -h / 2);
+    for (float v = -h / 2; v <= h / 2; v += 2 * step) out.emplace_back(-w / 2, d, v);
+  }
+  return out;
+}
+
+TEST(FitPlaneBox, TheFrameFollowsTheOpeningNotHowDeepItWasSeen) {
+  for (float depth : {0.3f, 1.1f}) {
+    const cloud::Points points = OpeningSeenTo(depth);
+    const OrientedBox box = FitPlaneBox(points, 0.03);
+    // The third axis is the opening's normal, the edges its height and width.
+    EXPECT_GT(std::abs(box.frame.linear().col(2).y()), 0.99f) << depth;
+    EXPECT_NEAR(box.size[0], 1.4f, 0.05f) << depth;
+    EXPECT_NEAR(box.size[1], 1.0f, 0.05f) << depth;
+    EXPECT_NEAR(box.size[2], depth, 0.05f) << depth;
+  }
+  const cloud::Points shallow = OpeningSeenTo(0.3f), deep = OpeningSeenTo(1.1f);
+  const auto a = EntityFeatures(shallow, FitPlaneBox(shallow, 0.03));
+  const auto b = EntityFeatures(deep, FitPlaneBox(deep, 0.03));
+  // Area and edge ratio do not move; the radius (about the points'
+  // centroid, as in the paper) still moves with where the points are.
+  EXPECT_NEAR(a[0], b[0], 0.03);
+  EXPECT_NEAR(a[1], b[1], 0.03);
+  EXPECT_NEAR(a[2], b[2], 0.1);
+  // The principal axes of the deep one do not have the opening's normal.
+  EXPECT_LT(std::abs(FitBox(deep).frame.linear().col(2).y()), 0.9f);
+}
+
+TEST(FitPlaneBox, FewPointsFallBackToThePrincipalAxes) {
+  const cloud::Points line = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+  const OrientedBox box = FitPlaneBox(line, 0.03);
+  EXPECT_NEAR(box.size[0], 2.0f, 1e-4f);
 }
 
 }  // namespace
