@@ -5,13 +5,16 @@
 // the sub-class prototype, whose mesh (3.3) replaces every entity at its
 // pose. A class with a single entity (a wall) keeps its own mesh.
 //
-// Beyond the paper: an occluded entity has a smaller box than the others
-// of its kind, so its features may put it in a sub-class of its own or in
-// a smaller kind's. Every entity is therefore matched against the
-// reference of each sub-class that has two entities or more and joins the
-// one it fits best when at least min_inlier_share of its points lie on
-// that reference after ICP; pieces of one object cut apart by an occluder
-// land on the same place of the reference and are merged into one entity.
+// Beyond the paper: entity boxes and features are taken in the entity's
+// dominant plane (shape.h: a window's depth seen through the glass varies
+// with the view angle). Every feature cluster of two entities or more is a
+// sub-class, its members matched onto its medoid for their poses. An
+// occluded entity has a smaller box than the others of its kind, so its
+// features may put it alone; such an entity is matched against the
+// reference of every sub-class and joins the one it fits best when at
+// least min_inlier_share of its points lie on that reference after ICP;
+// pieces of one object cut apart by an occluder land on the same place of
+// the reference and are merged into one entity.
 #pragma once
 
 #include <cstdint>
@@ -39,7 +42,11 @@ struct Options {
   // dominant plane, metres (about three times the range noise).
   double plane_distance = 0.03;
   // Sub-classes: single-linkage growth in the feature space of shape.h
-  // (distance below subclass_threshold joins two entities).
+  // (distance below subclass_threshold joins two entities). The features
+  // are logs of sizes and an edge ratio, so the threshold is relative:
+  // 0.2 joins entities whose sizes differ by up to about 22 %, at any
+  // scale. Chosen on the development seeds 1-6 of the facade experiment
+  // (adjusted Rand index 0.90 there; docs/benchmarks/completion.sh).
   double subclass_threshold = 0.2;
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].

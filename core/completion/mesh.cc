@@ -71,10 +71,10 @@ TriangleMesh Contour(const Grid& grid, float iso, const Eigen::Isometry3f& to_wo
   image->SetDimensions(grid.dims.x(), grid.dims.y(), grid.dims.z());
   image->SetOrigin(grid.origin.x(), grid.origin.y(), grid.origin.z());
   image->SetSpacing(grid.cell, grid.cell, grid.cell);
+  // VTK reads the grid's values in place (save = 1: it does not free them).
   auto scalars = vtkSmartPointer<vtkFloatArray>::New();
-  scalars->SetNumberOfValues(static_cast<vtkIdType>(grid.values.size()));
-  for (size_t i = 0; i < grid.values.size(); ++i)
-    scalars->SetValue(static_cast<vtkIdType>(i), grid.values[i]);
+  scalars->SetArray(const_cast<float*>(grid.values.data()),
+                    static_cast<vtkIdType>(grid.values.size()), 1);
   image->GetPointData()->SetScalars(scalars);
   auto contour = vtkSmartPointer<vtkFlyingEdges3D>::New();
   contour->SetInputData(image);

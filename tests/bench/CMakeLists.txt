@@ -91,3 +91,9 @@ add_executable(percept_bench_completion completion_bench.cc)
 target_link_libraries(percept_bench_completion PRIVATE percept_core percept_warnings
                       benchmark::benchmark)
 target_compile_definitions(percept_bench_completion PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")
+# the real-scan smoke test: one Oakland file completed, a picture
+# (percept_completion_oakland; docs/benchmarks/completion.sh).
+add_executable(percept_completion_oakland completion_oakland.cc)
+target_link_libraries(percept_completion_oakland PRIVATE percept_render percept_core
+                      percept_warnings)
+target_compile_definitions(percept_completion_oakland PRIVATE PERCEPT_SOURCE_DIR="${PERCEPT_SOURCE_ROOT}")

@@ -1,6 +1,6 @@
 // Benchmark of the whole occlusion-completion pipeline of the amn paper
 // (sections 3 and 4) on one simulated facade of about 100 k points: a
-// core/sim facade 48 m wide (three floors, trees) scanned by the tilting
+// core/sim facade 70 m wide (four floors, five trees) scanned by the tilting
 // LMS200 of the section-4 experiment (0.25 degree steps, about 5 cm point
 // spacing), labeled by an amn trained on two other seeds, then completed
 // (windows, wall, gutter). Wall clock per iteration; counters: the stage
@@ -59,7 +59,7 @@ std::optional<cloud::PointCloud> ScanFacade(const sim::FacadeOptions& options, u
   return std::move(out->cloud);
 }
 
-// Trained once: seeds 1 and 2 of the 24 m facade; the scan: seed 201, 48 m.
+// Trained once: seeds 1 and 2 of the 24 m facade; the scan: seed 201, 70 m.
 const Fixture* Setup() {
   static std::optional<Fixture> fixture;
   if (fixture) return &*fixture;
@@ -77,8 +77,9 @@ const Fixture* Setup() {
   auto model = amn::Train(train, map->class_names(), amn::Options{});
   if (!model.ok()) return nullptr;
   sim::FacadeOptions wide;
-  wide.width = 48;
-  wide.trees = 4;
+  wide.width = 70;
+  wide.floors = 4;
+  wide.trees = 5;
   auto scan = ScanFacade(wide, 201);
   if (!scan) return nullptr;
   auto points = cloud::ReadPoints(*scan);

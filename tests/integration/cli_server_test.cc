@@ -441,6 +441,34 @@ TEST_F(CliServerTest, CompleteWritesMeshesTheCompletedSceneAndAReport) {
   EXPECT_THAT(no_model.err, HasSubstr("NOT_FOUND"));
 }
 
+TEST_F(CliServerTest, EvalCompletionScoresSubClassesAgainstTheCapturesTruth) {
+  const std::string capture = dir_ + "/facade";
+  const RunResult sim =
+      Cli({"sim", "facade", "--sensor", "laser", "--seed", "11", "--out", capture});
+  ASSERT_EQ(sim.exit_code, 0) << Describe(sim);
+  const std::string map =
+      (std::filesystem::path(LabelMapPath()).parent_path() / "sim_facade.txt").string();
+  const RunResult r = Cli({"eval", "completion", "--label-map", map, "--data", capture, "--classes",
+                           "window,wall", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << Describe(r) << server_->Log();
+  const auto report = nlohmann::json::parse(r.out);
+  EXPECT_EQ(report["class"], "window");
+  EXPECT_GE(report["entities_scored"].get<int>(), 5);
+  // With the true labels every window entity is one window, and its placed
+  // prototype mesh lies in its box.
+  EXPECT_GT(report["mean_purity"].get<double>(), 0.99);
+  EXPECT_GT(report["mean_mesh_inside_box"].get<double>(), 0.5);
+  const double ari = report["subclass_adjusted_rand"].get<double>();
+  EXPECT_GE(ari, -1.0);
+  EXPECT_LE(ari, 1.0);
+  ASSERT_EQ(report["captures"].size(), 1u);
+
+  const RunResult missing = Cli({"eval", "completion", "--label-map", map, "--data", dir_});
+  EXPECT_NE(missing.exit_code, 0) << Describe(missing);
+  const RunResult neither = Cli({"eval", "completion", "--data", capture});
+  EXPECT_EQ(neither.exit_code, 1) << Describe(neither);
+}
+
 TEST_F(CliServerTest, RestartedServerListsTheModelAndLabelsTheSame) {
   TrainDemo();
   const std::string in = DemoScene(2);
