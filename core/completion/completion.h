@@ -44,10 +44,12 @@ struct Options {
   // Sub-classes: single-linkage growth in the feature space of shape.h
   // (distance below subclass_threshold joins two entities). The features
   // are logs of sizes and an edge ratio, so the threshold is relative:
-  // 0.2 joins entities whose sizes differ by up to about 22 %, at any
+  // 0.25 joins entities whose sizes differ by up to about 28 %, at any
   // scale. Chosen on the development seeds 1-6 of the facade experiment
-  // (adjusted Rand index 0.90 there; docs/benchmarks/completion.sh).
-  double subclass_threshold = 0.2;
+  // (adjusted Rand index 0.88-0.93 there over two runs, against 0.85-0.90
+  // for 0.2: the amn labels vary a little from run to run;
+  // docs/benchmarks/completion.sh).
+  double subclass_threshold = 0.25;
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
   double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.

@@ -53,7 +53,7 @@ OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance);
 //       centroid of P, both projected onto the dominant plane (for the
 //       same reason), at least 1 cm.
 // A distance of t between two entities' features means their sizes differ
-// by a factor of about e^t (t = 0.2: 22 %) or their edge ratios by t.
+// by a factor of about e^t (t = 0.25: 28 %) or their edge ratios by t.
 std::array<double, 3> EntityFeatures(const cloud::Points& points, const OrientedBox& box);
 
 }  // namespace percept::completion

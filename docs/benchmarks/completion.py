@@ -129,10 +129,12 @@ def main():
               f"interpolated {mean('chamfer_interpolated'):.3f}.", ""]
     if a.dev:
         lines += ["Sub-class threshold on the development seeds 1-6 (amn trained on 1-3; the test "
-                  "seeds 101-103 are not used to choose it; the default is 0.2). The features "
+                  "seeds 101-106 are not used to choose it; the default is 0.25). The features "
                   "(core/completion/shape.h) are logarithms of the in-plane sizes and the edge "
-                  "ratio, so the threshold is relative: 0.2 joins entities whose sizes differ "
-                  "by up to about 22 %, for windows and buildings alike.", ""]
+                  "ratio, so the threshold is relative: 0.25 joins entities whose sizes differ "
+                  "by up to about 28 %, for windows and buildings alike. The amn labels vary a "
+                  "little from run to run (threads), which moves these figures by a few "
+                  "hundredths.", ""]
         lines += sweep(a.dev) + [""]
     lines += ["Time per test scene (labeling = amn features + inference; completion stages):", ""]
     lines += stages(ev["scenes"])

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Section "completion" (issue 5): the amn paper's section-4 experiment on
 # simulated facades with occluding trees (percept_completion_eval: amn
-# trained on seeds 1-3, tested on 101-103), with the linear-interpolation
+# trained on seeds 1-3, tested on 101-106), with the linear-interpolation
 # baseline and the stage times; the sub-class threshold sweep on the
 # development seeds 1-6 (never the test seeds); the 100 k-point label +
 # complete benchmark (percept_bench_completion); the Oakland smoke test

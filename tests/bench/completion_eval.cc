@@ -14,7 +14,7 @@
 // window's entity on cells of --baseline-cell metres (default 0.1: twice
 // the ~5 cm spacing of these scans). One JSON object on stdout.
 //
-//   percept_completion_eval [--train 1,2,3] [--test 101,102,103]
+//   percept_completion_eval [--train 1,2,3] [--test 101,...,106]
 //                           [--param KEY=VALUE]... [--option KEY=VALUE]...
 //                           [--baseline-cell METRES]
 //
@@ -66,7 +66,7 @@ double Since(Clock::time_point start) {
 }
 
 struct Args {
-  std::vector<uint64_t> train = {1, 2, 3}, test = {101, 102, 103};
+  std::vector<uint64_t> train = {1, 2, 3}, test = {101, 102, 103, 104, 105, 106};
   std::map<std::string, std::string> amn, completion;
   double baseline_cell = 0.1;
   bool entities = false;  // --entities 1: every window entity's features in the output.
