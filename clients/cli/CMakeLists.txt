@@ -21,7 +21,7 @@ target_include_directories(percept_rpc PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gen)
 
 add_executable(percept main.cc output.cc progress.cc models_command.cc train_command.cc
                label_command.cc complete_command.cc local_command.cc categorize_command.cc sim_command.cc
-               rgbd_command.cc map_command.cc localize_command.cc)
+               rgbd_command.cc map_command.cc localize_command.cc kitchen_command.cc)
 target_link_libraries(percept PRIVATE percept_rpc percept_render percept_core percept_grpc
                       CLI11::CLI11 absl::time absl::str_format percept_warnings)
 set_target_properties(percept PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

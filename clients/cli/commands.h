@@ -35,6 +35,8 @@ void AddMapCommand(CLI::App& app, const Globals& globals, Action& action);
 
 // Local tools: no server involved. `percept eval rgbd` (rgbd_command.cc).
 void AddEvalRgbdCommand(CLI::App& eval, Action& action);
+// `percept eval kitchen` (kitchen_command.cc).
+void AddEvalKitchenCommand(CLI::App& eval, Action& action);
 void AddRenderCommand(CLI::App& app, Action& action);
 void AddSimCommand(CLI::App& app, Action& action);
 

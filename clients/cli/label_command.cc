@@ -296,9 +296,10 @@ void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
   AddEvalTabletopCommand(*eval, globals, action);
   AddEvalLocalizeCommand(*eval, globals, action);
   AddEvalRgbdCommand(*eval, action);
+  AddEvalKitchenCommand(*eval, action);
   eval->callback([eval, &globals, o, &action] {
     if (eval->got_subcommand("tabletop") || eval->got_subcommand("rgbd") ||
-        eval->got_subcommand("localize"))
+        eval->got_subcommand("localize") || eval->got_subcommand("kitchen"))
       return;
     if (o->model.empty() || o->data.empty()) {
       action = [] { return UsageError("eval: --model and --data are required"); };

@@ -33,6 +33,7 @@ int main(int argc, char** argv) {
       "[--classes A,B] [--option KEY=VALUE]...\n"
       "  percept [--server ADDR] eval localize --model NAME[:VERSION] --data CAPTURE... "
       "[--json]\n"
+      "  percept eval kitchen [--train N] [--test M] [--model-in FILE] [--json]\n"
       "  percept render --in FILE --out FILE.png [--label-map FILE]\n"
       "  percept sim demo --seed N --out FILE.pcd");
   app.require_subcommand(1);

@@ -674,5 +674,65 @@ TEST_F(CliLocalTest, RenderDrawsByClassWithALabelMapAndByHeightWithout) {
   EXPECT_EQ(missing.exit_code, 3) << Describe(missing);
 }
 
+// percept eval kitchen on small simulated kitchens (2 units, coarse scans):
+// Table IV's three CRFs, fixtures and hinges; a saved model scores the same
+// test kitchen the same; bad options and files are named.
+TEST_F(CliLocalTest, EvalKitchenPrintsTableIvFixturesAndHingesAndReusesASavedModel) {
+  const std::vector<std::string> small = {"eval",        "kitchen", "--test",      "1",
+                                          "--units",     "2",       "--fine-step", "0.6",
+                                          "--wide-step", "0.9",     "--quiet"};
+  std::vector<std::string> train = small;
+  train.insert(train.end(), {"--train", "2", "--json", "--model-out", dir_ + "/kitchen.bin"});
+  const RunResult trained = Cli(train);
+  ASSERT_EQ(trained.exit_code, 0) << Describe(trained);
+  const nlohmann::json j = nlohmann::json::parse(trained.out);
+  for (const char* model : {"horizontal", "vertical", "furniture"}) {
+    const auto& t = j.at(model);
+    int64_t support = 0;
+    for (const auto& [name, c] : t.at("per_class").items())
+      support += c.at("support").get<int64_t>();
+    EXPECT_EQ(support, t.at("items").get<int64_t>()) << model;
+    EXPECT_GE(t.at("item_accuracy").get<double>(), 0) << model;
+    EXPECT_LE(t.at("macro_precision").get<double>(), 1) << model;
+  }
+  EXPECT_EQ(j.at("horizontal").at("class_names"), nlohmann::json({"floor", "table", "ceiling"}));
+  EXPECT_EQ(j.at("furniture").at("class_names"),
+            nlohmann::json({"cupboard", "drawer", "appliance", "side"}));
+  // The floor, the counter tops and the ceiling of a 2-unit kitchen.
+  EXPECT_GE(j.at("horizontal").at("items").get<int>(), 3);
+  EXPECT_GE(j.at("horizontal").at("item_accuracy").get<double>(), 0.6);
+  EXPECT_GT(j.at("fixtures").at("truth").get<int>(), 0);
+  EXPECT_GT(j.at("hinges").at("doors").get<int>(), 0);
+  EXPECT_EQ(j.at("scans"), 1);
+  EXPECT_EQ(j.at("training").at("scans"), 2);
+  EXPECT_EQ(j.at("first_test_seed"), 1001);
+
+  std::vector<std::string> reuse = small;
+  reuse.insert(reuse.end(), {"--model-in", dir_ + "/kitchen.bin", "--json"});
+  const RunResult again = Cli(reuse);
+  ASSERT_EQ(again.exit_code, 0) << Describe(again);
+  const nlohmann::json k = nlohmann::json::parse(again.out);
+  for (const char* part : {"horizontal", "vertical", "furniture", "fixtures", "hinges"})
+    EXPECT_EQ(k.at(part), j.at(part)) << part;
+
+  std::vector<std::string> text = small;
+  text.insert(text.end(), {"--model-in", dir_ + "/kitchen.bin"});
+  const RunResult table = Cli(text);
+  ASSERT_EQ(table.exit_code, 0) << Describe(table);
+  for (const char* line :
+       {"Table IV", "Horizontal planes", "Vertical planes", "Furniture candidates", "item accuracy",
+        "macro", "Fixtures: precision", "Hinges:"})
+    EXPECT_THAT(table.out, HasSubstr(line));
+
+  EXPECT_EQ(Cli({"eval", "kitchen", "--train", "0"}).exit_code, 1);
+  const RunResult overlap =
+      Cli({"eval", "kitchen", "--first-train-seed", "1000", "--train", "3", "--quiet"});
+  EXPECT_EQ(overlap.exit_code, 1) << Describe(overlap);
+  EXPECT_THAT(overlap.err, HasSubstr("overlap"));
+  const RunResult missing = Cli({"eval", "kitchen", "--model-in", dir_ + "/none.bin", "--quiet"});
+  EXPECT_EQ(missing.exit_code, 3) << Describe(missing);
+  EXPECT_THAT(missing.err, HasSubstr("none.bin"));
+}
+
 }  // namespace
 }  // namespace percept

@@ -1,52 +1,28 @@
-// Simulated kitchen scans for the kitchen tests and evaluation: core/sim's
-// kitchen family seen by the tilting laser from several poses whose clouds,
-// already in the world frame, are concatenated - the paper's input is a
-// registered set of scans (16 in its kitchen, section IV-A), resampled and
-// "partially noiseless" (section III), so range noise is 3 mm. Several
-// poses matter: the 4 mm gaps between coplanar 2 cm fronts are only seen
-// through within about 11 degrees of their normal (ScanPlan).
-#pragma once
+#include "core/kitchen/sim_kitchens.h"
 
 #include <cmath>
-#include <cstdint>
-#include <cstring>
-#include <string>
-#include <vector>
 
-#include <Eigen/Geometry>
-
-#include "absl/status/statusor.h"
-#include "core/cloud/point_cloud.h"
-#include "core/kitchen/semantic_map.h"
 #include "core/sim/labels.h"
 #include "core/sim/laser.h"
 #include "core/sim/ray_caster.h"
-#include "core/sim/scenes.h"
 
-namespace percept::kitchen::testing {
+namespace percept::kitchen {
+namespace {
 
-struct KitchenScan {
-  sim::Scene scene;
-  cloud::PointCloud cloud;  // x y z reflectance label instance artifact, world frame.
-};
-
-inline Eigen::Isometry3d FacingPlusY(const Eigen::Vector3d& eye) {
+Eigen::Isometry3d FacingPlusY(const Eigen::Vector3d& eye) {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
   pose.translation() = eye;
   pose.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   return pose;
 }
 
-struct ScanPose {
-  Eigen::Isometry3d pose;
-  double fov_deg, pitch_min_deg, pitch_max_deg, step_deg;
-};
+}  // namespace
 
 // The scan plan: a close sweep (30 degrees wide, fine steps) at every
 // joint between units along the counter at knee height - the only views
 // through the gaps - plus a wide low and a wide high scan.
-inline std::vector<ScanPose> ScanPlan(const sim::Scene& scene, const sim::KitchenOptions& options,
-                                      double fine_step_deg, double wide_step_deg) {
+std::vector<ScanPose> ScanPlan(const sim::Scene& scene, const sim::KitchenOptions& options,
+                               double fine_step_deg, double wide_step_deg) {
   const Eigen::Vector3d eye = scene.laser_pose.translation();
   const double row = (options.units + 1) * 0.6;
   std::vector<ScanPose> plan;
@@ -59,9 +35,9 @@ inline std::vector<ScanPose> ScanPlan(const sim::Scene& scene, const sim::Kitche
 }
 
 // fine_step_deg 0.14 and wide_step_deg 0.3 give about 1.1 M points for 6 units.
-inline absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_step_deg = 0.14,
-                                                   double wide_step_deg = 0.3,
-                                                   const sim::KitchenOptions& options = {}) {
+absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_step_deg,
+                                            double wide_step_deg,
+                                            const sim::KitchenOptions& options) {
   auto scene = sim::MakeKitchen(options, seed);
   if (!scene.ok()) return scene.status();
   KitchenScan scan{*std::move(scene), {}};
@@ -96,7 +72,7 @@ inline absl::StatusOr<KitchenScan> SimulateKitchen(uint64_t seed, double fine_st
 
 // The map class (MapClasses index) of a kitchen label id (labels.h), as
 // data/label_maps/sim_kitchen.txt groups them; -1 for none.
-inline int32_t MapClassOf(int32_t label) {
+int32_t MapClassOf(int32_t label) {
   namespace k = sim::labels::kitchen;
   switch (label) {
     case k::kFloor:
@@ -129,7 +105,7 @@ inline int32_t MapClassOf(int32_t label) {
 }
 
 // A scan as training data (points and map classes).
-inline absl::StatusOr<TrainingScan> ToTrainingScan(const KitchenScan& scan, std::string source) {
+absl::StatusOr<TrainingScan> ToTrainingScan(const KitchenScan& scan, std::string source) {
   auto points = cloud::ReadPoints(scan.cloud);
   if (!points.ok()) return points.status();
   auto labels = cloud::ReadIntField(scan.cloud, "label");
@@ -140,4 +116,4 @@ inline absl::StatusOr<TrainingScan> ToTrainingScan(const KitchenScan& scan, std:
   return t;
 }
 
-}  // namespace percept::kitchen::testing
+}  // namespace percept::kitchen
