@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -79,6 +81,33 @@ std::vector<FittedPlane> LargestPlanes(pcl::PointCloud<pcl::PointXYZ>::Ptr cloud
   return planes;
 }
 
+// Planes whose normals are parallel within `deg` (either sign), with the
+// inlier-weighted mean normal oriented like the group's largest plane (its
+// sensor-facing side).
+struct NormalGroup {
+  Eigen::Vector3f normal;
+  size_t inliers = 0;
+};
+std::vector<NormalGroup> ParallelGroups(const std::vector<FittedPlane>& planes, double deg) {
+  const float parallel = static_cast<float>(std::cos(deg * M_PI / 180));
+  std::vector<NormalGroup> groups;
+  for (const auto& p : planes) {  // Largest first.
+    NormalGroup* group = nullptr;
+    for (auto& g : groups) {
+      if (std::abs(g.normal.normalized().dot(p.normal)) >= parallel) group = &g;
+    }
+    if (!group) {
+      groups.push_back({p.normal * static_cast<float>(p.inliers), p.inliers});
+      continue;
+    }
+    const float sign = group->normal.dot(p.normal) >= 0 ? 1.0f : -1.0f;
+    group->normal += sign * p.normal * static_cast<float>(p.inliers);
+    group->inliers += p.inliers;
+  }
+  for (auto& g : groups) g.normal.normalize();
+  return groups;
+}
+
 }  // namespace
 
 absl::Status WorldFrameOptions::Validate() const {
@@ -87,6 +116,8 @@ absl::Status WorldFrameOptions::Validate() const {
   if (max_planes < 1) return absl::InvalidArgumentError("world frame: max_planes >= 1");
   if (!(min_plane_share > 0 && min_plane_share < 1))
     return absl::InvalidArgumentError("world frame: min_plane_share in (0, 1)");
+  if (!(parallel_deg > 0 && parallel_deg < 45))
+    return absl::InvalidArgumentError("world frame: parallel_deg in (0, 45)");
   if (!(prior_tolerance_deg >= 0 && prior_tolerance_deg < 90))
     return absl::InvalidArgumentError("world frame: prior_tolerance_deg in [0, 90)");
   if (!(floor_quantile >= 0 && floor_quantile < 0.5))
@@ -99,8 +130,8 @@ std::string WorldFrame::Describe() const {
       "up (%.3f, %.3f, %.3f) of the scan frame, %.1f degrees from +Z (%s), "
       "z offset %.3f m",
       up.x(), up.y(), up.z(), tilt_deg,
-      sensor_frame ? "sensor frame: the largest plane's normal"
-                   : "about Z up: the plane normal nearest +Z",
+      sensor_frame ? "sensor frame: the normal of the largest parallel planes"
+                   : "about Z up: the plane normals near +Z",
       z_offset);
 }
 
@@ -118,19 +149,25 @@ absl::StatusOr<WorldFrame> EstimateWorldFrame(const cloud::Points& points,
   grid.filter(*down);
   const std::vector<FittedPlane> planes = LargestPlanes(down, o);
   if (planes.empty()) return absl::InvalidArgumentError("world frame: no plane in the scan");
-  WorldFrame f;
-  const float near_z = static_cast<float>(std::cos(o.prior_tolerance_deg * M_PI / 180));
-  const FittedPlane* nearest = nullptr;
-  for (const auto& p : planes) {
-    if (std::abs(p.normal.z()) >= near_z &&
-        (!nearest || std::abs(p.normal.z()) > std::abs(nearest->normal.z())))
-      nearest = &p;
+  if (std::getenv("PERCEPT_DEBUG_FRAME")) {
+    for (const auto& p : planes)
+      std::fprintf(stderr, "plane %zu n %.3f %.3f %.3f\n", p.inliers, p.normal.x(), p.normal.y(),
+                   p.normal.z());
   }
-  if (nearest) {
-    f.up = nearest->normal.z() >= 0 ? nearest->normal : Eigen::Vector3f(-nearest->normal);
+  WorldFrame f;
+  const std::vector<NormalGroup> groups = ParallelGroups(planes, o.parallel_deg);
+  const float near_z = static_cast<float>(std::cos(o.prior_tolerance_deg * M_PI / 180));
+  const NormalGroup* up = nullptr;
+  for (const auto& g : groups) {
+    if (std::abs(g.normal.z()) >= near_z && (!up || g.inliers > up->inliers)) up = &g;
+  }
+  if (up) {
+    f.up = up->normal.z() >= 0 ? up->normal : Eigen::Vector3f(-up->normal);
   } else {
     f.sensor_frame = true;
-    f.up = planes.front().normal;  // The largest: RANSAC takes it first.
+    up = &*std::max_element(groups.begin(), groups.end(),
+                            [](const auto& a, const auto& b) { return a.inliers < b.inliers; });
+    f.up = up->normal;
   }
   f.tilt_deg = std::acos(std::clamp(f.up.z(), -1.0f, 1.0f)) * 180 / M_PI;
   f.rotation =
@@ -161,11 +198,19 @@ double PointSpacing(const cloud::Points& points, int samples) {
   pcl::KdTreeFLANN<pcl::PointXYZ> tree;
   tree.setInputCloud(finite);
   const size_t step = std::max<size_t>(1, finite->size() / static_cast<size_t>(samples));
+  // Duplicates (several returns of one beam) do not count: the nearest
+  // neighbour farther than 0.1 mm, among the 8 nearest.
   std::vector<float> d;
-  pcl::Indices k(2);
-  std::vector<float> sq(2);
+  pcl::Indices k(8);
+  std::vector<float> sq(8);
   for (size_t i = 0; i < finite->size(); i += step) {
-    if (tree.nearestKSearch((*finite)[i], 2, k, sq) == 2) d.push_back(std::sqrt(sq[1]));
+    const int found = tree.nearestKSearch((*finite)[i], 8, k, sq);
+    for (int n = 1; n < found; ++n) {
+      if (sq[n] > 1e-8f) {
+        d.push_back(std::sqrt(sq[n]));
+        break;
+      }
+    }
   }
   if (d.empty()) return 0;
   std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());

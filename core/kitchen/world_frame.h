@@ -6,14 +6,17 @@
 // The up direction. Assumption: indoor scenes are mostly planar and
 // axis-aligned (the paper's EGI, Fig. 5), and the sensor stands above the
 // largest horizontal surface it sees (a floor, or the table of a tabletop
-// view). The largest planes are fitted (PCL RANSAC on a voxel-downsampled
-// copy) and their normals, taken from the points (PCA), oriented towards the
-// sensor (the origin of the scan's frame; a sensor sees a surface's front).
-//  - When one of those normals lies within prior_tolerance_deg of the
-//    frame's +Z, the scan is already about Z up (a registered map, a robot's
-//    odometry frame): up is that normal (removes a small tilt).
+// view), and horizontal surfaces come in parallel sets (floor, table,
+// ceiling, shelves). The largest planes are fitted (PCL RANSAC on a
+// voxel-downsampled copy), their normals taken from the points (PCA) and
+// oriented towards the sensor (the origin of the scan's frame; a sensor sees
+// a surface's front), and grouped into parallel sets (within parallel_deg).
+//  - When a set lies within prior_tolerance_deg of the frame's +Z, the scan
+//    is already about Z up (a registered map, a robot's odometry frame): up
+//    is the largest such set's normal (removes a small tilt).
 //  - Otherwise the scan is in a sensor frame: up is the sensor-facing normal
-//    of the largest plane.
+//    of the set with the most inliers (in a tabletop view the table and the
+//    floor below it; a box side or wall there is a smaller set).
 // Then z is shifted so that the floor_quantile lowest points lie at 0 (the
 // floor, where one is seen; with none, heights are relative to the lowest
 // surface and a table may be taken for a floor).
@@ -33,7 +36,8 @@ struct WorldFrameOptions {
   double plane_distance = 0.02;     // RANSAC inlier distance, metres.
   int max_planes = 6;               // Largest planes fitted.
   double min_plane_share = 0.05;    // Of the downsampled points.
-  double prior_tolerance_deg = 30;  // Near +Z: already about Z up.
+  double parallel_deg = 10;         // Normals this close are one parallel set.
+  double prior_tolerance_deg = 15;  // A set this near +Z: already about Z up.
   double floor_quantile = 0.005;    // Lowest points put at z = 0.
   absl::Status Validate() const;
 };

@@ -4,7 +4,10 @@
 // decomposition on a ~1 M-point scan and the whole map's time. Prints one
 // JSON object (for docs/benchmarks/kitchen.sh) and the tables on stderr.
 //
-//   percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE]
+//   percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-in FILE]
+//                        [--model-out FILE] [--images DIR] [--real DIR] [--map-out DIR]
+//
+// --model-in skips training; --test 0 skips the test kitchens.
 //
 // Training kitchens use seeds 1..N, test kitchens seeds 1001..1000+M; the
 // training, mapping and scoring are core/kitchen/evaluation.h's, the same as
@@ -19,6 +22,7 @@
 #include <iostream>
 #include <map>
 #include <set>
+#include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -85,6 +89,19 @@ nlohmann::json RealScan(const KitchenModel& model, const std::string& path,
   }
   j["regions"] = regions;
   j["region_points"] = labeled_points;
+  j["planes"] = map->planes.planes.size();
+  nlohmann::json detail = nlohmann::json::array();
+  for (const MapRegion& m : map->regions) {
+    const auto& g = m.geometry;
+    detail.push_back({{"label", m.label},
+                      {"points", m.region.points.size()},
+                      {"plane", m.region.plane},
+                      {"vertical", m.region.orientation == Orientation::kVertical},
+                      {"z", {g.z_min, g.z_max}},
+                      {"size", {g.Width(), g.Height()}},
+                      {"leaf", m.region.leaf}});
+  }
+  j["region_detail"] = detail;
   j["warnings"] = map->warnings;
   if (!png.empty()) {
     if (auto s = Picture(points, *map, png); !s.ok())
@@ -99,7 +116,7 @@ int Main(int argc, char** argv) {
   pcl::console::setVerbosityLevel(pcl::console::L_ALWAYS);
   int train = 8, test = 6;
   bool speed = true;
-  std::string model_out, images, real, map_out;
+  std::string model_in, model_out, images, real, map_out;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--train" && i + 1 < argc)
@@ -108,6 +125,8 @@ int Main(int argc, char** argv) {
       test = std::atoi(argv[++i]);
     else if (a == "--no-speed")
       speed = false;
+    else if (a == "--model-in" && i + 1 < argc)
+      model_in = argv[++i];
     else if (a == "--model-out" && i + 1 < argc)
       model_out = argv[++i];
     else if (a == "--images" && i + 1 < argc)
@@ -118,21 +137,29 @@ int Main(int argc, char** argv) {
       map_out = argv[++i];
     else {
       std::cerr
-          << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-out FILE] "
-             "[--images DIR] [--real SHARED_DATA_DIR] [--map-out DIR]\n";
+          << "usage: percept_kitchen_eval [--train N] [--test M] [--no-speed] [--model-in FILE] "
+             "[--model-out FILE] [--images DIR] [--real SHARED_DATA_DIR] [--map-out DIR]\n";
       return 2;
     }
   }
   nlohmann::json out;
   SimulatedEvalOptions eval;
   eval.train = train;
-  eval.test = test;
+  eval.test = std::max(test, 1);
   if (auto st = eval.Validate(); !st.ok()) {
     std::cerr << st << "\n";
     return 2;
   }
   auto t = Clock::now();
-  auto model = TrainOnSimulatedKitchens(eval);
+  auto model = [&]() -> absl::StatusOr<KitchenModel> {
+    if (model_in.empty()) return TrainOnSimulatedKitchens(eval);
+    std::ifstream in(model_in, std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    v1::KitchenCrfParams p;
+    if (!p.ParseFromString(bytes.str())) return absl::InvalidArgumentError("bad --model-in");
+    return KitchenModel::FromProto(p);
+  }();
   if (!model.ok()) {
     std::cerr << model.status() << "\n";
     return 1;
@@ -160,14 +187,16 @@ int Main(int argc, char** argv) {
       if (auto st = WriteMap(proto, MapClasses(), map_out); !st.ok()) std::cerr << st << "\n";
     }
   };
-  auto scores = EvaluateOnSimulatedKitchens(*model, eval, observe);
-  if (!scores.ok()) {
-    std::cerr << scores.status() << "\n";
-    return 1;
+  if (test > 0) {
+    auto scores = EvaluateOnSimulatedKitchens(*model, eval, observe);
+    if (!scores.ok()) {
+      std::cerr << scores.status() << "\n";
+      return 1;
+    }
+    out["test"] = ScoresJson(*scores);
+    out["test"]["first_seed"] = eval.first_test_seed;
+    std::cerr << ScoresText(*scores);
   }
-  out["test"] = ScoresJson(*scores);
-  out["test"]["first_seed"] = eval.first_test_seed;
-  std::cerr << ScoresText(*scores);
   if (speed) {
     auto scan = SimulateKitchen(2001);
     auto points = *cloud::ReadPoints(scan->cloud);
