@@ -8,6 +8,8 @@
 
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/kitchen/world_frame.h"
 
 namespace percept::kitchen {
 namespace {
@@ -43,7 +45,9 @@ std::vector<std::pair<std::string, Field>> Fields(MapOptions* o) {
           {"crf.max_iterations", &o->crf.max_iterations},
           {"neighbour_gap", &o->neighbour_gap},
           {"hinge_depth", &o->hinge_depth},
-          {"no_fixture_distance", &o->no_fixture_distance}};
+          {"no_fixture_distance", &o->no_fixture_distance},
+          {"sparse_spacing", &o->sparse_spacing},
+          {"max_sparse_scale", &o->max_sparse_scale}};
 }
 
 // The items of one CRF and their graph.
@@ -137,6 +141,9 @@ absl::Status MapOptions::Validate() const {
     return absl::InvalidArgumentError("hinge_depth: must be in [0, 0.2)");
   if (!(no_fixture_distance > 0))
     return absl::InvalidArgumentError("no_fixture_distance: must be > 0");
+  if (!(sparse_spacing >= 0)) return absl::InvalidArgumentError("sparse_spacing: must be >= 0");
+  if (!(max_sparse_scale >= 1 && max_sparse_scale <= 10))
+    return absl::InvalidArgumentError("max_sparse_scale: must be in [1, 10]");
   return absl::OkStatus();
 }
 
@@ -215,11 +222,28 @@ absl::StatusOr<KitchenModel> KitchenModel::FromProto(const v1::KitchenCrfParams&
   return m;
 }
 
-absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptions& options,
+MapOptions ForSpacing(const MapOptions& options, double spacing, double* scale) {
+  MapOptions o = options;
+  double f = 1;
+  if (o.sparse_spacing > 0 && spacing > o.sparse_spacing) {
+    f = std::min(o.max_sparse_scale, spacing / o.sparse_spacing);
+    o.planes.coarse_cell *= f;
+    o.planes.coarse_distance *= f;
+    o.planes.point_distance *= f;
+    o.regions.min_leaf *= f;
+    o.regions.stopper_depth = 0;  // Off.
+  }
+  if (scale) *scale = f;
+  return o;
+}
+
+absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptions& given,
                                      const CancelToken& cancel) {
-  if (auto s = options.Validate(); !s.ok()) return s;
+  if (auto s = given.Validate(); !s.ok()) return s;
   Segmentation seg;
   auto t = Clock::now();
+  if (given.sparse_spacing > 0) seg.spacing = PointSpacing(points);
+  const MapOptions options = ForSpacing(given, seg.spacing, &seg.sparse_scale);
   auto planes = DecomposePlanes(points, options.planes, cancel);
   if (!planes.ok()) return planes.status();
   seg.planes = *std::move(planes);
@@ -335,6 +359,13 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
   const auto start = Clock::now();
   SemanticMap map;
   map.seconds = seg->seconds;
+  if (seg->sparse_scale > 1) {
+    map.warnings.push_back(absl::StrFormat(
+        "sparse scan (point spacing %.1f cm): plane distances, coarse cell and leaves scaled by "
+        "%.2f, "
+        "gap stoppers off",
+        100 * seg->spacing, seg->sparse_scale));
+  }
   for (size_t r = 0; r < seg->regions.size(); ++r) {
     MapRegion m;
     m.region = seg->regions[r];

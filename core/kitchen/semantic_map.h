@@ -46,6 +46,16 @@ struct MapOptions {
   double neighbour_gap = 0.05;  // Regions whose boxes are this close are CRF neighbours, metres.
   double hinge_depth = 0.02;    // Hinge axes behind the door face, metres.
   double no_fixture_distance = 1.0;  // D_m of a face without fixtures, metres.
+  // Sparse scans (a real room scan: 112 k points over 25 m). When a scan's
+  // point spacing (PointSpacing, world_frame.h) exceeds sparse_spacing metres,
+  // Segment scales the plane distances, the coarse cell and the smallest
+  // region-growing leaf by
+  // f = min(max_sparse_scale, spacing / sparse_spacing) and turns the gap
+  // stoppers off: such a scan cannot see through the 4 mm gaps between
+  // fronts, and its range noise puts a wall's own points behind it.
+  // 0 disables.
+  double sparse_spacing = 0.01;
+  double max_sparse_scale = 3;
   absl::Status Validate() const;
   // KEY=VALUE form (planes.coarse_cell, regions.stopper_radius, crf.l2, ...).
   std::map<std::string, std::string> ToParameters() const;
@@ -108,12 +118,18 @@ struct TrainingScan {
 // The geometric stages only (planes, regions, their geometry), shared by
 // training and mapping.
 struct Segmentation {
+  double spacing = 0;       // Measured point spacing, metres (0: not measured).
+  double sparse_scale = 1;  // The scale applied (1: a dense scan).
   PlaneDecomposition planes;
   std::vector<Region> regions;
   std::vector<RegionGeometry> geometry;
   std::vector<uint32_t> off_plane;
   std::map<std::string, double> seconds;
 };
+// The options Segment uses on a scan with point spacing `spacing` metres
+// (see MapOptions::sparse_spacing); `scale` (optional) receives f.
+MapOptions ForSpacing(const MapOptions& options, double spacing, double* scale = nullptr);
+
 absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptions& options,
                                      const CancelToken& cancel = {});
 

@@ -2,7 +2,6 @@
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/filters/voxel_grid.h>
-#include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/sample_consensus/method_types.h>
@@ -13,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <unordered_map>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
@@ -193,24 +193,43 @@ cloud::Points ToWorldFrame(const cloud::Points& points, const WorldFrame& frame)
 }
 
 double PointSpacing(const cloud::Points& points, int samples) {
-  auto finite = Finite(points);
-  if (finite->size() < 2 || samples < 1) return 0;
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
-  tree.setInputCloud(finite);
-  const size_t step = std::max<size_t>(1, finite->size() / static_cast<size_t>(samples));
-  // Duplicates (several returns of one beam) do not count: the nearest
-  // neighbour farther than 0.1 mm, among the 8 nearest.
+  // A hash grid of kCell cells: a sample's nearest neighbour is searched in
+  // its 27 cells (farther ones count as kCell: the median is what matters).
+  constexpr float kCell = 0.05f;
+  auto key = [](const Eigen::Vector3f& p) {
+    const Eigen::Vector3i c = (p / 0.05f).array().floor().template cast<int>();
+    return (static_cast<uint64_t>(c.x() & 0x1fffff) << 42) |
+           (static_cast<uint64_t>(c.y() & 0x1fffff) << 21) |
+           static_cast<uint64_t>(c.z() & 0x1fffff);
+  };
+  std::unordered_map<uint64_t, std::vector<uint32_t>> grid;
+  size_t finite = 0;
+  for (size_t i = 0; i < points.size(); ++i) {
+    if (!points[i].allFinite()) continue;
+    grid[key(points[i])].push_back(static_cast<uint32_t>(i));
+    ++finite;
+  }
+  if (finite < 2 || samples < 1) return 0;
+  const size_t step = std::max<size_t>(1, points.size() / static_cast<size_t>(samples));
   std::vector<float> d;
-  pcl::Indices k(8);
-  std::vector<float> sq(8);
-  for (size_t i = 0; i < finite->size(); i += step) {
-    const int found = tree.nearestKSearch((*finite)[i], 8, k, sq);
-    for (int n = 1; n < found; ++n) {
-      if (sq[n] > 1e-8f) {
-        d.push_back(std::sqrt(sq[n]));
-        break;
+  for (size_t i = 0; i < points.size(); i += step) {
+    const Eigen::Vector3f& p = points[i];
+    if (!p.allFinite()) continue;
+    // Duplicates (several returns of one beam) do not count: > 0.1 mm.
+    float best = kCell * kCell;
+    for (int dx = -1; dx <= 1; ++dx) {
+      for (int dy = -1; dy <= 1; ++dy) {
+        for (int dz = -1; dz <= 1; ++dz) {
+          const auto it = grid.find(key(p + Eigen::Vector3f(dx, dy, dz) * kCell));
+          if (it == grid.end()) continue;
+          for (uint32_t j : it->second) {
+            const float sq = (points[j] - p).squaredNorm();
+            if (sq > 1e-8f && sq < best) best = sq;
+          }
+        }
       }
     }
+    d.push_back(std::sqrt(best));
   }
   if (d.empty()) return 0;
   std::nth_element(d.begin(), d.begin() + d.size() / 2, d.end());

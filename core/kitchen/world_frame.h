@@ -57,8 +57,9 @@ absl::StatusOr<WorldFrame> EstimateWorldFrame(const cloud::Points& points,
                                               const WorldFrameOptions& options = {});
 cloud::Points ToWorldFrame(const cloud::Points& points, const WorldFrame& frame);
 
-// The median distance of a point to its nearest neighbour (PCL kd-tree, on
-// up to `samples` points spread over the cloud), metres; 0 with < 2 points.
+// The median distance of a point to its nearest neighbour (over up to
+// `samples` points spread over the cloud; neighbours farther than 5 cm count
+// as 5 cm), metres; 0 with < 2 finite points.
 double PointSpacing(const cloud::Points& points, int samples = 4000);
 
 }  // namespace percept::kitchen

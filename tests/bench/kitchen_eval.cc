@@ -90,6 +90,11 @@ nlohmann::json RealScan(const KitchenModel& model, const std::string& path,
   j["regions"] = regions;
   j["region_points"] = labeled_points;
   j["planes"] = map->planes.planes.size();
+  nlohmann::json vplanes = nlohmann::json::array();
+  for (const Plane& p : map->planes.planes) {
+    if (p.orientation == Orientation::kVertical) vplanes.push_back(p.inliers.size());
+  }
+  j["vertical_plane_inliers"] = vplanes;
   nlohmann::json detail = nlohmann::json::array();
   for (const MapRegion& m : map->regions) {
     const auto& g = m.geometry;
@@ -117,6 +122,7 @@ int Main(int argc, char** argv) {
   int train = 8, test = 6;
   bool speed = true;
   std::string model_in, model_out, images, real, map_out;
+  std::map<std::string, std::string> real_params;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--train" && i + 1 < argc)
@@ -133,7 +139,11 @@ int Main(int argc, char** argv) {
       images = argv[++i];
     else if (a == "--real" && i + 1 < argc)
       real = argv[++i];
-    else if (a == "--map-out" && i + 1 < argc)
+    else if (a == "--real-param" && i + 1 < argc) {
+      const std::string kv = argv[++i];
+      const auto eq = kv.find('=');
+      real_params[kv.substr(0, eq)] = eq == std::string::npos ? "" : kv.substr(eq + 1);
+    } else if (a == "--map-out" && i + 1 < argc)
       map_out = argv[++i];
     else {
       std::cerr
@@ -220,6 +230,16 @@ int Main(int argc, char** argv) {
                     {"map_stages", map->seconds}};
   }
   if (!real.empty()) {
+    if (!real_params.empty()) {
+      auto p = model->options().ToParameters();
+      for (const auto& [k, v] : real_params) p[k] = v;
+      auto o = MapOptions::FromParameters(p);
+      if (!o.ok()) {
+        std::cerr << o.status() << "\n";
+        return 2;
+      }
+      model = KitchenModel(model->horizontal(), model->vertical(), model->furniture(), *o);
+    }
     out["real"] = nlohmann::json::array();
     out["real"].push_back(RealScan(*model, real + "/tabletop/table_scene_lms400_downsampled.pcd",
                                    images.empty() ? "" : images + "/kitchen_real_table.png"));

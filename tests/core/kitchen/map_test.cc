@@ -77,8 +77,11 @@ TEST(BuildMap, WithoutACeilingLeavesVerticalRegionsUnlabeledAndSaysWhy) {
   const cloud::Points room = testing::BoxRoom({4, 3, 2.5f}, 0.02f, 0.002f, 2, true, false);
   auto map = BuildMap(ZeroModel(), room);
   ASSERT_TRUE(map.ok()) << map.status();
-  ASSERT_EQ(map->warnings.size(), 1u);
-  EXPECT_NE(map->warnings[0].find("no ceiling"), std::string::npos) << map->warnings[0];
+  // A 2 cm grid is a sparse scan (MapOptions::sparse_spacing 1 cm): said first.
+  ASSERT_EQ(map->warnings.size(), 2u);
+  EXPECT_NE(map->warnings[0].find("sparse scan (point spacing 2.0 cm)"), std::string::npos)
+      << map->warnings[0];
+  EXPECT_NE(map->warnings[1].find("no ceiling"), std::string::npos) << map->warnings[1];
   int vertical = 0;
   for (const auto& r : map->regions) {
     if (r.region.orientation == Orientation::kVertical) {
