@@ -1,6 +1,7 @@
 #include "core/kitchen/fixtures.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <memory>
 #include <optional>
@@ -131,7 +132,80 @@ Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
   return c;
 }
 
+// The coordinate along `across` of the best line along `along` through
+// `evidence`: the line's direction is given (the face's axes), so the model
+// has one parameter and the maximum-consensus line (most points within
+// line_distance) is found exhaustively over the sorted coordinates - what
+// RMSAC with PCL's parallel-line model estimates by sampling (that model
+// stalled in RMSAC's computeModel on these small sets) - then refined to its
+// inliers' mean. Nullopt with fewer than min_points inliers.
+std::optional<float> OrientedLine(const std::vector<Eigen::Vector3f>& evidence,
+                                  const Eigen::Vector3f& across, const RectangleOptions& o) {
+  if (static_cast<int>(evidence.size()) < o.min_points) return std::nullopt;
+  std::vector<float> c;
+  c.reserve(evidence.size());
+  for (const auto& p : evidence) c.push_back(across.dot(p));
+  std::sort(c.begin(), c.end());
+  const float width = static_cast<float>(2 * o.line_distance);
+  size_t best_lo = 0, best_hi = 0, hi = 0;
+  for (size_t lo = 0; lo < c.size(); ++lo) {
+    while (hi < c.size() && c[hi] - c[lo] <= width) ++hi;
+    if (hi - lo > best_hi - best_lo) {
+      best_lo = lo;
+      best_hi = hi;
+    }
+  }
+  if (static_cast<int>(best_hi - best_lo) < o.min_points) return std::nullopt;
+  double sum = 0;
+  for (size_t k = best_lo; k < best_hi; ++k) sum += c[k];
+  return static_cast<float>(sum / static_cast<double>(best_hi - best_lo));
+}
+
 }  // namespace
+
+RegionGeometry FaceRectangle(const cloud::Points& points, const std::vector<uint32_t>& off_plane,
+                             const Region& face, const RegionGeometry& g,
+                             const RectangleOptions& o) {
+  RegionGeometry out = g;
+  const Eigen::Vector3f n = face.normal;
+  // Sides: 0 left (u_min), 1 right (u_max), 2 bottom (v_min), 3 top (v_max).
+  std::array<std::vector<Eigen::Vector3f>, 4> gap, own;
+  const float band = static_cast<float>(o.band);
+  for (uint32_t i : off_plane) {
+    const Eigen::Vector3f& p = points[i];
+    const float behind = -(n.dot(p) + face.d);
+    if (behind < o.stopper_min || behind > o.stopper_depth) continue;
+    const float a = g.u.dot(p), b = g.v.dot(p);
+    const bool in_v = b > g.v_min && b<g.v_max, in_u = a> g.u_min && a < g.u_max;
+    if (in_v && a < g.u_min + band / 2 && a > g.u_min - band) gap[0].push_back(p);
+    if (in_v && a > g.u_max - band / 2 && a < g.u_max + band) gap[1].push_back(p);
+    if (in_u && b < g.v_min + band / 2 && b > g.v_min - band) gap[2].push_back(p);
+    if (in_u && b > g.v_max - band / 2 && b < g.v_max + band) gap[3].push_back(p);
+  }
+  const float mid_a = (g.u_min + g.u_max) / 2, mid_b = (g.v_min + g.v_max) / 2;
+  for (uint32_t i : face.boundary) {
+    const Eigen::Vector3f& p = points[i];
+    const float a = g.u.dot(p), b = g.v.dot(p);
+    const float da = std::min(a - g.u_min, g.u_max - a), db = std::min(b - g.v_min, g.v_max - b);
+    if (da < db) {
+      own[a < mid_a ? 0 : 1].push_back(p);
+    } else {
+      own[b < mid_b ? 2 : 3].push_back(p);
+    }
+  }
+  std::array<float*, 4> side = {&out.u_min, &out.u_max, &out.v_min, &out.v_max};
+  for (int s = 0; s < 4; ++s) {
+    const bool vertical_edge = s < 2;
+    const Eigen::Vector3f across = vertical_edge ? g.u : g.v;
+    std::optional<float> at = OrientedLine(gap[s], across, o);
+    if (!at) at = OrientedLine(own[s], across, o);
+    if (at) *side[s] = *at;
+  }
+  // A degenerate fit keeps the robust extents.
+  if (!(out.u_max - out.u_min > 0.5f * g.Width()) || !(out.v_max - out.v_min > 0.5f * g.Height()))
+    return g;
+  return out;
+}
 
 absl::Status FixtureOptions::Validate() const {
   if (!(min_offset >= 0 && min_offset < max_offset))

@@ -50,6 +50,28 @@ struct DetectedFixture {
   std::vector<uint32_t> points;                        // Cloud indices of the cluster.
 };
 
+// The face rectangle of section V-A: four oriented lines of most consensus
+// (lines along v for the left and right edges, along u for the bottom and
+// top; the direction is given, so the best line is found exhaustively, see
+// fixtures.cc), each to the edge evidence of its side -
+// the points seen through the gap just behind the face beyond the region's
+// side (stopper_min..stopper_depth behind the plane, within `band` metres
+// outside it: the gap between coplanar fronts, where the region growing's
+// stoppers cut the region short of the real edge), or else the region's own
+// boundary points on that side (an exposed edge). `geometry` with u_min,
+// u_max, v_min, v_max moved onto the four lines; a side without evidence or
+// fit keeps its robust extent.
+struct RectangleOptions {
+  double stopper_min = 0.012;  // Gap evidence behind the face, metres (RegionOptions').
+  double stopper_depth = 0.05;
+  double band = 0.06;            // Beyond the region's side, metres.
+  double line_distance = 0.006;  // Inlier distance, metres.
+  int min_points = 6;            // Evidence needed on a side.
+};
+RegionGeometry FaceRectangle(const cloud::Points& points, const std::vector<uint32_t>& off_plane,
+                             const Region& face, const RegionGeometry& geometry,
+                             const RectangleOptions& options = {});
+
 // The points no plane took (plane_of_point < 0), for FindFixtures.
 std::vector<uint32_t> OffPlanePoints(const cloud::Points& points, const PlaneDecomposition& planes);
 

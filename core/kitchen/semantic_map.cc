@@ -87,6 +87,7 @@ std::optional<double> LevelOf(const std::vector<Region>& regions,
 }
 
 struct FaceFixtures {
+  RegionGeometry rectangle;  // FaceRectangle.
   std::vector<DetectedFixture> fixtures;
   std::vector<double> features;
 };
@@ -94,10 +95,14 @@ struct FaceFixtures {
 FaceFixtures FixturesOf(const cloud::Points& points, const Segmentation& seg, int r,
                         const MapOptions& o) {
   FaceFixtures f;
-  f.fixtures = FindFixtures(points, seg.off_plane, seg.regions[r], seg.geometry[r], r, o.fixtures);
+  RectangleOptions ro;
+  ro.stopper_min = o.regions.stopper_min;
+  ro.stopper_depth = std::max(o.regions.stopper_depth, o.regions.stopper_min + 0.03);
+  f.rectangle = FaceRectangle(points, seg.off_plane, seg.regions[r], seg.geometry[r], ro);
+  const RegionGeometry& g = f.rectangle;
+  f.fixtures = FindFixtures(points, seg.off_plane, seg.regions[r], g, r, o.fixtures);
   int handles = 0, knobs = 0;
   double nearest = o.no_fixture_distance;
-  const RegionGeometry& g = seg.geometry[r];
   const Eigen::Vector3f centre = g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
   for (const auto& x : f.fixtures) {
     (x.kind == DetectedFixture::Kind::kHandle ? handles : knobs)++;
@@ -413,11 +418,13 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
     }
     Stage fs = MakeStage(faces, seg->regions, seg->geometry, o.neighbour_gap);
     std::vector<std::vector<DetectedFixture>> found;
+    std::vector<RegionGeometry> rectangles;
     for (int r : faces) {
       if (cancel.Cancelled()) return absl::CancelledError("kitchen map cancelled");
       FaceFixtures f = FixturesOf(points, *seg, r, o);
       fs.graph.features.push_back(f.features);
       found.push_back(std::move(f.fixtures));
+      rectangles.push_back(f.rectangle);
     }
     if (auto s = run(fs, model.furniture(), FurnitureLabels()); !s.ok()) return s;
     for (size_t k = 0; k < faces.size(); ++k) {
@@ -430,7 +437,8 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
       }
       for (int i : m.fixtures) on_face.push_back(&map.fixtures[i]);
       if (m.label == "cupboard" || m.label == "appliance") {
-        auto hinge = EstimateHinge(m.geometry, m.region.normal, on_face, faces[k], o.hinge_depth);
+        auto hinge =
+            EstimateHinge(rectangles[k], m.region.normal, on_face, faces[k], o.hinge_depth);
         if (hinge) {
           m.hinge = static_cast<int>(map.hinges.size());
           map.hinges.push_back(*std::move(hinge));
