@@ -24,10 +24,11 @@ def main():
     print("## kitchen: semantic 3D object maps (kitchen CRF paper)\n")
     print(f"Load average (1, 5, 15 min) before / after: {a.load}; 2 cores shared.\n")
     print(f"Simulated kitchens (core/sim kitchen family, {tr['scans']} training seeds 1.., "
-          f"{t['scans']} test seeds 1001..; each about {tr['mean_points']} points from several "
-          f"registered laser scans, tests/core/kitchen/sim_kitchens.h). Items are grown regions, "
-          f"truth the majority class of their points. Training: {tr['regions']} regions, "
-          f"{tr['seconds']:.1f} s.\n")
+          f"{t['scans']} test seeds 1001..; about 1.1 M points each from several registered "
+          f"laser scans, core/kitchen/sim_kitchens.h). Items are grown regions, truth the "
+          f"majority class of their points (core/kitchen/evaluation.h; the same numbers print "
+          f"with `percept eval kitchen`). Training: {tr['regions']} regions, "
+          f"{tr['seconds']:.1f} s (simulation included).\n")
     print("Table IV (paper: item accuracy 0.97 / 0.98 / 0.91):\n")
     print(table("horizontal", t["horizontal"], ["floor", "table", "ceiling"]) + "\n")
     print(table("vertical", t["vertical"], ["wall", "furniture"]) + "\n")
@@ -37,8 +38,11 @@ def main():
           f"({f['found']} found, {f['truth']} visible); handles {f['handle_precision']:.2f} / "
           f"{f['handle_recall']:.2f}, knobs {f['knob_precision']:.2f} / {f['knob_recall']:.2f}.\n")
     print(f"Hinges: {h['scored']} of {h['doors']} visible doors got a door region with a hinge; "
-          f"side right {h['side_right']:.2f}, axis within 3 cm {h['axis_within_3cm']:.2f} "
-          f"(mean {100 * h['mean_axis_error_m']:.1f} cm).\n")
+          f"of all visible doors side right {h['side_right']:.2f}, axis within 3 cm "
+          f"{h['axis_within_3cm']:.2f} (a door without a hinge counts as wrong); of those with a "
+          f"hinge {h['side_right_of_scored']:.2f} / {h['axis_within_3cm_of_scored']:.2f} "
+          f"(mean axis error {100 * h['mean_axis_error_m']:.1f} cm). The face rectangle comes "
+          f"from four oriented lines on the edge evidence (section V-A).\n")
     print(f"Whole map per test kitchen: {t['mean_map_seconds']:.2f} s (mean).\n")
     s = j.get("speed")
     if s:
@@ -58,10 +62,18 @@ def main():
             continue
         lh = r.get("largest_horizontal")
         lhs = f"largest horizontal region: {lh['label'] or 'unlabeled'} ({lh['points']} points)" if lh else "no horizontal region"
-        print(f"- {name} ({r['points']} points, {r['seconds']:.2f} s): regions {r['regions']}; {lhs}"
+        print(f"- {name} ({r['points']} points, spacing {100 * r['spacing_m']:.1f} cm, "
+              f"{r['seconds']:.2f} s): world frame {r['world_frame']}; regions {r['regions']}, "
+              f"points {r['region_points']}; {lhs}"
               + (f"; warnings: {'; '.join(r['warnings'])}" if r["warnings"] else ""))
-    print("\n![kitchen map](images/kitchen_map.png)\n![kitchen truth](images/kitchen_truth.png)\n"
-          "![room scan 1](images/kitchen_real_room_scan1.png)\n")
+    print("\nReal scans are put in the world frame by core/kitchen/world_frame.h (assumption: "
+          "the sensor stands above the largest set of parallel planes - floor, table - unless "
+          "the scan is already about Z up); scans with a point spacing above 1 cm get scaled "
+          "plane and leaf thresholds and no gap stoppers (MapOptions::sparse_spacing).\n")
+    print("![kitchen map](images/kitchen_map.png)\n![kitchen truth](images/kitchen_truth.png)\n"
+          "![tabletop scan](images/kitchen_real_table.png)\n"
+          "![room scan 1](images/kitchen_real_room_scan1.png)\n"
+          "![room scan 2](images/kitchen_real_room_scan2.png)\n")
 
 
 if __name__ == "__main__":

@@ -65,6 +65,44 @@ TEST(Fixtures, FindsTheHandleAndTheKnobAndTheHingeOppositeTheHandle) {
   EXPECT_FALSE(EstimateHinge(g, door.normal, {knob}, 0).has_value());
 }
 
+// The four oriented lines (section V-A): a door region cut 3 cm short of
+// its right edge (as the gap stoppers do) gets that edge back from the
+// carcass seen through the gap behind it, and its left edge from its own
+// boundary points.
+TEST(FaceRectangle, EdgesComeFromTheGapBehindTheFaceOrTheRegionBoundary) {
+  std::mt19937 rng(2);
+  cloud::Points points = Door(rng);
+  std::normal_distribution<float> n(0, 0.001f);
+  for (float z = 0.02f; z < 0.68f; z += 0.005f) {
+    for (float x = 0.601f; x < 0.604f; x += 0.0015f) points.emplace_back(x, 0.02f + n(rng), z);
+  }
+  PlaneOptions po;
+  po.min_plane_points = 500;
+  auto planes = DecomposePlanes(points, po);
+  ASSERT_TRUE(planes.ok());
+  auto regions = GrowRegions(points, *planes, RegionOptions{});
+  ASSERT_TRUE(regions.ok());
+  ASSERT_EQ(regions->size(), 1u);
+  const Region& door = (*regions)[0];
+  RegionGeometry cut = Describe(points, door);
+  const bool u_along_x = cut.u.x() > 0;
+  ASSERT_GT(std::abs(cut.u.x()), 0.99f);
+  // The right edge (x = 0.6) cut 3 cm short.
+  (u_along_x ? cut.u_max : cut.u_min) += u_along_x ? -0.03f : 0.03f;
+  const RegionGeometry r = FaceRectangle(points, OffPlanePoints(points, *planes), door, cut);
+  const float right = u_along_x ? r.u_max : -r.u_min, left = u_along_x ? r.u_min : -r.u_max;
+  EXPECT_NEAR(right, 0.6025, 0.004);
+  EXPECT_NEAR(left, 0.0, 0.006);
+  EXPECT_NEAR(r.v_min, 0.0, 0.006);
+  EXPECT_NEAR(r.v_max, 0.7, 0.006);
+  // Without any evidence the extents stay.
+  Region bare = door;
+  bare.boundary.clear();
+  const RegionGeometry same = FaceRectangle(points, {}, bare, cut);
+  EXPECT_EQ(same.u_min, cut.u_min);
+  EXPECT_EQ(same.u_max, cut.u_max);
+}
+
 // A model with all weights zero: every horizontal region is a floor (the
 // first label wins ties), so a scan has a floor and never a ceiling.
 KitchenModel ZeroModel() {
