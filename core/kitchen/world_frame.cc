@@ -10,8 +10,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <unordered_map>
 
 #include <Eigen/Eigenvalues>
@@ -149,11 +147,6 @@ absl::StatusOr<WorldFrame> EstimateWorldFrame(const cloud::Points& points,
   grid.filter(*down);
   const std::vector<FittedPlane> planes = LargestPlanes(down, o);
   if (planes.empty()) return absl::InvalidArgumentError("world frame: no plane in the scan");
-  if (std::getenv("PERCEPT_DEBUG_FRAME")) {
-    for (const auto& p : planes)
-      std::fprintf(stderr, "plane %zu n %.3f %.3f %.3f\n", p.inliers, p.normal.x(), p.normal.y(),
-                   p.normal.z());
-  }
   WorldFrame f;
   const std::vector<NormalGroup> groups = ParallelGroups(planes, o.parallel_deg);
   const float near_z = static_cast<float>(std::cos(o.prior_tolerance_deg * M_PI / 180));
