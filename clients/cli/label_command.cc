@@ -297,9 +297,11 @@ void AddEvalCommand(CLI::App& app, const Globals& globals, Action& action) {
   AddEvalLocalizeCommand(*eval, globals, action);
   AddEvalCompletionCommand(*eval, globals, action);
   AddEvalRgbdCommand(*eval, action);
+  AddEvalKitchenCommand(*eval, action);
   eval->callback([eval, &globals, o, &action] {
     if (eval->got_subcommand("tabletop") || eval->got_subcommand("rgbd") ||
-        eval->got_subcommand("localize") || eval->got_subcommand("completion"))
+        eval->got_subcommand("localize") || eval->got_subcommand("completion") ||
+        eval->got_subcommand("kitchen"))
       return;
     if (o->model.empty() || o->data.empty()) {
       action = [] { return UsageError("eval: --model and --data are required"); };
