@@ -35,9 +35,9 @@ struct TriangleMesh {
 };
 
 struct MeshOptions {
-  double cell = 0.02;           // Grid cell edge, metres.
-  double sigma = 0.02;          // Of the Gaussian, metres.
-  double iso_fraction = 0.5;    // In (0, 1).
+  double cell = 0.02;         // Grid cell edge, metres.
+  double sigma = 0.02;        // Of the Gaussian, metres.
+  double iso_fraction = 0.5;  // In (0, 1).
   // Larger grids get coarser cells (x 1.25 until they fit): a 50 x 11 m
   // wall gets cells of about 3.5 cm, a window keeps `cell`.
   int64_t max_cells = 1 << 23;
