@@ -13,6 +13,21 @@
 #include <Eigen/Eigenvalues>
 
 namespace percept::completion {
+namespace {
+
+// Lowest and highest coordinate of the points along each column of `axes`.
+void Extents(const cloud::Points& points, const Eigen::Matrix3f& axes, Eigen::Vector3f* low,
+             Eigen::Vector3f* high) {
+  *low = Eigen::Vector3f::Constant(INFINITY);
+  *high = -*low;
+  for (const auto& p : points) {
+    const Eigen::Vector3f q = axes.transpose() * p;
+    *low = low->cwiseMin(q);
+    *high = high->cwiseMax(q);
+  }
+}
+
+}  // namespace
 
 OrientedBox FitBox(const cloud::Points& points) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -25,12 +40,8 @@ OrientedBox FitBox(const cloud::Points& points) {
   }
   const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(covariance);
   Eigen::Matrix3f axes = solver.eigenvectors().cast<float>();
-  Eigen::Vector3f low = Eigen::Vector3f::Constant(INFINITY), high = -low;
-  for (const auto& p : points) {
-    const Eigen::Vector3f q = axes.transpose() * p;
-    low = low.cwiseMin(q);
-    high = high.cwiseMax(q);
-  }
+  Eigen::Vector3f low, high;
+  Extents(points, axes, &low, &high);
   Eigen::Vector3f size = high - low;
   std::array<int, 3> order = {0, 1, 2};
   std::sort(order.begin(), order.end(), [&](int a, int b) { return size[a] > size[b]; });
@@ -104,12 +115,8 @@ OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
   const Eigen::Vector3f a = std::cos(best) * u + std::sin(best) * v;
   Eigen::Matrix3f axes;
   axes << a, normal->cross(a), *normal;
-  Eigen::Vector3f low = Eigen::Vector3f::Constant(INFINITY), high = -low;
-  for (const auto& p : points) {
-    const Eigen::Vector3f q = axes.transpose() * p;
-    low = low.cwiseMin(q);
-    high = high.cwiseMax(q);
-  }
+  Eigen::Vector3f low, high;
+  Extents(points, axes, &low, &high);
   Eigen::Vector3f size = high - low;
   if (size[1] > size[0]) {  // The longer in-plane edge first.
     axes.col(0).swap(axes.col(1));

@@ -27,6 +27,7 @@
 #include "core/sim/laser.h"
 #include "core/sim/ray_caster.h"
 #include "core/sim/scenes.h"
+#include "tests/bench/completion_laser.h"
 
 namespace percept {
 namespace {
@@ -38,23 +39,12 @@ struct Fixture {
   std::vector<int32_t> classes;
 };
 
-sim::LaserOptions Laser(uint64_t seed) {
-  sim::LaserOptions o;
-  o.angular_step_deg = 0.25;
-  o.pitch_step_deg = 0.25;
-  o.pitch_min_deg = -10;
-  o.pitch_max_deg = 45;
-  o.organized = false;
-  o.seed = seed;
-  return o;
-}
-
 std::optional<cloud::PointCloud> ScanFacade(const sim::FacadeOptions& options, uint64_t seed) {
   auto scene = sim::MakeFacade(options, seed);
   if (!scene.ok()) return std::nullopt;
   auto caster = sim::RayCaster::Create(*scene);
   if (!caster.ok()) return std::nullopt;
-  auto out = sim::ScanLaser(**caster, scene->laser_pose, Laser(seed));
+  auto out = sim::ScanLaser(**caster, scene->laser_pose, bench::FacadeExperimentLaser(seed));
   if (!out.ok()) return std::nullopt;
   return std::move(out->cloud);
 }

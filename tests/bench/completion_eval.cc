@@ -41,6 +41,7 @@
 #include "core/sim/laser.h"
 #include "core/sim/ray_caster.h"
 #include "core/sim/scenes.h"
+#include "tests/bench/completion_laser.h"
 
 namespace {
 
@@ -107,18 +108,6 @@ Args Parse(int argc, char** argv) {
   return args;
 }
 
-// The laser of the experiment: a tilting LMS200 at 0.25 degree steps.
-sim::LaserOptions Laser(uint64_t seed) {
-  sim::LaserOptions o;
-  o.angular_step_deg = 0.25;
-  o.pitch_step_deg = 0.25;
-  o.pitch_min_deg = -10;
-  o.pitch_max_deg = 45;
-  o.organized = false;
-  o.seed = seed;
-  return o;
-}
-
 sim::Scene WithoutTrees(const sim::Scene& scene) {
   sim::Scene out;
   out.family = scene.family;
@@ -146,7 +135,8 @@ struct Scan {
 Scan ScanScene(const sim::Scene& scene, uint64_t seed) {
   auto caster = Check(sim::RayCaster::Create(scene));
   Scan s;
-  s.cloud = Check(sim::ScanLaser(*caster, scene.laser_pose, Laser(seed))).cloud;
+  s.cloud =
+      Check(sim::ScanLaser(*caster, scene.laser_pose, bench::FacadeExperimentLaser(seed))).cloud;
   s.points = Check(cloud::ReadPoints(s.cloud));
   s.raw = Check(cloud::ReadIntField(s.cloud, "label"));
   s.instance = Check(cloud::ReadIntField(s.cloud, "instance"));
