@@ -57,12 +57,19 @@ std::vector<Variant> Improvements(const rgbd::MrfOptions& base) {
   add("MRF, all improvements", [](auto& o) {
     o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
   });
-  // Beyond the paper: the geometric baseline's label as a unary cue.
-  add("MRF, all + baseline cue", [](auto& o) {
+  // Beyond the paper: the geometric baseline's label as a unary cue, then
+  // the recall operating point (object_bias 32 on regions the baseline calls
+  // object, the smallest of 4, 8, 16, 32, 64 reaching the baseline's object
+  // recall on the validation seeds) with the pixel refinement.
+  auto all_and_cue = [](rgbd::MrfOptions& o) {
     o.slic.metric = o.neighbours_3d = o.world_positions = o.height_edges = o.learn_weights = true;
     o.baseline_cue = true;
-    o.object_bias =
-        4;  // Chosen on the validation seeds: object recall 98.8 -> 99.4, overall 99.6 -> 99.7.
+  };
+  add("MRF, all + baseline cue", all_and_cue);
+  add("MRF, all + cue + refinement", [&all_and_cue](auto& o) {
+    all_and_cue(o);
+    o.refine_from_baseline = true;
+    o.object_bias = 32;
   });
   return out;
 }
@@ -71,6 +78,7 @@ std::vector<Variant> Improvements(const rgbd::MrfOptions& base) {
 absl::StatusOr<std::vector<rgbd::TableRow>> Table(const std::vector<rgbd::LabeledFrame>& frames,
                                                   const rgbd::GeometricOptions& geometric,
                                                   const rgbd::MrfOptions& mrf,
+                                                  const rgbd::OptionMap& params,
                                                   const EvalRgbdOptions& o) {
   std::vector<rgbd::TableRow> rows;
   auto baseline = rgbd::EvaluateGeometric(frames, geometric, "Baseline (geometric)");
@@ -86,8 +94,12 @@ absl::StatusOr<std::vector<rgbd::TableRow>> Table(const std::vector<rgbd::Labele
     for (auto& r : *paper) rows.push_back(std::move(r));
   }
   if (o.improved) {
-    for (const auto& v : Improvements(mrf)) {
+    for (auto& v : Improvements(mrf)) {
       if (v.name.find(o.only) == std::string::npos) continue;
+      // --param overrides the variant's own choices too.
+      if (auto st = rgbd::SetMrfOptions(params, &v.options); !st.ok()) {
+        return absl::InvalidArgumentError(absl::StrCat(v.name, ": ", st.message()));
+      }
       std::cerr << "eval rgbd: " << v.name << "\n";
       auto r = rgbd::CrossValidateMrf(frames, v.options, {{v.name, std::nullopt}}, o.folds);
       if (!r.ok()) return r.status();
@@ -125,7 +137,7 @@ int EvalRgbd(const EvalRgbdOptions& o) {
       if (!f.ok()) return Fail(f.status());
       frames.push_back(*std::move(f));
     }
-    auto rows = Table(frames, {}, mrf, o);
+    auto rows = Table(frames, {}, mrf, params, o);
     if (!rows.ok()) return Fail(rows.status());
     out["sim"] = {{"frames", o.sim},
                   {"first_seed", first_seed},
@@ -160,7 +172,7 @@ int EvalRgbd(const EvalRgbdOptions& o) {
     tabletop.up = {0, -1, 0};
     EvalRgbdOptions no_improved = o;
     no_improved.improved = false;
-    auto rows = Table(frames, geometric, tabletop, no_improved);
+    auto rows = Table(frames, geometric, tabletop, params, no_improved);
     if (!rows.ok()) return Fail(rows.status());
     out["mosd"] = {{"frames", frames.size()}, {"folds", o.folds}, {"rows", RowsJson(*rows)}};
     if (!o.json) {

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 
+#include <Eigen/Eigenvalues>
 #include <opencv2/core/utility.hpp>
 
 #include "absl/strings/str_cat.h"
@@ -25,7 +26,9 @@ struct Prepared {
   Superpixels sp;
   RegionFeatures features;
   std::vector<int32_t> word_a, word_s;
-  std::vector<int32_t> word_b;  // baseline_cue: per region, 0..kBaselineWords-1.
+  std::vector<int32_t> word_b;           // baseline_cue: per region, 0..kBaselineWords-1.
+  std::vector<int32_t> baseline_labels;  // baseline_cue: per pixel.
+  Eigen::Vector4d ground_plane = Eigen::Vector4d::Zero();  // baseline_cue: world frame.
   std::vector<Eigen::Vector2d> position;
   std::vector<std::pair<int, int>> edges;
   std::vector<int> edge_bin;
@@ -75,6 +78,8 @@ absl::StatusOr<Prepared> Prepare(const Frame& frame, const MrfOptions& o,
     for (const auto& v : votes) {
       p.word_b.push_back(static_cast<int32_t>(std::max_element(v.begin(), v.end()) - v.begin()));
     }
+    p.baseline_labels = std::move(base->labels);
+    p.ground_plane = base->ground_plane;
     return p;
   }
   auto t = Clock::now();
@@ -177,7 +182,8 @@ PairwiseEnergy BuildEnergy(const MrfModel& m, const MrfWeights& w, const Prepare
       e.unary[i * kL + l] = w.color * m.appearance_cost[l * words_a + p.word_a[i]] +
                             w.shape * m.shape_cost[l * words_s + p.word_s[i]] +
                             w.geom * GaussianCost(m, l, p.position[i]) + w.prior * m.prior_cost[l];
-      if (l == kObject) e.unary[i * kL + l] -= o.object_bias;
+      const bool biased = !o.baseline_cue || p.word_b[i] == kObject;
+      if (l == kObject && biased) e.unary[i * kL + l] -= o.object_bias;
       if (o.baseline_cue) {
         e.unary[i * kL + l] += w.baseline * m.baseline_cost[l * kBaselineWords + p.word_b[i]];
       }
@@ -389,6 +395,12 @@ absl::Status MrfOptions::Validate() const {
     return absl::InvalidArgumentError("up: must be non-zero");
   if (!(level_height >= 0)) return absl::InvalidArgumentError("level_height: must be >= 0");
   if (!std::isfinite(object_bias)) return absl::InvalidArgumentError("object_bias: must be finite");
+  if (refine_from_baseline && !baseline_cue) {
+    return absl::InvalidArgumentError("refine_from_baseline: needs baseline_cue");
+  }
+  if (!(refine_ground_height >= 0) || !(refine_wall_distance >= 0)) {
+    return absl::InvalidArgumentError("refine_ground_height, refine_wall_distance: must be >= 0");
+  }
   if (!(validation_share > 0 && validation_share < 1)) {
     return absl::InvalidArgumentError("validation_share: must be in (0, 1)");
   }
@@ -442,6 +454,61 @@ absl::StatusOr<MrfModel> TrainMrf(const std::vector<LabeledFrame>& frames, const
 
 namespace {
 
+Eigen::Vector3d WorldPoint(const Frame& frame, size_t pixel) {
+  const cv::Vec3f q = frame.points.at<cv::Vec3f>(static_cast<int>(pixel));
+  return frame.camera_to_world * Eigen::Vector3d(q[0], q[1], q[2]);
+}
+
+// Per region: the plane (unit normal, offset) of its pixels the baseline
+// calls wall, or a zero normal with fewer than 10.
+std::vector<Eigen::Vector4d> BaselineWallPlanes(const Prepared& p, const Frame& frame) {
+  std::vector<Eigen::Vector3d> sum(p.sp.count, Eigen::Vector3d::Zero());
+  std::vector<Eigen::Matrix3d> outer(p.sp.count, Eigen::Matrix3d::Zero());
+  std::vector<int> count(p.sp.count, 0);
+  const int* region = p.sp.labels.ptr<int>(0);
+  for (size_t i = 0; i < p.baseline_labels.size(); ++i) {
+    if (p.baseline_labels[i] != kWall) continue;
+    const Eigen::Vector3d x = WorldPoint(frame, i);
+    if (!x.allFinite()) continue;
+    sum[region[i]] += x;
+    outer[region[i]] += x * x.transpose();
+    ++count[region[i]];
+  }
+  std::vector<Eigen::Vector4d> planes(p.sp.count, Eigen::Vector4d::Zero());
+  for (int r = 0; r < p.sp.count; ++r) {
+    if (count[r] < 10) continue;
+    const Eigen::Vector3d mean = sum[r] / count[r];
+    const Eigen::Matrix3d cov = outer[r] / count[r] - mean * mean.transpose();
+    const Eigen::Vector3d n =
+        Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(cov).eigenvectors().col(0);
+    planes[r] << n, -n.dot(mean);
+  }
+  return planes;
+}
+
+// refine_from_baseline (mrf.h): the pixels of wall and ground regions that
+// the baseline calls object and that lie off the region's surface.
+void RefineFromBaseline(const MrfOptions& o, const Prepared& p, const Frame& frame,
+                        MrfLabeling* out) {
+  const std::vector<Eigen::Vector4d> walls = BaselineWallPlanes(p, frame);
+  const Eigen::Vector3d up = p.ground_plane.head<3>();
+  for (size_t i = 0; i < out->labels.size(); ++i) {
+    const int32_t label = out->labels[i];
+    if (p.baseline_labels[i] != kObject || (label != kWall && label != kGround)) continue;
+    const Eigen::Vector3d x = WorldPoint(frame, i);
+    if (!x.allFinite()) continue;
+    const int r = out->segments[i];
+    const bool off =
+        label == kGround
+            ? up.dot(x) + p.ground_plane[3] > o.refine_ground_height * up.norm()
+            : walls[r].head<3>().squaredNorm() > 0 &&
+                  std::abs(walls[r].head<3>().dot(x) + walls[r][3]) > o.refine_wall_distance;
+    if (!off) continue;
+    out->labels[i] = kObject;
+    out->confidence[i] = static_cast<float>(out->region_confidence[r][kObject]);
+  }
+}
+
 absl::StatusOr<MrfLabeling> LabelPrepared(const MrfModel& m, const Prepared& p,
                                           const MrfWeights& weights, const Frame& frame,
                                           const CancelToken& cancel) {
@@ -480,6 +547,7 @@ absl::StatusOr<MrfLabeling> LabelPrepared(const MrfModel& m, const Prepared& p,
     out.labels[i] = region_label[labels[i]];
     out.confidence[i] = region_conf[labels[i]];
   }
+  if (m.options.refine_from_baseline) RefineFromBaseline(m.options, p, frame, &out);
   return out;
 }
 

@@ -29,9 +29,19 @@
 //                     {wall, ground, object, none}, weight lambda_baseline;
 //                     the baseline's ground is the calibrated world z = 0
 //                     plane, or estimated per frame when `up` is not z;
-//   object_bias       (ours) nats taken off every region's object cost: the
-//                     operating point between object recall and precision
-//                     (0 = the MAP labeling of equation (11));
+//   object_bias       (ours) nats taken off every region's object cost (with
+//                     baseline_cue: of every region the baseline calls
+//                     object): the operating point between object recall and
+//                     precision (0 = the MAP labeling of equation (11));
+//   refine_from_baseline (ours, needs baseline_cue) pixels the baseline calls
+//                     object inside a region labelled ground that lie more
+//                     than refine_ground_height above the baseline's ground
+//                     plane, or inside a region labelled wall farther than
+//                     refine_wall_distance from the plane of the region's
+//                     baseline-wall pixels (at least 10 of them), become
+//                     object: superpixels that straddle an object's foot or
+//                     its silhouette against a wall. Such a pixel reports its
+//                     region's phi(object) as confidence;
 //   learn_weights     the six lambdas chosen by one pass of coordinate
 //                     search over {0, 0.5, 1, 2} on a validation share of
 //                     the training frames (pixel accuracy), then the tables
@@ -82,6 +92,9 @@ struct MrfOptions {
   double level_height = 0.05;  // Metres: closer heights are "level".
   bool baseline_cue = false;
   double object_bias = 0;  // Nats.
+  bool refine_from_baseline = false;
+  double refine_ground_height = 0.02;  // Metres; chosen on the validation rooms.
+  double refine_wall_distance = 0.10;  // Metres; chosen on the validation rooms.
   bool learn_weights = false;
   double validation_share = 0.25;
   absl::Status Validate() const;

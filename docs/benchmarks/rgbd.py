@@ -46,8 +46,14 @@ def main():
               "with + are the paper's default MRF (regularization 0.2) with one improvement of "
               "section V; `MRF, all improvements` has all of them and learned weights; `MRF, all + "
               "baseline cue` adds ours: the geometric baseline's label of each region as one more "
-              "unary word (-log P(baseline label | class)) and an object bias of 4 nats (the "
-              "operating point between object recall and precision, option object_bias). Options were chosen on the validation "
+              "unary word (-log P(baseline label | class)); `MRF, all + cue + refinement` moves "
+              "the operating point towards object recall: 32 nats off the object cost of every "
+              "region the baseline calls object (option object_bias; the smallest of 4, 8, 16, "
+              "32, 64 that reached the baseline's object recall on the validation seeds) and "
+              "the pixels the baseline calls object inside a ground region more than 2 cm above "
+              "the ground, or inside a wall region more than 10 cm off its wall plane, made "
+              "object (option refine_from_baseline: superpixels straddling an object's foot or "
+              "its outline against a wall). Options were chosen on the validation "
               "seeds 800001.. (`percept eval rgbd --validation`), never on these. The paper's "
               "figures (its own CAROTTE database) in italics.", ""]
     lines += table(s["rows"], PAPER) + [""]

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "core/eval/confusion.h"
+#include "core/rgbd/geometric.h"
 #include "core/rgbd/model_proto.h"
 #include "core/rgbd/params.h"
 #include "tests/core/rgbd/rgbd_data.h"
@@ -107,6 +108,54 @@ TEST_F(MrfTest, ObjectBiasTradesWallAndGroundForObject) {
   EXPECT_EQ(all, static_cast<long>(f->truth.size()));  // Every region, holes filled.
   MrfOptions o;
   o.object_bias = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
+}
+
+// refine_from_baseline only turns wall or ground pixels the baseline calls
+// object into object, and on a held-out room mostly where the truth is object.
+TEST_F(MrfTest, BaselineRefinementOnlyAddsTheBaselinesObjectPixels) {
+  MrfOptions o;
+  o.vocabulary.words = 60;
+  o.baseline_cue = true;
+  auto cue = TrainMrf(*train_, o);
+  ASSERT_TRUE(cue.ok()) << cue.status();
+  auto f = testing::SimRoom(910103);
+  ASSERT_TRUE(f.ok());
+  auto plain = LabelMrf(*cue, f->frame);
+  MrfModel refined_model = *cue;
+  refined_model.options.refine_from_baseline = true;
+  auto refined = LabelMrf(refined_model, f->frame);
+  auto baseline = SegmentGeometric(f->frame, {});
+  ASSERT_TRUE(plain.ok() && refined.ok() && baseline.ok());
+  int changed = 0, changed_to_true_object = 0;
+  for (size_t i = 0; i < f->truth.size(); ++i) {
+    if (plain->labels[i] == refined->labels[i]) continue;
+    ++changed;
+    EXPECT_TRUE(plain->labels[i] == kWall || plain->labels[i] == kGround) << i;
+    EXPECT_EQ(refined->labels[i], kObject) << i;
+    EXPECT_EQ(baseline->labels[i], kObject) << i;
+    changed_to_true_object += f->truth[i] == kObject;
+  }
+  EXPECT_GT(changed, 50);
+  EXPECT_GT(changed_to_true_object, 0.8 * changed);
+  eval::ConfusionMatrix before({kClassNames.begin(), kClassNames.end()}), after = before;
+  before.Add(f->truth, plain->labels);
+  after.Add(f->truth, refined->labels);
+  EXPECT_GT(after.Scores(kObject).recall, before.Scores(kObject).recall);
+
+  // With the cue, object_bias applies to the regions the baseline calls object only.
+  MrfModel biased = *cue;
+  biased.options.object_bias = 1e6;
+  auto b = LabelMrf(biased, f->frame);
+  ASSERT_TRUE(b.ok());
+  const auto objects = [](const std::vector<int32_t>& l) {
+    return std::count(l.begin(), l.end(), kObject);
+  };
+  EXPECT_GT(objects(b->labels), objects(plain->labels));
+  EXPECT_LT(objects(b->labels), static_cast<long>(f->truth.size()) / 2);
+
+  o.baseline_cue = false;
+  o.refine_from_baseline = true;
   EXPECT_EQ(o.Validate().code(), absl::StatusCode::kInvalidArgument);
 }
 
