@@ -57,6 +57,11 @@ def main():
               "seeds 800001.. (`percept eval rgbd --validation`), never on these. The paper's "
               "figures (its own CAROTTE database) in italics.", ""]
     lines += table(s["rows"], PAPER) + [""]
+    lines += ["Object recall and overall accuracy to two more digits (the acceptance compares the "
+              "improved MRF with the baseline on both): " +
+              "; ".join(f"{r['name']} {100 * r['recall']['object']:.2f} / {100 * r['overall']:.2f}"
+                        for r in s["rows"] if r["name"].startswith(("Baseline", "MRF, all"))) + ".",
+              ""]
     m = ev.get("mosd")
     if m:
         lines += [f"### mOSD ({m['frames']} real Kinect tabletop scenes; table = ground)", "",
