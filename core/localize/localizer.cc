@@ -7,6 +7,7 @@
 #include <numbers>
 
 #define PCL_NO_PRECOMPILE
+#include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
 
@@ -62,6 +63,13 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize yaw_starts must be in [1, 72]");
   if (refined_starts < 1 || refined_starts > yaw_starts)
     return absl::InvalidArgumentError("localize refined_starts must be in [1, yaw_starts]");
+  if (!(layer_gap >= 0)) return absl::InvalidArgumentError("localize layer_gap must be >= 0");
+  if (!(free_space_weight >= 0))
+    return absl::InvalidArgumentError("localize free_space_weight must be >= 0");
+  if (free_space_window < 0 || free_space_window > 8)
+    return absl::InvalidArgumentError("localize free_space_window must be in [0, 8]");
+  if (!(free_space_margin > 0))
+    return absl::InvalidArgumentError("localize free_space_margin must be > 0");
   if (!(merge_distance >= 0))
     return absl::InvalidArgumentError("localize merge_distance must be >= 0");
   return absl::OkStatus();
@@ -82,39 +90,197 @@ absl::Status Prepare(ClassModel* m, const NeuralGasOptions& gas, double voxel) {
     m->samples = std::move(*samples);
   }
   m->points = Voxelize(m->points, voxel);
+  m->radius = ModelRadius(m->points);
+  m->normals = ModelNormals(m->points, 2.5 * voxel);
+  m->target = std::make_shared<const IcpTarget>(m->points);
   return absl::OkStatus();
 }
+
+FreeSpace FreeSpaceCheck(const cloud::Points& model, const Eigen::Isometry3d& pose,
+                         const RenderedView& view, double margin, int window,
+                         const cloud::Points& normals) {
+  const Eigen::Vector3d origin = view.world_from_camera.translation();
+  const bool weighted = normals.size() == model.size();
+  FreeSpace f;
+  const size_t step = std::max<size_t>(1, model.size() / 2000);
+  const int cols = view.range.cols, rows = view.range.rows;
+  for (size_t k = 0; k < model.size(); k += step) {
+    const Eigen::Vector3d w = pose * model[k].cast<double>();
+    Eigen::Vector2d px;
+    if (!view.Project(w, &px, nullptr)) continue;
+    const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));
+    if (u < 0 || v < 0 || u >= cols || v >= rows) continue;
+    // The nearest surface measured around the point's pixel.
+    float nearest = std::numeric_limits<float>::infinity();
+    for (int y = std::max(0, v - window); y <= std::min(rows - 1, v + window); ++y)
+      for (int x = std::max(0, u - window); x <= std::min(cols - 1, u + window); ++x)
+        if (const float r = view.range.at<float>(y, x); r > 0) nearest = std::min(nearest, r);
+    if (!std::isfinite(nearest)) continue;
+    const double range = (w - origin).norm();
+    // A surface seen edge-on has no area in the laser's view.
+    const double weight =
+        weighted ? std::abs((pose.linear() * normals[k].cast<double>()).dot((w - origin) / range))
+                 : 1.0;
+    if (range < nearest - margin)
+      f.violating += weight;
+    else if (range <= nearest + margin)
+      f.supported += weight;
+  }
+  return f;
+}
+
+cloud::Points ModelNormals(const cloud::Points& points, double radius) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  for (const auto& p : points) cloud->push_back({p.x(), p.y(), p.z()});
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimate;
+  estimate.setInputCloud(cloud);
+  estimate.setSearchMethod(
+      pcl::search::KdTree<pcl::PointXYZ>::Ptr(new pcl::search::KdTree<pcl::PointXYZ>));
+  estimate.setRadiusSearch(radius);
+  pcl::PointCloud<pcl::Normal> normals;
+  estimate.compute(normals);
+  cloud::Points out;
+  for (const pcl::Normal& n : normals) {
+    const Eigen::Vector3f v(n.normal_x, n.normal_y, n.normal_z);
+    out.push_back(v.allFinite() ? v : Eigen::Vector3f::Zero());
+  }
+  return out;
+}
+
+double ModelRadius(const cloud::Points& points) {
+  std::vector<double> r;
+  for (const auto& p : points)
+    if (p.allFinite()) r.push_back(p.head<2>().norm());
+  if (r.empty()) return 0;
+  std::nth_element(r.begin(), r.begin() + r.size() * 9 / 10, r.end());
+  return r[r.size() * 9 / 10];
+}
+
+namespace {
+
+// Ray casting (V-A): the points drawn into the box, less the floor, split
+// into depth layers (runs of occupied 5 cm range bins; an occupied bin
+// holds >= 3 points and >= 1 % of the box's points; layers part where
+// layer_gap or more is empty). The object is the nearest layer whose image
+// extent (5th to 95th percentile of its pixels) spans >= 50 % of the box's
+// height and >= 20 % of its width (an occluder in front covers part of the
+// box only; the background behind the object is farther; the box is
+// widened to the class's aspect, so its width says little), or the largest
+// layer when none does; the data are the points from `depth` (the model's
+// size) before that layer's front (an object's nearer parts, like a
+// chair's front legs, may form a layer of their own) to its back, at most
+// depth_margin behind its front. layer_gap 0: the previous rule, the 10th
+// percentile of the box's ranges less 10 cm as the front and depth_margin
+// behind that.
+void CastBox(const cloud::Points& points, const RenderedView& view, const cv::Rect& box,
+             const LocalizeOptions& o, double depth, cloud::Points* data,
+             std::vector<int>* indices) {
+  struct Candidate {
+    int index;
+    double range;
+    Eigen::Vector2d pixel;
+  };
+  std::vector<Candidate> candidates;
+  const Eigen::Vector3d origin = view.world_from_camera.translation();
+  for (int i : PointsInBox(points, view, box, 0)) {
+    const Eigen::Vector3f& p = points[i];
+    if (std::isfinite(o.floor_height) && p.z() < o.floor_height + 0.03) continue;
+    Candidate c{i, (p.cast<double>() - origin).norm(), Eigen::Vector2d::Zero()};
+    view.Project(p.cast<double>(), &c.pixel, nullptr);
+    candidates.push_back(c);
+  }
+  data->clear();
+  indices->clear();
+  if (candidates.empty()) return;
+  std::sort(candidates.begin(), candidates.end(),
+            [](const Candidate& a, const Candidate& b) { return a.range < b.range; });
+  double front = candidates[candidates.size() / 10].range - 0.1;
+  double back = front + 0.1 + o.depth_margin;
+  if (o.layer_gap > 0) {
+    constexpr double kBin = 0.05;
+    const double first = candidates.front().range;
+    const int bins = static_cast<int>((candidates.back().range - first) / kBin) + 1;
+    std::vector<int> count(bins, 0);
+    for (const Candidate& c : candidates) ++count[static_cast<int>((c.range - first) / kBin)];
+    const int occupied = std::max<int>(3, static_cast<int>(candidates.size() / 100));
+    const int gap_bins = std::max(1, static_cast<int>(std::lround(o.layer_gap / kBin)));
+    // Layers as [first bin, last bin].
+    std::vector<std::pair<int, int>> layers;
+    for (int b = 0; b < bins; ++b) {
+      if (count[b] < occupied) continue;
+      if (!layers.empty() && b - layers.back().second <= gap_bins)
+        layers.back().second = b;
+      else
+        layers.emplace_back(b, b);
+    }
+    const auto extent = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() * 95 / 100] - v[v.size() * 5 / 100];
+    };
+    int chosen = -1, largest = -1;
+    size_t largest_size = 0;
+    for (size_t l = 0; l < layers.size() && chosen < 0; ++l) {
+      const double lo = first + layers[l].first * kBin, hi = first + (layers[l].second + 1) * kBin;
+      std::vector<double> us, vs;
+      for (const Candidate& c : candidates)
+        if (c.range >= lo && c.range < hi) us.push_back(c.pixel.x()), vs.push_back(c.pixel.y());
+      if (us.size() > largest_size) largest_size = us.size(), largest = static_cast<int>(l);
+      if (us.size() >= 10 && extent(vs) >= 0.5 * box.height && extent(us) >= 0.2 * box.width)
+        chosen = static_cast<int>(l);
+    }
+    if (chosen < 0) chosen = largest;
+    if (chosen >= 0) {
+      // Parts of the object nearer than the chosen layer (a chair's front
+      // legs before its back) lie within the object's depth of it.
+      const double layer_front = first + layers[chosen].first * kBin;
+      back = std::min(first + (layers[chosen].second + 1) * kBin, layer_front + o.depth_margin);
+      front = layer_front - depth;
+    }
+  }
+  for (const Candidate& c : candidates)
+    if (c.range >= front && c.range <= back) {
+      data->push_back(points[c.index]);
+      indices->push_back(c.index);
+    }
+}
+
+// The centroid of the model's side the laser sees when the model is turned
+// by `yaw` (world axes, model at the origin) and seen along the horizontal
+// unit direction `ray`: an orthographic z-buffer of 2 cm cells across the
+// ray keeps each cell's nearest points (within 2 cm of its front).
+Eigen::Vector3d VisibleCentroid(const cloud::Points& model, double yaw,
+                                const Eigen::Vector3d& ray) {
+  constexpr double kCell = 0.02;
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(ray);
+  std::map<std::pair<int, int>, double> front;
+  std::vector<std::tuple<std::pair<int, int>, double, Eigen::Vector3d>> turned;
+  turned.reserve(model.size());
+  for (const auto& m : model) {
+    const Eigen::Vector3d q = r * m.cast<double>();
+    const std::pair<int, int> cell(static_cast<int>(std::floor(q.dot(across) / kCell)),
+                                   static_cast<int>(std::floor(q.z() / kCell)));
+    const double depth = q.dot(ray);
+    auto [it, added] = front.try_emplace(cell, depth);
+    if (!added) it->second = std::min(it->second, depth);
+    turned.emplace_back(cell, depth, q);
+  }
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  int count = 0;
+  for (const auto& [cell, depth, q] : turned)
+    if (depth <= front[cell] + kCell) sum += q, ++count;
+  return count ? Eigen::Vector3d(sum / count) : Eigen::Vector3d::Zero();
+}
+
+}  // namespace
 
 absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
                          const RenderedView& view, const LocalizeOptions& o,
                          const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
   auto t0 = Clock::now();
-  // The points cast into the box, less the floor; the object is the
-  // nearest surface: ranges from its front (the 10th percentile) to
-  // depth_margin behind it.
-  cloud::Points candidates;
-  std::vector<int> candidate_index;
-  std::vector<double> ranges;
-  const Eigen::Vector3d origin = view.world_from_camera.translation();
-  for (int i : PointsInBox(points, view, out->box, 0)) {
-    const Eigen::Vector3f& p = points[i];
-    if (std::isfinite(o.floor_height) && p.z() < o.floor_height + 0.03) continue;
-    candidates.push_back(p);
-    candidate_index.push_back(i);
-    ranges.push_back((p.cast<double>() - origin).norm());
-  }
   cloud::Points data;
-  out->indices.clear();
-  if (!ranges.empty()) {
-    std::vector<double> sorted = ranges;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 10, sorted.end());
-    const double front = sorted[sorted.size() / 10];
-    for (size_t k = 0; k < candidates.size(); ++k)
-      if (ranges[k] >= front - 0.1 && ranges[k] <= front + o.depth_margin) {
-        data.push_back(candidates[k]);
-        out->indices.push_back(candidate_index[k]);
-      }
-  }
+  const double radius = model.radius > 0 ? model.radius : ModelRadius(model.points);
+  CastBox(points, view, out->box, o, 1.5 * radius, &data, &out->indices);
   out->points = static_cast<int>(data.size());
   timings->raycast_ms += Ms(t0);
   if (model.points.empty() || data.size() < 10) return absl::OkStatus();
@@ -126,35 +292,46 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
     low = std::min<double>(low, p.z());
   }
   centroid /= data.size();
-  double radius = 0;  // Of the model about its vertical axis.
-  {
-    std::vector<double> r;
-    for (const auto& p : model.points) r.push_back(p.head<2>().norm());
-    std::nth_element(r.begin(), r.begin() + r.size() * 9 / 10, r.end());
-    radius = r[r.size() * 9 / 10];
-  }
   Eigen::Vector3d ray = centroid - view.world_from_camera.translation();
   ray.z() = 0;
-  if (ray.norm() > 1e-6) ray.normalize();
-  Eigen::Vector3d start = centroid + 0.5 * radius * ray;
-  start.z() = std::isfinite(o.floor_height) ? o.floor_height : low;
+  ray = ray.norm() > 1e-6 ? Eigen::Vector3d(ray.normalized()) : Eigen::Vector3d::UnitX();
+  const double floor = std::isfinite(o.floor_height) ? o.floor_height : low;
+  // Initial pose per yaw: upright on the floor, turned by the yaw, moved so
+  // that the centroid of its side facing the laser lies on the data's
+  // centroid (start_at_visible; else the model's centre half its radius
+  // behind the data's centroid).
+  const auto initial_pose = [&](double yaw) {
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    Eigen::Vector3d at = centroid + 0.5 * radius * ray;
+    if (o.start_at_visible) at = centroid - VisibleCentroid(model.points, yaw, ray);
+    at.z() = floor;
+    pose.translation() = at;
+    return pose;
+  };
 
   // ICP runs data -> model (every data point should lie on the model; the
   // model's hidden side has no data), poses are inverted at the end. Each
-  // start is scored by the mean data-to-model distance, capped at 10 cm.
-  const auto score = [](const IcpResult& r, double limit) {
-    return r.fitness * r.rms + (1 - r.fitness) * limit;
+  // fit is scored by the mean data-to-model distance capped at the ICP's
+  // final limit, plus free_space_weight times that limit times the share
+  // of model points the laser saw through (FreeSpaceCheck).
+  const auto score = [&](const IcpResult& r, double limit) {
+    double s = r.fitness * r.rms + (1 - r.fitness) * limit;
+    if (o.free_space_weight > 0)
+      s += o.free_space_weight * limit *
+           FreeSpaceCheck(model.points, r.pose.inverse(), view, o.free_space_margin,
+                          o.free_space_window, model.normals)
+               .share();
+    return s;
   };
-  // One kd-tree of the class model for every alignment of this detection.
-  const IcpTarget target(model.points);
+  // One kd-tree of the class model for every alignment (built by Prepare).
+  std::unique_ptr<IcpTarget> own_target;
+  if (!model.target) own_target = std::make_unique<IcpTarget>(model.points);
+  const IcpTarget& target = model.target ? *model.target : *own_target;
   std::vector<std::pair<double, IcpResult>> coarse;
   for (int k = 0; k < o.yaw_starts; ++k) {
     if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
-    Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
-    initial.linear() =
-        Eigen::AngleAxisd(2 * std::numbers::pi * k / o.yaw_starts, Eigen::Vector3d::UnitZ())
-            .toRotationMatrix();
-    initial.translation() = start;
+    const Eigen::Isometry3d initial = initial_pose(2 * std::numbers::pi * k / o.yaw_starts);
     auto r = Icp(data, target, initial.inverse(), o.coarse, cancel);
     if (!r.ok()) {
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
@@ -162,7 +339,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
     }
     // A start that slid off the detection (onto a wall or a neighbour) is dropped.
     const Eigen::Vector3d at = r->pose.inverse().translation();
-    if ((at - start).head<2>().norm() > o.max_slide) continue;
+    if ((at - initial.translation()).head<2>().norm() > o.max_slide) continue;
     coarse.emplace_back(score(*r, o.coarse.min_distance), *r);
   }
   if (coarse.empty()) {
@@ -189,10 +366,14 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   out->pose = best.pose;
   out->fitness = best.fitness;
   out->rms = best.rms;
+  out->free_space = FreeSpaceCheck(model.points, best.pose, view, o.free_space_margin,
+                                   o.free_space_window, model.normals)
+                        .share();
   t0 = Clock::now();
   // The model's side the laser sees (its registered points not behind the
   // range image) against the data: both subsampled by neural gas to the
   // same number of points (250, or fewer when either has fewer).
+  const Eigen::Vector3d origin = view.world_from_camera.translation();
   cloud::Points visible;
   for (const auto& m : model.points) {
     const Eigen::Vector3d w = best.pose * m.cast<double>();

@@ -4,19 +4,38 @@
 // point model by ICP from an initial pose taken from the detection (V-B)
 // and score the match with D = mu + 3 sigma (V-C).
 //
-// Initial pose: the model stands upright at the centroid of the ray-cast
-// points, moved back along the viewing ray by half the model's radius, at
-// `yaw_starts` headings; an upright ICP (yaw and translation) from each;
-// the `refined_starts` whose model explains the data best (paired share
-// and rms of the data-to-model distances) are refined by a full 6-DoF ICP
-// and the best refinement is the pose. ICP runs from the data to the model
-// (every data point should lie on the model, whose hidden side has no
-// data) and the pose is inverted. Detections of one object in overlapping views are merged (poses
-// of one class closer than merge_distance: the one with the smaller D stays).
+// The paper's steps and what this implementation adds, each an option
+// (the paper gives no initial orientation and no rule for the points of
+// a box behind or before the object):
+// - Ray casting [paper]: the points drawn into the box, less the floor.
+//   [added, layer_gap] the box's depth layers: the nearest layer spanning
+//   the box is the object (occluders before it, the background behind it
+//   are left out); layer_gap 0 takes the box's 10th-percentile range as the
+//   object's front.
+// - Initial pose [paper: "from the detection"]: upright at the data's
+//   centroid; [added, yaw_starts] at yaw_starts headings, [added,
+//   start_at_visible] each moved so the model's side facing the laser lies
+//   on the data; an upright ICP (yaw and translation) from each.
+// - ICP [paper: closest points within a limit, Horn's closed form]: the
+//   refined_starts best upright fits refined by a full 6-DoF ICP with a
+//   shrinking limit on all the ray-cast points; ICP runs from the data to
+//   the model (every data point should lie on the model, whose hidden side
+//   has no data) and the pose is inverted.
+// - Choosing a fit [added]: mean data-to-model distance capped at the
+//   ICP's limit, plus [free_space_weight] the share of the model's surface
+//   the laser saw through (FreeSpaceCheck: a flipped chair whose seat
+//   would stand before the laser scores worse than the right one).
+// - D [paper]: the model's visible side and the data, both subsampled by
+//   neural gas to the same count.
+// Detections of one object in overlapping views are merged (poses of one
+// class closer than merge_distance: the one with the smaller D stays).
+// The paper's plain path: yaw_starts 1, refined_starts 1,
+// start_at_visible false, layer_gap 0, free_space_weight 0.
 #pragma once
 
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -28,6 +47,7 @@
 #include "core/localize/cascade.h"
 #include "core/localize/detect.h"
 #include "core/localize/icp.h"
+#include "core/localize/icp_target.h"
 #include "core/localize/match_quality.h"
 #include "core/localize/neural_gas.h"
 #include "core/localize/render.h"
@@ -45,7 +65,43 @@ struct ClassModel {
   // Neural-gas samples of `points`, the paper's subsampled database model
   // (Fig. 7; computed by Prepare when empty).
   cloud::Points samples;
+  // Filled by Prepare from `points` (LocalizeBox makes its own when empty):
+  // the model's kd-tree for ICP, shared by every detection of the class,
+  // and the 90th percentile of its points' distances from the z axis.
+  std::shared_ptr<const IcpTarget> target;
+  double radius = 0;
+  cloud::Points normals;  // Per point (FreeSpaceCheck); empty: unweighted.
 };
+
+// The posed model (world <- object `pose`) against the range image of
+// `view`: per model point the nearest range measured within `window`
+// pixels of its pixel (the splats leave the sampling's gaps at silhouettes
+// and thin parts; the nearest return around says what the laser surely
+// passed); a point more than `margin` in front of it is `violating` (the
+// laser saw through where the model claims a surface), one within
+// `margin` of it `supported`; points behind are hidden (no evidence),
+// points without a return around are not counted. Up to 2000 model points.
+// With `normals` (one per model point) each point counts |cos| of its
+// normal to the laser's ray (its share of the projected area: a surface
+// seen edge-on, like a seat at the scanner's height, gets no return
+// although it covers pixels); without, each counts 1.
+struct FreeSpace {
+  double supported = 0, violating = 0;
+  // violating / (supported + violating), 0 when neither.
+  double share() const {
+    return supported + violating > 0 ? violating / (supported + violating) : 0;
+  }
+};
+FreeSpace FreeSpaceCheck(const cloud::Points& model, const Eigen::Isometry3d& pose,
+                         const RenderedView& view, double margin, int window = 2,
+                         const cloud::Points& normals = {});
+
+// Unit normals of a point model (PCA of the neighbours within `radius`,
+// pcl::NormalEstimation); zero where undefined.
+cloud::Points ModelNormals(const cloud::Points& points, double radius);
+
+// 90th percentile of the points' horizontal distances from the origin.
+double ModelRadius(const cloud::Points& points);
 
 // Fills `samples` (gas) and thins `points` to a voxel grid of `voxel`
 // metres for ICP. INVALID_ARGUMENT when the cascades do not fit the class.
@@ -64,10 +120,25 @@ struct LocalizeOptions {
   // Coarse results farther than this from their start (metres,
   // horizontally) slid off the detection and are dropped.
   double max_slide = 0.5;
+  // Depth layers in the box (CastBox in localizer.cc): the nearest layer
+  // spanning the box is the object; layers part at gaps of >= layer_gap
+  // metres. 0: the box's 10th-percentile range is the object's front.
+  double layer_gap = 0.15;
+  // Fits are also scored by the share of model points the laser saw
+  // through (more than free_space_margin metres in front of the measured
+  // range): weight relative to the ICP's final distance limit; 0: the
+  // data-to-model distance alone.
+  double free_space_weight = 1.0;
+  double free_space_margin = 0.05;
+  int free_space_window = 2;  // Pixels, [0, 8].
   // Height of the floor in the world frame; points below floor + 3 cm are
   // not object points. NaN: unknown (keep all).
   double floor_height = std::numeric_limits<double>::quiet_NaN();
-  int yaw_starts = 8;      // [1, 72].
+  int yaw_starts = 8;  // [1, 72].
+  // Each yaw start puts the centroid of the model's side facing the laser
+  // on the data's centroid; false: the model's centre half its radius
+  // behind the data's centroid, whatever the yaw.
+  bool start_at_visible = true;
   int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.
@@ -85,6 +156,7 @@ struct Localized {
   Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();  // world <- object.
   double d = 0, mu = 0, sigma = 0;
   double fitness = 0, rms = 0;
+  double free_space = 0;     // Share of model points the laser saw through at the pose.
   int points = 0;            // Ray-cast data points.
   std::vector<int> indices;  // Their indices in the cloud.
 };

@@ -59,7 +59,12 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Int("coarse_iterations", &o->coarse.iterations),
           Int("fine_iterations", &o->fine.iterations),
           Int("gas_samples", &o->gas.samples),
-          Int("gas_t_max", &o->gas.t_max)};
+          Int("gas_t_max", &o->gas.t_max),
+          Double("layer_gap", &o->layer_gap),
+          Bool("start_at_visible", &o->start_at_visible),
+          Double("free_space_weight", &o->free_space_weight),
+          Double("free_space_margin", &o->free_space_margin),
+          Int("free_space_window", &o->free_space_window)};
 }
 
 std::vector<Entry> TrainEntries(LocalizerTrainOptions* o) {

@@ -6,7 +6,8 @@
 //   request may override them): scale_factor min_neighbors joint_overlap
 //   joint_per_window detect_threads depth_margin max_slide floor_height
 //   (nan: unknown) yaw_starts refined_starts merge_distance localize
-//   coarse_iterations fine_iterations gas_samples gas_t_max
+//   coarse_iterations fine_iterations gas_samples gas_t_max layer_gap
+//   start_at_visible free_space_weight free_space_margin free_space_window
 //   training (LocalizerTrainOptions): stages features_per_stage splits
 //   min_hit_rate max_false_alarm max_trees_per_stage negatives_per_positive
 //   criterion (squared_error | misclassification) tilted threads seed

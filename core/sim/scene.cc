@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <random>
 
 namespace percept::sim {
 namespace {
@@ -95,6 +96,38 @@ Eigen::AlignedBox3d Scene::Bounds() const {
     for (const Eigen::Vector3f& p : g.points) box.extend(p.cast<double>());
   }
   return box;
+}
+
+std::vector<Eigen::Vector3f> SampleObjectSurface(const Scene& scene, int32_t instance,
+                                                 double spacing, uint64_t seed) {
+  std::vector<Eigen::Vector3f> out;
+  const Object* object = scene.FindObject(instance);
+  if (!object || !(spacing > 0)) return out;
+  const Eigen::Isometry3d object_from_world = object->pose.inverse();
+  std::mt19937_64 rng(seed);
+  std::uniform_real_distribution<double> unit(0, 1);
+  const double density = 1 / (spacing * spacing);
+  for (const Scene::MeshGeometry& m : scene.meshes()) {
+    if (m.surface.instance != instance) continue;
+    for (const Eigen::Vector3i& t : m.mesh.triangles) {
+      const Eigen::Vector3d a = m.mesh.vertices[t[0]].cast<double>(),
+                            b = m.mesh.vertices[t[1]].cast<double>(),
+                            c = m.mesh.vertices[t[2]].cast<double>();
+      // Expected count area * density, the fraction drawn as one more point.
+      const double expected = 0.5 * (b - a).cross(c - a).norm() * density;
+      const int count = static_cast<int>(expected) + (unit(rng) < expected - std::floor(expected));
+      for (int i = 0; i < count; ++i) {
+        const double r = std::sqrt(unit(rng)), s = unit(rng);  // Uniform on the triangle.
+        const Eigen::Vector3d p = (1 - r) * a + r * (1 - s) * b + r * s * c;
+        out.push_back((object_from_world * p).cast<float>());
+      }
+    }
+  }
+  for (const Scene::PointGeometry& g : scene.point_models())
+    if (g.surface.instance == instance)
+      for (const Eigen::Vector3f& p : g.points)
+        out.push_back((object_from_world * p.cast<double>()).cast<float>());
+  return out;
 }
 
 }  // namespace percept::sim

@@ -144,4 +144,14 @@ class Scene {
   int32_t last_instance_ = 0;
 };
 
+// Points on the surfaces of one object instance, in the object's frame
+// (Object::pose inverted): uniform over its meshes' area at about one point
+// per spacing^2 (so neighbours lie about `spacing` metres apart), plus the
+// points of its point models. A model database of the simulator's objects
+// (e.g. the point models core/localize matches) without scanning them.
+// Hidden faces (undersides, faces inside touching parts) are included.
+// Empty for an unknown instance; `seed` fixes the draw.
+std::vector<Eigen::Vector3f> SampleObjectSurface(const Scene& scene, int32_t instance,
+                                                 double spacing, uint64_t seed = 1);
+
 }  // namespace percept::sim

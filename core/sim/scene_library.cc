@@ -49,11 +49,9 @@ absl::StatusOr<ParamList> FamilyParams(std::string_view family, SceneOptions* o)
   }
   if (family == "localization") {
     LocalizationOptions& l = o->localization;
-    return ParamList{{"chairs", &l.chairs},
-                     {"kurts", &l.kurts},
-                     {"volksbots", &l.volksbots},
-                     {"people", &l.people},
-                     {"person_model", &l.person_model}};
+    return ParamList{{"chairs", &l.chairs},           {"kurts", &l.kurts},
+                     {"volksbots", &l.volksbots},     {"people", &l.people},
+                     {"fixed_sizes", &l.fixed_sizes}, {"person_model", &l.person_model}};
   }
   return absl::NotFoundError(absl::StrCat("unknown scene family '", std::string(family),
                                           "' (facade, tabletop, room, kitchen, localization)"));

@@ -22,8 +22,9 @@ using internal::Pose;
 
 constexpr double kPi = std::numbers::pi;
 
-void AddChair(Builder& b, const Eigen::Isometry3d& pose) {
-  const double w = b.Uniform(0.4, 0.5), seat = b.Uniform(0.42, 0.48), back = b.Uniform(0.35, 0.5);
+void AddChair(Builder& b, const Eigen::Isometry3d& pose, bool fixed_size) {
+  double w = b.Uniform(0.4, 0.5), seat = b.Uniform(0.42, 0.48), back = b.Uniform(0.35, 0.5);
+  if (fixed_size) w = 0.45, seat = 0.45, back = 0.425;
   const int32_t id =
       b.Object(kChair, pose, {0, 0, (seat + back) / 2}, {w + 0.02, w + 0.02, seat + back + 0.02});
   const Material m = internal::Matte(b.Color(0.1f, 0.7f), static_cast<float>(b.Uniform(0.2, 0.6)));
@@ -79,8 +80,8 @@ void AddVolksbot(Builder& b, const Eigen::Isometry3d& pose) {
          internal::Matte({0.1f, 0.1f, 0.12f}, 0.1f), kVolksbot, id);
 }
 
-void AddBody(Builder& b, const Eigen::Isometry3d& pose) {
-  const double s = b.Uniform(1.55, 1.95) / 1.75;
+void AddBody(Builder& b, const Eigen::Isometry3d& pose, bool fixed_size) {
+  const double drawn = b.Uniform(1.55, 1.95) / 1.75, s = fixed_size ? 1.0 : drawn;
   const int32_t id = b.Object(kPerson, pose, {0, 0, 0.88 * s}, {0.35 * s, 0.6 * s, 1.78 * s});
   const Material skin = internal::Matte({0.8f, 0.6f, 0.5f}, 0.5f),
                  cloth = internal::Matte(b.Color(0.1f, 0.8f), 0.4f);
@@ -183,12 +184,12 @@ absl::StatusOr<Scene> MakeLocalization(const LocalizationOptions& o, uint64_t se
       }
     }
   };
-  for (int i = 0; i < o.chairs; ++i) AddChair(b, place(0.4));
+  for (int i = 0; i < o.chairs; ++i) AddChair(b, place(0.4), o.fixed_sizes);
   for (int i = 0; i < o.kurts; ++i) AddKurt(b, place(0.4));
   for (int i = 0; i < o.volksbots; ++i) AddVolksbot(b, place(0.45));
   for (int i = 0; i < o.people; ++i) {
     if (person.empty()) {
-      AddBody(b, place(0.4));
+      AddBody(b, place(0.4), o.fixed_sizes);
     } else if (absl::Status s = AddModelPerson(b, person, place(0.4)); !s.ok()) {
       return s;
     }

@@ -70,6 +70,14 @@ struct LocalizationOptions {
   int kurts = 1;
   int volksbots = 1;
   int people = 2;
+  // true: every chair is one design (seat 45 x 45 cm at 45 cm, back 42.5 cm:
+  // the middle of the random ranges) and every parametric person 1.75 m
+  // tall, as a model database of known objects (the cascade paper matches
+  // one stored model per object) needs for centimetre poses; false: each
+  // chair's width, seat and back height and each person's height are drawn
+  // per instance. The random draws are made either way, so a seed gives
+  // the same layout, headings and other objects in both modes.
+  bool fixed_sizes = false;
   // A point model (PCD/PLY, metres, z up or Kinect camera axes) for people;
   // empty: the parametric body. Kinect-view models (y down) are turned upright.
   std::string person_model;

@@ -63,13 +63,15 @@ struct Scan {
   cloud::Points points;
 };
 
-absl::StatusOr<Scan> MakeScan(uint64_t seed, bool train, const std::vector<ObjectClass>& classes,
+absl::StatusOr<Scan> MakeScan(uint64_t seed, bool train, bool fixed_sizes,
+                              const std::vector<ObjectClass>& classes,
                               const RenderOptions& render) {
   sim::SimRequest req;
   req.family = "localization";
   req.sensor = "laser";
   req.seed = seed;
   if (train) req.params = {{"chairs", "3"}, {"kurts", "2"}, {"volksbots", "2"}, {"people", "2"}};
+  if (fixed_sizes) req.params.push_back({"fixed_sizes", "1"});
   auto s = sim::Simulate(req);
   if (!s.ok()) return s.status();
   Scan scan;
@@ -133,7 +135,8 @@ int Run(int argc, char** argv) {
   // 0.86 at 2 / 0 / 1 / 0 false alarms, 2 gave 0.78 / 0.89 / 0.75 / 0.81 at
   // 1 / 0 / 1 / 0, 3 gave 0.75 / 0.89 / 0.75 / 0.76 at 0 / 0 / 0 / 0.
   int min_neighbors = 1, test_seed = 1;
-  bool joint_per_window = false;
+  bool joint_per_window = false, fixed_sizes = true, surface_models = true;
+  LocalizeOptions lo;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
     const int v = std::atoi(argv[i + 1]);
@@ -159,6 +162,26 @@ int Run(int argc, char** argv) {
       joint_per_window = v != 0;
     else if (a == "--test-seed")
       test_seed = v;
+    else if (a == "--fixed-sizes")
+      fixed_sizes = v != 0;
+    else if (a == "--models")
+      surface_models = std::string(argv[i + 1]) == "surface";
+    else if (a == "--layer-gap")
+      lo.layer_gap = std::atof(argv[i + 1]);
+    else if (a == "--free-space-weight")
+      lo.free_space_weight = std::atof(argv[i + 1]);
+    else if (a == "--start-at-visible")
+      lo.start_at_visible = v != 0;
+    else if (a == "--yaw-starts")
+      lo.yaw_starts = v;
+    else if (a == "--refined-starts")
+      lo.refined_starts = v;
+    else if (a == "--fine-min-distance")
+      lo.fine.min_distance = std::atof(argv[i + 1]);
+    else if (a == "--fine-iterations")
+      lo.fine.iterations = v;
+    else if (a == "--gas-t-max")
+      lo.gas.t_max = v;
     else {
       std::cerr << "unknown option " << a << "\n";
       return 2;
@@ -173,7 +196,7 @@ int Run(int argc, char** argv) {
   std::vector<std::array<std::vector<NegativeImage>, 2>> negatives(classes.size());
   std::vector<cloud::Points> model_points(classes.size());
   for (int s = 0; s < train_scans; ++s) {
-    auto scan = MakeScan(1001 + s, true, classes, render);
+    auto scan = MakeScan(1001 + s, true, fixed_sizes, classes, render);
     if (!scan.ok()) {
       std::cerr << scan.status() << "\n";
       return 1;
@@ -200,6 +223,13 @@ int Run(int argc, char** argv) {
         negatives[c][0].push_back({view.depth8, exclude});
         negatives[c][1].push_back({view.reflectance8, exclude});
       }
+    }
+    if (surface_models) {
+      for (const sim::Object& o : scan->sim.scene.objects)
+        for (size_t c = 0; c < classes.size(); ++c)
+          if (classes[c].label == o.label && model_points[c].empty())
+            model_points[c] = sim::SampleObjectSurface(scan->sim.scene, o.instance, 0.005);
+      continue;
     }
     auto labels = cloud::ReadIntField(scan->sim.output.cloud, "label");
     auto instances = cloud::ReadIntField(scan->sim.output.cloud, "instance");
@@ -278,7 +308,8 @@ int Run(int argc, char** argv) {
       (m == 0 ? model.depth : model.reflectance) = std::move(*cascade);
     }
     model.points = model_points[c];
-    if (absl::Status s = Prepare(&model, NeuralGasOptions{}, 0.015); !s.ok()) {
+    if (absl::Status s = Prepare(&model, NeuralGasOptions{}, surface_models ? 0.01 : 0.015);
+        !s.ok()) {
       std::cerr << s << "\n";
       return 1;
     }
@@ -287,8 +318,13 @@ int Run(int argc, char** argv) {
   out["training"] = training;
   out["train_seconds"] = train_seconds;
   // --- test
-  LocalizeOptions lo;
   lo.floor_height = 0;
+  out["fixed_sizes"] = fixed_sizes;
+  out["models"] = surface_models ? "surface" : "scans";
+  if (absl::Status s = lo.Validate(); !s.ok()) {
+    std::cerr << s << "\n";
+    return 2;
+  }
   lo.detect.min_neighbors = min_neighbors;
   lo.detect.joint_per_window = joint_per_window;
   out["min_neighbors"] = min_neighbors;
@@ -300,7 +336,7 @@ int Run(int argc, char** argv) {
   int images = 0;
   std::vector<cv::Mat> depth_images;  // For the detector comparison.
   for (int s = 0; s < test_scans; ++s) {
-    auto scan = MakeScan(test_seed + s, false, classes, render);
+    auto scan = MakeScan(test_seed + s, false, fixed_sizes, classes, render);
     if (!scan.ok()) return 1;
     for (const RenderedView& v : scan->views) depth_images.push_back(v.depth8);
     images += static_cast<int>(scan->views.size());
@@ -339,6 +375,7 @@ int Run(int argc, char** argv) {
                           {"rotation_error_deg", RotationDeg(e.linear())},
                           {"rotation_error_symmetric_deg", symmetric},
                           {"d", l.d},
+                          {"free_space", l.free_space},
                           {"points", l.points}});
       }
     auto result = Localize(models, scan->sim.output.cloud, lo);
@@ -362,8 +399,9 @@ int Run(int argc, char** argv) {
         if (dist < best) best = dist, nearest = &o;
       }
       nlohmann::json p = {
-          {"scan", test_seed + s}, {"class", l.name},    {"d", l.d},
-          {"fitness", l.fitness},  {"points", l.points}, {"matched", nearest != nullptr}};
+          {"scan", test_seed + s},     {"class", l.name},    {"d", l.d},
+          {"fitness", l.fitness},      {"points", l.points}, {"matched", nearest != nullptr},
+          {"free_space", l.free_space}};
       if (nearest) {
         const Eigen::Isometry3d e = nearest->pose.inverse() * l.pose;
         p["translation_error"] = e.translation().norm();
@@ -462,16 +500,40 @@ int Run(int argc, char** argv) {
                  depth_images.size());
   }
   out["detector_vs_opencv"] = versus;
+  // Within 2 cm and 2 deg (the person modulo its half turn: the simulated
+  // body is symmetric front to back), per detection on stderr.
+  const auto within_limits = [](const nlohmann::json& p) {
+    return p["translation_error"].get<double>() <= 0.02 &&
+           p["rotation_error_symmetric_deg"].get<double>() <= 2;
+  };
   int matched = 0, within = 0;
-  for (const auto& p : poses)
+  for (auto& p : poses)
     if (p["matched"]) {
       ++matched;
-      within += p["translation_error"].get<double>() <= 0.02 &&
-                p["rotation_error_deg"].get<double>() <= 2;
+      p["within"] = within_limits(p);
+      within += p["within"].get<bool>();
+      std::fprintf(stderr,
+                   "  scan %d %-9s t %6.1f cm r %6.1f deg D %5.1f cm free %.2f points %d%s\n",
+                   p["scan"].get<int>(), p["class"].get<std::string>().c_str(),
+                   p["translation_error"].get<double>() * 100,
+                   p["rotation_error_symmetric_deg"].get<double>(), p["d"].get<double>() * 100,
+                   p["free_space"].get<double>(), p["points"].get<int>(),
+                   p["within"].get<bool>() ? "" : "  <-");
     }
+  int oracle_within = 0;
+  for (auto& p : oracle) {
+    p["within"] = within_limits(p);
+    oracle_within += p["within"].get<bool>();
+  }
+  out["poses"] = poses;
+  out["truth_box_poses"] = oracle;
+  out["poses_matched"] = matched;
+  out["poses_within"] = within;
+  out["truth_box_poses_within"] = oracle_within;
   std::fprintf(stderr,
-               "poses: %d localized detections matched to objects, %d within 2 cm and 2 deg\n",
-               matched, within);
+               "poses: %d localized detections matched to objects, %d within 2 cm and 2 deg; from "
+               "the truth boxes %d of %zu\n",
+               matched, within, oracle_within, oracle.size());
   std::fprintf(stderr,
                "time per scan: median %.1f ms (render %.1f, detect %.1f, ray cast %.1f, match "
                "%.1f, evaluate %.1f)\n",
