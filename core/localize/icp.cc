@@ -28,17 +28,59 @@ absl::Status IcpOptions::Validate() const {
 struct IcpTarget::Tree {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud{new pcl::PointCloud<pcl::PointXYZ>};
   pcl::KdTreeFLANN<pcl::PointXYZ> index{false};
+  std::vector<Eigen::Vector3d> normals;  // Per cloud point, or empty.
 };
 
-IcpTarget::IcpTarget(const cloud::Points& data) : tree_(std::make_unique<Tree>()) {
-  for (const auto& p : data)
-    if (p.allFinite()) tree_->cloud->push_back({p.x(), p.y(), p.z()});
+IcpTarget::IcpTarget(const cloud::Points& data) : IcpTarget(data, {}) {}
+
+IcpTarget::IcpTarget(const cloud::Points& data, const cloud::Points& normals)
+    : tree_(std::make_unique<Tree>()) {
+  const bool with_normals = normals.size() == data.size();
+  for (size_t i = 0; i < data.size(); ++i) {
+    const auto& p = data[i];
+    if (!p.allFinite()) continue;
+    tree_->cloud->push_back({p.x(), p.y(), p.z()});
+    if (with_normals)
+      tree_->normals.push_back(normals[i].allFinite() ? Eigen::Vector3d(normals[i].cast<double>())
+                                                      : Eigen::Vector3d::Zero());
+  }
   if (!tree_->cloud->empty()) tree_->index.setInputCloud(tree_->cloud);
 }
+
+bool IcpTarget::has_normals() const { return !tree_->normals.empty(); }
 
 IcpTarget::~IcpTarget() = default;
 
 size_t IcpTarget::size() const { return tree_->cloud->size(); }
+
+namespace {
+
+// One linearised point-to-plane step: the small rotation w and translation
+// t minimising sum(((p + w x p + t) - q) . n)^2 over the pairs (p, q, n);
+// pairs with a zero normal do not count.
+Eigen::Matrix4d PointToPlaneStep(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to,
+                                 const Eigen::Matrix3Xd& normals) {
+  Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+  Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+  for (Eigen::Index i = 0; i < from.cols(); ++i) {
+    const Eigen::Vector3d n = normals.col(i);
+    if (n.squaredNorm() < 0.5) continue;
+    Eigen::Matrix<double, 6, 1> row;
+    row << Eigen::Vector3d(from.col(i)).cross(n), n;
+    a += row * row.transpose();
+    b += row * (Eigen::Vector3d(to.col(i) - from.col(i)).dot(n));
+  }
+  Eigen::Matrix4d update = Eigen::Matrix4d::Identity();
+  const Eigen::Matrix<double, 6, 1> x = a.ldlt().solve(b);
+  if (!x.allFinite()) return update;
+  const Eigen::Vector3d w = x.head<3>();
+  if (w.norm() > 1e-12)
+    update.block<3, 3>(0, 0) = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  update.block<3, 1>(0, 3) = x.tail<3>();
+  return update;
+}
+
+}  // namespace
 
 absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const cloud::Points& data,
                               const Eigen::Isometry3d& initial, const IcpOptions& o,
@@ -65,11 +107,12 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
   IcpResult r;
   r.pose = initial;
   double limit = o.max_distance;
+  const bool plane = o.point_to_plane && !o.upright && prepared.has_normals();
   std::vector<int> index(1);
   std::vector<float> sq(1);
   for (int it = 0; it < o.iterations; ++it) {
     if (cancel.Cancelled()) return absl::CancelledError("icp cancelled");
-    Eigen::Matrix3Xd from(3, source.size()), to(3, source.size());
+    Eigen::Matrix3Xd from(3, source.size()), to(3, source.size()), normal(3, source.size());
     int pairs = 0;
     double sum_sq = 0;
     for (const auto& m : source) {
@@ -79,6 +122,7 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
       if (tree.nearestKSearch(q, 1, index, sq) < 1 || sq[0] > limit * limit) continue;
       from.col(pairs) = p;
       to.col(pairs) = (*target)[index[0]].getVector3fMap().cast<double>();
+      if (plane) normal.col(pairs) = prepared.tree().normals[index[0]];
       sum_sq += sq[0];
       ++pairs;
     }
@@ -99,6 +143,8 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
       update.block<2, 2>(0, 0) = u2.block<2, 2>(0, 0);
       update.block<2, 1>(0, 3) = u2.block<2, 1>(0, 2);
       update(2, 3) = (to.leftCols(pairs).row(2) - from.leftCols(pairs).row(2)).mean();
+    } else if (plane) {
+      update = PointToPlaneStep(from.leftCols(pairs), to.leftCols(pairs), normal.leftCols(pairs));
     } else {
       update = Eigen::umeyama(from.leftCols(pairs), to.leftCols(pairs), false);
     }

@@ -23,6 +23,10 @@ struct IcpOptions {
   double tolerance = 1e-6;  // Stop when the update moves no point more than this (m) at the floor.
   int min_pairs = 6;        // Fewer pairs: FAILED_PRECONDITION.
   bool upright = false;     // Only a yaw and a translation (objects standing on the floor).
+  // Minimise the distances to the target's tangent planes (linearised
+  // 6-DoF least squares per iteration) where the target has normals
+  // (IcpTarget with normals); else, and for upright, point to point.
+  bool point_to_plane = false;
   absl::Status Validate() const;
 };
 

@@ -17,10 +17,14 @@ namespace percept::localize {
 class IcpTarget {
  public:
   explicit IcpTarget(const cloud::Points& data);
+  // With one unit normal per point (zero: none): lets IcpOptions::point_to_plane
+  // pair each point with the target's tangent plane instead of the point.
+  IcpTarget(const cloud::Points& data, const cloud::Points& normals);
   ~IcpTarget();
   IcpTarget(const IcpTarget&) = delete;
   IcpTarget& operator=(const IcpTarget&) = delete;
   size_t size() const;  // Finite points.
+  bool has_normals() const;
 
   struct Tree;
   const Tree& tree() const { return *tree_; }

@@ -91,8 +91,8 @@ absl::Status Prepare(ClassModel* m, const NeuralGasOptions& gas, double voxel) {
   }
   m->points = Voxelize(m->points, voxel);
   m->radius = ModelRadius(m->points);
-  m->normals = ModelNormals(m->points, 2.5 * voxel);
-  m->target = std::make_shared<const IcpTarget>(m->points);
+  m->normals = ModelNormals(m->points, std::max(0.03, 2.5 * voxel));
+  m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
   return absl::OkStatus();
 }
 
@@ -326,7 +326,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   };
   // One kd-tree of the class model for every alignment (built by Prepare).
   std::unique_ptr<IcpTarget> own_target;
-  if (!model.target) own_target = std::make_unique<IcpTarget>(model.points);
+  if (!model.target) own_target = std::make_unique<IcpTarget>(model.points, model.normals);
   const IcpTarget& target = model.target ? *model.target : *own_target;
   std::vector<std::pair<double, IcpResult>> coarse;
   for (int k = 0; k < o.yaw_starts; ++k) {

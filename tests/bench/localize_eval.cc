@@ -178,6 +178,10 @@ int Run(int argc, char** argv) {
       lo.refined_starts = v;
     else if (a == "--fine-min-distance")
       lo.fine.min_distance = std::atof(argv[i + 1]);
+    else if (a == "--fine-upright")
+      lo.fine.upright = v != 0;
+    else if (a == "--point-to-plane")
+      lo.fine.point_to_plane = v != 0;
     else if (a == "--fine-iterations")
       lo.fine.iterations = v;
     else if (a == "--gas-t-max")
@@ -405,6 +409,8 @@ int Run(int argc, char** argv) {
       if (nearest) {
         const Eigen::Isometry3d e = nearest->pose.inverse() * l.pose;
         p["translation_error"] = e.translation().norm();
+        p["translation_error_xyz"] = {e.translation().x(), e.translation().y(),
+                                      e.translation().z()};
         p["rotation_error_deg"] = RotationDeg(e.linear());
         // The simulated body is mirror-symmetric front to back: its error
         // modulo the half turn about z.

@@ -47,6 +47,29 @@ TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
   EXPECT_GT(r->fitness, 0.9);
 }
 
+TEST(LocalizeIcpTest, RecoversTheTransformOfAnExactCopyToAMillimetre) {
+  const cloud::Points model = ChairLike(3000, 5);
+  Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
+  truth.linear() = (Eigen::AngleAxisd(-0.3, Eigen::Vector3d::UnitZ()) *
+                    Eigen::AngleAxisd(0.04, Eigen::Vector3d::UnitY()))
+                       .toRotationMatrix();
+  truth.translation() = Eigen::Vector3d(-1.0, 0.5, 0.02);
+  cloud::Points data;
+  for (const auto& m : model) data.push_back((truth * m.cast<double>()).cast<float>());
+  Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
+  initial.translation() = Eigen::Vector3d(-0.94, 0.44, 0.0);
+  initial.linear() = Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  IcpOptions o;
+  o.min_distance = 0.01;
+  o.iterations = 100;
+  auto r = Icp(model, data, initial, o);
+  ASSERT_TRUE(r.ok()) << r.status();
+  const Eigen::Isometry3d error = truth.inverse() * r->pose;
+  EXPECT_LT(error.translation().norm(), 0.001);
+  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 0.1 * M_PI / 180);
+  EXPECT_GT(r->fitness, 0.99);
+}
+
 TEST(LocalizeIcpTest, UprightModeKeepsTheModelLevel) {
   const cloud::Points model = ChairLike(2000, 3);
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();

@@ -219,4 +219,43 @@ TEST(ScenesTest, CaptureFolderHoldsCloudImagesAndGroundTruth) {
 }
 
 }  // namespace
+TEST(ScenesTest, LocalizationFixedSizesKeepsTheLayoutAndMakesChairsAlike) {
+  const Simulation random = Simulated("localization", "laser", 5);
+  const Simulation fixed = Simulated("localization", "laser", 5, {{"fixed_sizes", "1"}});
+  ASSERT_EQ(random.scene.objects.size(), fixed.scene.objects.size());
+  std::vector<Eigen::Vector3d> chair_boxes;
+  for (size_t i = 0; i < fixed.scene.objects.size(); ++i) {
+    const Object& a = random.scene.objects[i];
+    const Object& b = fixed.scene.objects[i];
+    EXPECT_EQ(a.label, b.label);
+    EXPECT_LT((a.pose.translation() - b.pose.translation()).norm(), 1e-12);
+    EXPECT_LT((a.pose.linear() - b.pose.linear()).norm(), 1e-12);
+    if (b.label == labels::localization::kChair) chair_boxes.push_back(b.box_size);
+    if (b.label == labels::localization::kPerson) {
+      EXPECT_NEAR(b.box_size.z(), 1.78, 1e-9);
+    }
+  }
+  ASSERT_EQ(chair_boxes.size(), 3u);
+  for (const Eigen::Vector3d& size : chair_boxes) {
+    EXPECT_NEAR(size.x(), 0.47, 1e-9);
+    EXPECT_NEAR(size.z(), 0.895, 1e-9);
+  }
+}
+
+TEST(ScenesTest, SampleObjectSurfaceCoversTheObjectInItsFrame) {
+  const Simulation sim = Simulated("localization", "laser", 5, {{"fixed_sizes", "1"}});
+  for (const Object& o : sim.scene.objects) {
+    if (o.label != labels::localization::kKurt) continue;
+    const std::vector<Eigen::Vector3f> points = SampleObjectSurface(sim.scene, o.instance, 0.01);
+    double area = 0;
+    for (const Scene::MeshGeometry& m : sim.scene.meshes())
+      if (m.surface.instance == o.instance) area += m.mesh.Area();
+    // About area / spacing^2 points, every one inside the object's box.
+    EXPECT_NEAR(static_cast<double>(points.size()), area / 1e-4, 0.03 * area / 1e-4);
+    for (const Eigen::Vector3f& p : points)
+      EXPECT_LE(((p.cast<double>() - o.box_center).cwiseAbs() - o.box_size / 2).maxCoeff(), 1e-3);
+  }
+  EXPECT_TRUE(SampleObjectSurface(sim.scene, 9999, 0.01).empty());
+}
+
 }  // namespace percept::sim

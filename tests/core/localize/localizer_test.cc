@@ -1,0 +1,148 @@
+// The localizer's matching steps on a simulated scan (core/sim localization
+// family, fixed sizes): the model database's surface model of the Kurt
+// robot against its ray-cast points.
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+#include "core/localize/localizer.h"
+#include "core/sim/labels.h"
+#include "core/sim/simulate.h"
+
+namespace percept::localize {
+namespace {
+
+double Degrees(const Eigen::Matrix3d& r) {
+  return Eigen::AngleAxisd(r).angle() * 180 / std::numbers::pi;
+}
+
+struct Fixture {
+  sim::Simulation sim;
+  cloud::Points points;
+  std::vector<RenderedView> views;
+  const sim::Object* kurt = nullptr;
+  ClassModel model;
+  TruthBox box;
+  int view = -1;
+};
+
+// Scan 3 of the localization family with fixed sizes, the Kurt's model
+// from its surfaces and its first valid truth box.
+Fixture MakeFixture() {
+  Fixture f;
+  auto sim = sim::Simulate({"localization", "laser", 3, {{"fixed_sizes", "1"}}});
+  EXPECT_TRUE(sim.ok()) << sim.status();
+  f.sim = std::move(*sim);
+  const cloud::PointCloud& cloud = f.sim.output.cloud;
+  f.points = *cloud::ReadPoints(cloud);
+  f.views = *Render(cloud, RenderOptions{}, true);
+  for (const sim::Object& o : f.sim.scene.objects)
+    if (o.label == sim::labels::localization::kKurt) f.kurt = &o;
+  EXPECT_NE(f.kurt, nullptr);
+  f.model.object = DefaultClasses()[1];
+  f.model.points = sim::SampleObjectSurface(f.sim.scene, f.kurt->instance, 0.005);
+  // Prepare needs cascades; the matching needs only the prepared points.
+  f.model.depth = f.model.reflectance = Cascade{};
+  const auto labels = *cloud::ReadIntField(cloud, "label");
+  const auto instances = *cloud::ReadIntField(cloud, "instance");
+  std::vector<ObjectBox> boxes;
+  for (const sim::Object& o : f.sim.scene.objects)
+    boxes.push_back({o.instance, o.pose, o.box_center, o.box_size});
+  for (size_t v = 0; v < f.views.size() && f.view < 0; ++v)
+    for (const TruthBox& t : TruthBoxes(f.views[v], labels, instances, DefaultClasses(), boxes))
+      if (t.instance == f.kurt->instance && t.valid) f.box = t, f.view = static_cast<int>(v);
+  EXPECT_GE(f.view, 0);
+  return f;
+}
+
+void PrepareModel(ClassModel* m) {
+  // As Prepare does, without the cascade checks.
+  cloud::Points thinned;
+  std::map<std::tuple<int, int, int>, std::pair<Eigen::Vector3d, int>> cells;
+  for (const auto& p : m->points) {
+    auto& c = cells
+                  .try_emplace({static_cast<int>(std::floor(p.x() / 0.01)),
+                                static_cast<int>(std::floor(p.y() / 0.01)),
+                                static_cast<int>(std::floor(p.z() / 0.01))},
+                               Eigen::Vector3d::Zero(), 0)
+                  .first->second;
+    c.first += p.cast<double>();
+    ++c.second;
+  }
+  for (const auto& [key, c] : cells) thinned.push_back((c.first / c.second).cast<float>());
+  m->points = thinned;
+  m->radius = ModelRadius(m->points);
+  m->normals = ModelNormals(m->points, 0.03);
+  m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
+}
+
+TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
+  Fixture f = MakeFixture();
+  ASSERT_GE(f.view, 0);
+  PrepareModel(&f.model);
+  LocalizeOptions o;
+  o.floor_height = 0;
+  Localized l;
+  l.box = f.box.box;
+  LocalizeTimings timings;
+  ASSERT_TRUE(LocalizeBox(f.model, f.points, f.views[f.view], o, {}, &l, &timings).ok());
+  ASSERT_TRUE(l.localized);
+  const Eigen::Isometry3d error = f.kurt->pose.inverse() * l.pose;
+  EXPECT_LT(error.translation().norm(), 0.02);
+  EXPECT_LT(Degrees(error.linear()), 2.0);
+  EXPECT_LT(l.free_space, 0.05);
+  EXPECT_GT(l.points, 100);
+}
+
+TEST(LocalizeBoxTest, FineIcpFromAPerturbedPoseRecoversTheTruth) {
+  Fixture f = MakeFixture();
+  ASSERT_GE(f.view, 0);
+  PrepareModel(&f.model);
+  cloud::Points data;
+  for (const auto& p : f.points)
+    if (p.allFinite() && p.z() > 0.03 && f.kurt->Contains(p.cast<double>(), 0.05))
+      data.push_back(p);
+  ASSERT_GT(data.size(), 200u);
+  // 10 cm and 10 degrees off; the data -> model ICP as LocalizeBox runs it.
+  Eigen::Isometry3d perturbed = f.kurt->pose;
+  perturbed.translation() += Eigen::Vector3d(0.06, -0.08, 0.0);
+  perturbed.linear() =
+      perturbed.linear() * Eigen::AngleAxisd(0.1745, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const LocalizeOptions o;
+  IcpOptions fine = o.fine;
+  fine.max_distance = 0.2;
+  fine.iterations = 80;
+  for (bool plane : {false, true}) {
+    fine.point_to_plane = plane;
+    auto r = Icp(data, *f.model.target, perturbed.inverse(), fine);
+    ASSERT_TRUE(r.ok()) << r.status();
+    const Eigen::Isometry3d error = f.kurt->pose.inverse() * r->pose.inverse();
+    EXPECT_LT(error.translation().norm(), 0.01) << "point_to_plane " << plane;
+    EXPECT_LT(Degrees(error.linear()), 1.0) << "point_to_plane " << plane;
+  }
+}
+
+TEST(LocalizeFreeSpaceTest, AModelBeforeTheMeasuredSurfaceViolatesFreeSpace) {
+  Fixture f = MakeFixture();
+  ASSERT_GE(f.view, 0);
+  PrepareModel(&f.model);
+  const RenderedView& view = f.views[f.view];
+  const FreeSpace at_truth =
+      FreeSpaceCheck(f.model.points, f.kurt->pose, view, 0.05, 2, f.model.normals);
+  EXPECT_GT(at_truth.supported, 50);
+  EXPECT_LT(at_truth.share(), 0.05);
+  // 40 cm towards the laser: the laser saw the Kurt (and the floor) behind it.
+  Eigen::Isometry3d nearer = f.kurt->pose;
+  Eigen::Vector3d towards = view.world_from_camera.translation() - nearer.translation();
+  towards.z() = 0;
+  nearer.translation() += 0.4 * towards.normalized();
+  const FreeSpace before = FreeSpaceCheck(f.model.points, nearer, view, 0.05, 2, f.model.normals);
+  EXPECT_GT(before.share(), 0.5);
+  // Unweighted counts every point alike.
+  const FreeSpace plain = FreeSpaceCheck(f.model.points, f.kurt->pose, view, 0.05, 2);
+  EXPECT_GE(plain.supported + plain.violating, at_truth.supported + at_truth.violating);
+}
+
+}  // namespace
+}  // namespace percept::localize
