@@ -28,6 +28,7 @@ struct ClassData {
   std::array<std::vector<cv::Mat>, 2> positives;
   std::array<std::vector<NegativeImage>, 2> negatives;
   cloud::Points model;
+  bool surface = false;  // `model` is a surface model (TrainingScan::surfaces).
 };
 
 absl::Status CheckScan(const TrainingScan& scan) {
@@ -74,8 +75,20 @@ absl::Status AddScan(const TrainingScan& scan, const std::vector<ObjectClass>& c
       d.negatives[1].push_back({view.reflectance8, exclude});
     }
   }
-  // Point models: the points of posed objects, in their frames (mixed
-  // pixels carry the instance too: only the points in the object's box).
+  // Point models: a surface model where the scan gives one, else the
+  // points of posed objects, in their frames (mixed pixels carry the
+  // instance too: only the points in the object's box).
+  for (const ObjectBox& object : scan.objects) {
+    auto surface = scan.surfaces.find(object.instance);
+    if (surface == scan.surfaces.end()) continue;
+    for (size_t i = 0; i < points->size(); ++i) {
+      if (scan.instances[i] != object.instance) continue;
+      for (size_t c = 0; c < classes.size(); ++c)
+        if (classes[c].label == scan.labels[i] && !(*data)[c].surface)
+          (*data)[c].model = surface->second, (*data)[c].surface = true;
+      break;
+    }
+  }
   for (const ObjectBox& object : scan.objects) {
     const Eigen::Isometry3d object_from_world = object.pose.inverse();
     for (size_t i = 0; i < points->size(); ++i) {
@@ -83,7 +96,8 @@ absl::Status AddScan(const TrainingScan& scan, const std::vector<ObjectClass>& c
       const Eigen::Vector3d local = object_from_world * (*points)[i].cast<double>();
       if (((local - object.center).cwiseAbs() - object.size / 2).maxCoeff() > 0.02) continue;
       for (size_t c = 0; c < classes.size(); ++c)
-        if (classes[c].label == scan.labels[i]) (*data)[c].model.push_back(local.cast<float>());
+        if (classes[c].label == scan.labels[i] && !(*data)[c].surface)
+          (*data)[c].model.push_back(local.cast<float>());
     }
   }
   return absl::OkStatus();

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -32,6 +33,11 @@ struct TrainingScan {
   // Objects with known pose and 3D box (may be empty): point models, and
   // truth boxes of occluded or cut objects are not used as positives.
   std::vector<ObjectBox> objects;
+  // Surface models of posed objects (instance -> points in its object
+  // frame, e.g. sim::SampleObjectSurface): a class with one takes the
+  // first such instance's surface as its point model instead of the
+  // instances' scan points (the model database of known objects).
+  std::map<int32_t, cloud::Points> surfaces;
   std::string source;  // For messages.
 };
 

@@ -10,11 +10,14 @@
 // the point models come from `sim_scans` simulated localization scans
 // (seeds sim_seed, sim_seed + 1, ...; 3 chairs, 2 kurts, 2 volksbots, 2
 // people each, as percept_localize_eval trains), whose ground truth gives
-// each object's pose. A request may train from simulated scans alone
-// (no clouds, no data_paths; the map is data/label_maps/sim_localization's
+// each object's pose; with sim_fixed_sizes (default 1) the scans' chairs
+// and people have one size each (sim fixed_sizes) and each class's point
+// model is its first instance's surface (sim::SampleObjectSurface), as
+// percept_localize_eval's defaults; 0: random sizes, scan-point models. A request may train from
+// simulated scans alone (no clouds, no data_paths; the map is data/label_maps/sim_localization's
 // objects). A class without a posed instance is detection-only.
 //
-// Parameters: classes, sim_scans, sim_seed, and the keys of
+// Parameters: classes, sim_scans, sim_seed, sim_fixed_sizes, and the keys of
 // core/localize/params.h (training keys, and the detection and matching
 // keys stored with the model). The runtime localizes (Localize RPC) and
 // labels points: each detection's ray-cast points get its class, the rest
@@ -64,6 +67,7 @@ struct KindKeys {
   std::vector<std::string> classes;  // Empty: the default objects the map has.
   int sim_scans = 0;
   uint64_t sim_seed = 1001;
+  bool sim_fixed_sizes = true;
 };
 
 absl::Status SplitParameters(const Parameters& parameters, KindKeys* keys,
@@ -80,6 +84,11 @@ absl::Status SplitParameters(const Parameters& parameters, KindKeys* keys,
           keys->sim_scans > 10000)
         return absl::InvalidArgumentError(
             absl::StrCat("sim_scans: '", value, "' is not a count in [0, 10000]"));
+    } else if (key == "sim_fixed_sizes") {
+      if (value != "0" && value != "1")
+        return absl::InvalidArgumentError(
+            absl::StrCat("sim_fixed_sizes: '", value, "' is not 0 or 1"));
+      keys->sim_fixed_sizes = value == "1";
     } else if (key == "sim_seed") {
       if (!absl::SimpleAtoi(value, &keys->sim_seed))
         return absl::InvalidArgumentError(absl::StrCat("sim_seed: '", value, "' is not a seed"));
@@ -88,8 +97,8 @@ absl::Status SplitParameters(const Parameters& parameters, KindKeys* keys,
     }
   }
   if (absl::Status s = localize::SetTrainOptions(training, train); !s.ok())
-    return absl::InvalidArgumentError(
-        absl::StrCat(s.message(), " (or a detection key, or classes, sim_scans, sim_seed)"));
+    return absl::InvalidArgumentError(absl::StrCat(
+        s.message(), " (or a detection key, or classes, sim_scans, sim_seed, sim_fixed_sizes)"));
   return localize::SetLocalizeOptions(detect, localize);
 }
 
@@ -132,16 +141,18 @@ absl::StatusOr<localize::TrainingScan> FromLabeled(const cloud::LabeledCloud& it
   if (!instances.ok())
     return absl::InvalidArgumentError(
         absl::StrCat(item.source, ": a CASCADE training scan needs an 'instance' field"));
-  return localize::TrainingScan{item.cloud, item.labels, *std::move(instances), {}, item.source};
+  return localize::TrainingScan{item.cloud, item.labels, *std::move(instances),
+                                {},         {},          item.source};
 }
 
-absl::StatusOr<localize::TrainingScan> Simulated(uint64_t seed,
+absl::StatusOr<localize::TrainingScan> Simulated(uint64_t seed, bool fixed_sizes,
                                                  const std::vector<std::string>& class_names) {
   sim::SimRequest request;
   request.family = "localization";
   request.sensor = "laser";
   request.seed = seed;
   request.params = {{"chairs", "3"}, {"kurts", "2"}, {"volksbots", "2"}, {"people", "2"}};
+  if (fixed_sizes) request.params.push_back({"fixed_sizes", "1"});
   auto simulation = sim::Simulate(request);
   if (!simulation.ok()) return simulation.status();
   const cloud::PointCloud& c = simulation->output.cloud;
@@ -159,8 +170,11 @@ absl::StatusOr<localize::TrainingScan> Simulated(uint64_t seed,
   scan.source = absl::StrCat("simulated scan ", seed);
   for (int32_t id : *raw) scan.labels.push_back(index(id));
   scan.instances = *std::move(instances);
-  for (const sim::Object& o : simulation->scene.objects)
+  for (const sim::Object& o : simulation->scene.objects) {
     scan.objects.push_back({o.instance, o.pose, o.box_center, o.box_size});
+    if (fixed_sizes)
+      scan.surfaces[o.instance] = sim::SampleObjectSurface(simulation->scene, o.instance, 0.005);
+  }
   scan.cloud = simulation->output.cloud;
   return scan;
 }
@@ -203,7 +217,7 @@ class Cascade final : public Kind {
     }
     for (int k = 0; k < keys.sim_scans; ++k) {
       if (job.cancel.Cancelled()) return absl::CancelledError("cancelled while simulating");
-      auto scan = Simulated(keys.sim_seed + k, class_names);
+      auto scan = Simulated(keys.sim_seed + k, keys.sim_fixed_sizes, class_names);
       if (!scan.ok()) return scan.status();
       scans.push_back(*std::move(scan));
       job.Report("reading", 0.05 * (k + 1) / keys.sim_scans,
@@ -220,6 +234,7 @@ class Cascade final : public Kind {
     Parameters hyper = localize::TrainOptionsMap(train);
     hyper["sim_scans"] = absl::StrCat(keys.sim_scans);
     hyper["sim_seed"] = absl::StrCat(keys.sim_seed);
+    hyper["sim_fixed_sizes"] = absl::StrCat(keys.sim_fixed_sizes ? 1 : 0);
     std::string names;
     for (const auto& o : *objects) names += (names.empty() ? "" : ",") + o.name;
     hyper["classes"] = names;

@@ -58,6 +58,8 @@ TEST(CascadeKind, IsRegisteredAndValidatesParameters) {
   EXPECT_TRUE(absl::StrContains(bad("nope", "1").message(), "nope"));
   EXPECT_EQ(bad("nope", "1").code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(bad("sim_scans", "-1").code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_TRUE(absl::StrContains(bad("sim_fixed_sizes", "2").message(), "sim_fixed_sizes"));
+  EXPECT_TRUE((*kind)->ValidateParameters({{"sim_fixed_sizes", "0"}}).ok());
   EXPECT_EQ(bad("stages", "many").code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(bad("min_hit_rate", "2").code(), absl::StatusCode::kInvalidArgument);
   EXPECT_EQ(bad("yaw_starts", "0").code(), absl::StatusCode::kInvalidArgument);
