@@ -34,7 +34,7 @@ start=$(date +%s.%N)
 train_s=$(echo "$(date +%s.%N) - $start" | bc)
 captures=()
 for seed in $(seq 1 "$test_scans"); do
-  "${percept[@]}" sim localization --seed "$seed" --out "$out/test/$seed" >/dev/null
+  "${percept[@]}" sim localization --seed "$seed" --param fixed_sizes=1 --out "$out/test/$seed" >/dev/null
   captures+=("$out/test/$seed")
 done
 "${percept[@]}" eval localize --model objects --data "${captures[@]}" --json >"$out/server.json"
