@@ -30,6 +30,7 @@ struct EvalKitchenOptions {
   std::string model_in, model_out;
   bool json = false;
   bool quiet = false;
+  bool explain = false;
 };
 
 absl::StatusOr<kitchen::KitchenModel> ReadModel(const std::string& path) {
@@ -84,6 +85,9 @@ int EvalKitchen(EvalKitchenOptions o) {
   } else {
     std::cout << kitchen::ScoresText(*scores);
   }
+  if (o.explain) {
+    for (const auto& line : scores->misses) std::cerr << "missed: " << line << "\n";
+  }
   return kOk;
 }
 
@@ -120,6 +124,8 @@ void AddEvalKitchenCommand(CLI::App& eval, Action& action) {
   cmd->add_option("--model-out", o->model_out, "Write the trained model's KitchenCrfParams");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->add_flag("--quiet", o->quiet, "No progress on stderr");
+  cmd->add_flag("--explain", o->explain,
+                "On stderr, why each missed fixture and each door without a hinge was missed");
   cmd->callback([o, &action] { action = [o] { return EvalKitchen(*o); }; });
 }
 

@@ -51,7 +51,36 @@ void ScoreItems(const TrainingScan& data, const SemanticMap& map, KitchenScores*
   }
 }
 
-void ScoreFixtures(const KitchenScan& scan, const std::map<int32_t, int>& points_of,
+// What became of the object `id`'s front: no region of its own, or the
+// region's label and level.
+std::string FrontFate(const std::vector<int32_t>& instance, const SemanticMap& map, int32_t id,
+                      int region) {
+  if (region < 0) {
+    // The region holding most of its points, if any.
+    int most = -1;
+    size_t most_count = 0;
+    for (size_t r = 0; r < map.regions.size(); ++r) {
+      size_t count = 0;
+      for (uint32_t i : map.regions[r].region.points) count += instance[i] == id;
+      if (count > most_count) {
+        most_count = count;
+        most = static_cast<int>(r);
+      }
+    }
+    if (most < 0) return "its front is in no region";
+    const MapRegion& m = map.regions[most];
+    return absl::StrFormat(
+        "its front has no region of its own (%zu of its points are %.0f%% of "
+        "region %d, labeled '%s')",
+        most_count, 100.0 * most_count / m.region.points.size(), most, m.label);
+  }
+  const MapRegion& m = map.regions[region];
+  return absl::StrFormat("front region %d labeled '%s'%s", region, m.label,
+                         m.level == Level::kFurniture ? " (furniture)" : " (not furniture)");
+}
+
+void ScoreFixtures(const KitchenScan& scan, const std::string& source,
+                   const std::vector<int32_t>& instance, const std::map<int32_t, int>& points_of,
                    const SemanticMap& map, KitchenScores* s) {
   auto count = [&](int32_t id) {
     const auto it = points_of.find(id);
@@ -83,28 +112,43 @@ void ScoreFixtures(const KitchenScan& scan, const std::map<int32_t, int>& points
   for (const auto* f : visible) {
     const bool handle = f->kind == sim::Fixture::Kind::kHandle;
     (handle ? s->handles_truth : s->knobs_truth)++;
-    if (recalled.count(f)) (handle ? s->handles_recalled : s->knobs_recalled)++;
+    if (recalled.count(f)) {
+      (handle ? s->handles_recalled : s->knobs_recalled)++;
+      continue;
+    }
+    const int region = RegionOfInstance(instance, map, f->parent);
+    std::string why = FrontFate(instance, map, f->parent, region);
+    double nearest = 1e9;
+    for (const DetectedFixture& d : map.fixtures)
+      nearest =
+          std::min(nearest, static_cast<double>((f->position.cast<float>() - d.position).norm()));
+    s->misses.push_back(absl::StrFormat("%s %s %d (%d points, on %d): %s; nearest detection %.2f m",
+                                        source, handle ? "handle" : "knob", f->instance,
+                                        count(f->instance), f->parent, why, nearest));
   }
 }
 
-void ScoreHinges(const KitchenScan& scan, const std::vector<int32_t>& instance,
-                 const std::map<int32_t, int>& points_of, const SemanticMap& map,
-                 KitchenScores* s) {
+void ScoreHinges(const KitchenScan& scan, const std::string& source,
+                 const std::vector<int32_t>& instance, const std::map<int32_t, int>& points_of,
+                 const SemanticMap& map, KitchenScores* s) {
   for (const auto& h : scan.scene.hinges) {
     const auto it = points_of.find(h.door);
     if (it == points_of.end() || it->second < kVisibleDoorPoints) continue;
     ++s->doors_truth;
-    const MapRegion* best = nullptr;
-    size_t best_count = 0;
-    for (const MapRegion& m : map.regions) {
-      size_t count = 0;
-      for (uint32_t i : m.region.points) count += instance[i] == h.door;
-      if (count > best_count && count * 2 > m.region.points.size()) {
-        best_count = count;
-        best = &m;
+    const int region = RegionOfInstance(instance, map, h.door);
+    if (region < 0 || map.regions[region].hinge < 0) {
+      std::string why = FrontFate(instance, map, h.door, region);
+      if (region >= 0) {
+        int handles = 0;
+        for (int f : map.regions[region].fixtures)
+          handles += map.fixtures[f].kind == DetectedFixture::Kind::kHandle;
+        absl::StrAppend(&why, ", ", handles, " handles found on it");
       }
+      s->misses.push_back(
+          absl::StrFormat("%s door %d (hinge %s): %s", source, h.door, h.side, why));
+      continue;
     }
-    if (!best || best->hinge < 0) continue;
+    const MapRegion* best = &map.regions[region];
     const DetectedHinge& d = map.hinges[best->hinge];
     ++s->doors_scored;
     s->side_right += d.side == h.side;
@@ -152,8 +196,24 @@ double KitchenScores::FixtureRecall() const {
 double KitchenScores::HingeSideRight() const { return Share(side_right, doors_truth); }
 double KitchenScores::HingeAxisWithin() const { return Share(axis_within, doors_truth); }
 
+int RegionOfInstance(const std::vector<int32_t>& instance, const SemanticMap& map, int32_t object) {
+  int best = -1;
+  size_t best_count = 0;
+  for (size_t r = 0; r < map.regions.size(); ++r) {
+    const auto& points = map.regions[r].region.points;
+    size_t count = 0;
+    for (uint32_t i : points) count += i < instance.size() && instance[i] == object;
+    if (count > best_count && count * 2 > points.size()) {
+      best_count = count;
+      best = static_cast<int>(r);
+    }
+  }
+  return best;
+}
+
 absl::Status ScoreMap(const KitchenScan& scan, const TrainingScan& data, const SemanticMap& map,
                       KitchenScores* scores) {
+  const std::string& source = data.source;
   auto instance = cloud::ReadIntField(scan.cloud, "instance");
   if (!instance.ok()) return instance.status();
   if (instance->size() != data.points.size() || data.classes.size() != data.points.size())
@@ -169,8 +229,8 @@ absl::Status ScoreMap(const KitchenScan& scan, const TrainingScan& data, const S
   std::map<int32_t, int> points_of;
   for (int32_t id : *instance) ++points_of[id];
   ScoreItems(data, map, scores);
-  ScoreFixtures(scan, points_of, map, scores);
-  ScoreHinges(scan, *instance, points_of, map, scores);
+  ScoreFixtures(scan, source, *instance, points_of, map, scores);
+  ScoreHinges(scan, source, *instance, points_of, map, scores);
   for (const auto& w : map.warnings) scores->warnings.push_back(w);
   return absl::OkStatus();
 }

@@ -40,6 +40,9 @@ struct KitchenScores {
   int doors_truth = 0, doors_scored = 0, side_right = 0, axis_within = 0;
   double axis_error_sum = 0;  // Metres, over the scored doors.
   std::vector<std::string> warnings;
+  // Why each missed visible fixture and each visible door without a hinge
+  // was missed, one line each ("seed 6 door 123: ..."); for --explain.
+  std::vector<std::string> misses;
   double map_seconds = 0;  // Summed over the scans.
   int scans = 0;
 
@@ -55,6 +58,10 @@ struct KitchenScores {
 // (ToTrainingScan), `map`: BuildMap's result on data.points.
 absl::Status ScoreMap(const KitchenScan& scan, const TrainingScan& data, const SemanticMap& map,
                       KitchenScores* scores);
+
+// The region whose points are mostly (more than half) the object `instance`'s
+// and that holds most of them; -1 for none.
+int RegionOfInstance(const std::vector<int32_t>& instance, const SemanticMap& map, int32_t object);
 
 // One CRF's table: ConfusionMatrix::ToJson plus macro_precision,
 // macro_recall, macro_f1_mean (over labels with support), item_accuracy, items.

@@ -26,10 +26,15 @@ struct Candidate {
 
 // RMSAC then refinement on a model; returns inliers and coefficients.
 template <typename Model>
-bool Fit(const std::shared_ptr<Model>& model, double threshold, Eigen::VectorXf* coefficients,
-         pcl::Indices* inliers) {
+bool Fit(const std::shared_ptr<Model>& model, double threshold, int pretest_points,
+         Eigen::VectorXf* coefficients, pcl::Indices* inliers) {
   pcl::RandomizedMEstimatorSampleConsensus<pcl::PointXYZ> rmsac(model, threshold);
   rmsac.setMaxIterations(200);
+  // RMSAC's T(d,d) pretest with d = pretest_points (FixtureOptions).
+  if (pretest_points > 0) {
+    const double n = static_cast<double>(std::max<size_t>(model->getIndices()->size(), 1));
+    rmsac.setFractionNrPretest(100.0 * pretest_points / n);
+  }
   if (!rmsac.computeModel()) return false;
   Eigen::VectorXf raw;
   rmsac.getModelCoefficients(raw);
@@ -51,7 +56,7 @@ Candidate TryHandle(const PclCloud::Ptr& cluster, const FixtureOptions& o) {
   auto model = std::make_shared<pcl::SampleConsensusModelLine<pcl::PointXYZ>>(cluster);
   Eigen::VectorXf k;
   pcl::Indices inliers;
-  if (!Fit(model, o.line_distance, &k, &inliers)) return c;
+  if (!Fit(model, o.line_distance, o.pretest_points, &k, &inliers)) return c;
   if (inliers.size() < o.min_inlier_share * static_cast<double>(cluster->size())) return c;
   const Eigen::Vector3f p0 = k.head<3>(), dir = k.segment<3>(3).normalized();
   float lo = 1e9f, hi = -1e9f;
@@ -117,7 +122,7 @@ Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
   model->setRadiusLimits(o.min_knob_radius * kScale, o.max_knob_radius * kScale);
   Eigen::VectorXf k;
   pcl::Indices inliers;
-  if (!Fit(model, o.circle_distance * kScale, &k, &inliers)) return c;
+  if (!Fit(model, o.circle_distance * kScale, o.pretest_points, &k, &inliers)) return c;
   if (inliers.size() < o.min_inlier_share * static_cast<double>(outline->size())) return c;
   const float r = k[3] / kScale;
   if (r < o.min_knob_radius || r > o.max_knob_radius) return c;
@@ -222,6 +227,7 @@ absl::Status FixtureOptions::Validate() const {
     return absl::InvalidArgumentError("fixture min_handle_length: needs 0 < min < max");
   if (!(min_knob_radius > 0 && min_knob_radius < max_knob_radius))
     return absl::InvalidArgumentError("fixture min_knob_radius: needs 0 < min < max");
+  if (pretest_points < 0) return absl::InvalidArgumentError("fixture pretest_points: must be >= 0");
   if (!(min_inlier_share > 0 && min_inlier_share <= 1))
     return absl::InvalidArgumentError("fixture min_inlier_share: must be in (0, 1]");
   return absl::OkStatus();

@@ -29,13 +29,18 @@ struct FixtureOptions {
   double cluster_tolerance = 0.015;  // Euclidean clusters, metres.
   int min_points = 12;               // A fixture has at least this many points,
   int max_points = 5000;             // and at most this many.
-  double line_distance = 0.008;      // RMSAC inlier distances, metres.
+  double line_distance = 0.012;  // RMSAC inlier distances, metres (handle bar: its radius + noise).
   double circle_distance = 0.005;
   double min_handle_length = 0.06;  // Metres.
   double max_handle_length = 0.7;
   double min_knob_radius = 0.008;
   double max_knob_radius = 0.04;
   double min_inlier_share = 0.6;
+  // RMSAC's T(d,d) pretest: d random points must all be inliers before a
+  // model is scored. 1 = the T(1,1) test the planes use; 0 = PCL's default
+  // (10 % of the points), under which a bar or outline whose points spread
+  // about the model by its radius plus noise almost never passed.
+  int pretest_points = 1;
   absl::Status Validate() const;
 };
 

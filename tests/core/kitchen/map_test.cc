@@ -65,6 +65,54 @@ TEST(Fixtures, FindsTheHandleAndTheKnobAndTheHingeOppositeTheHandle) {
   EXPECT_FALSE(EstimateHinge(g, door.normal, {knob}, 0).has_value());
 }
 
+// A handle bar as the registered scans see it: its front half all round,
+// 8 mm radius, 3 mm range noise - its points spread about the axis by the
+// radius plus the noise. Under PCL's default RMSAC pretest (10 % of the
+// points, all inliers) the bar almost never got a model; the T(1,1) pretest
+// and a 12 mm inlier distance find every one (the old 8 mm with PCL's
+// pretest: 3 of these 8).
+int HandlesFound(uint32_t seed, const FixtureOptions& options) {
+  std::mt19937 rng(seed);
+  cloud::Points p;
+  testing::AddRectangle({0, 0, 0}, {0.6f, 0, 0}, {0, 0, 0.2f}, 0.005f, 0.001f, rng, &p);
+  std::normal_distribution<float> n(0, 0.003f);
+  std::uniform_real_distribution<float> angle(0, 3.14159f), along(0.2f, 0.45f);
+  for (int k = 0; k < 250; ++k) {
+    const float a = angle(rng), r = 0.008f + n(rng);
+    p.emplace_back(along(rng), -0.035f - r * std::sin(a), 0.1f + r * std::cos(a));
+  }
+  PlaneOptions po;
+  po.min_plane_points = 500;
+  auto planes = DecomposePlanes(p, po);
+  EXPECT_TRUE(planes.ok());
+  if (!planes.ok()) return 0;
+  auto regions = GrowRegions(p, *planes, RegionOptions{});
+  EXPECT_TRUE(regions.ok() && regions->size() == 1);
+  if (!regions.ok() || regions->size() != 1) return 0;
+  const Region& front = (*regions)[0];
+  int handles = 0;
+  for (const auto& f : FindFixtures(p, OffPlanePoints(p, *planes), front, Describe(p, front), 0,
+                                    options)) {
+    handles += f.kind == DetectedFixture::Kind::kHandle && std::abs(f.size - 0.25f) < 0.03f &&
+               std::abs(f.position.x() - 0.325f) < 0.02f &&
+               std::abs(f.position.z() - 0.1f) < 0.005f;
+  }
+  return handles;
+}
+
+TEST(Fixtures, HandleBarsSeenAllRoundWithScanNoiseAreFound) {
+  FixtureOptions before;  // Session 5: PCL's pretest, 8 mm.
+  before.pretest_points = 0;
+  before.line_distance = 0.008;
+  int found = 0, found_before = 0;
+  for (uint32_t seed = 1; seed <= 8; ++seed) {
+    found += HandlesFound(seed, FixtureOptions{});
+    found_before += HandlesFound(seed, before);
+  }
+  EXPECT_EQ(found, 8);
+  EXPECT_LE(found_before, 4);
+}
+
 // The four oriented lines (section V-A): a door region cut 3 cm short of
 // its right edge (as the gap stoppers do) gets that edge back from the
 // carcass seen through the gap behind it, and its left edge from its own
