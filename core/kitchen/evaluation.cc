@@ -107,7 +107,22 @@ void ScoreFixtures(const KitchenScan& scan, const std::string& source,
     if (best) {
       (handle ? s->handles_correct : s->knobs_correct)++;
       recalled.insert(best);
+      continue;
     }
+    int32_t on = -1;  // The object most of the detection's points belong to.
+    std::map<int32_t, int> votes;
+    for (uint32_t i : d.points) {
+      if (i < instance.size()) ++votes[instance[i]];
+    }
+    for (const auto& [id, n] : votes) {
+      if (on < 0 || n > votes[on]) on = id;
+    }
+    s->misses.push_back(absl::StrFormat(
+        "%s false %s (size %.2f m, %zu points, mostly of object %d) on region %d labeled '%s'",
+        source, handle ? "handle" : "knob", d.size, d.points.size(), on, d.region,
+        d.region >= 0 && d.region < static_cast<int>(map.regions.size())
+            ? map.regions[d.region].label
+            : ""));
   }
   for (const auto* f : visible) {
     const bool handle = f->kind == sim::Fixture::Kind::kHandle;

@@ -69,10 +69,12 @@ double LeafSize(const std::vector<Eigen::Vector2f>& q, const RegionOptions& o) {
 // through the plane just behind it (between stopper_min and stopper_depth
 // metres on the side away from the normal), e.g. the carcass in the gap
 // between two fronts.
-void MarkStoppers(const cloud::Points& points, const PlaneDecomposition& planes, int plane_index,
-                  const Eigen::Vector3f& u, const Eigen::Vector3f& v, const RegionOptions& o,
-                  Grid* grid) {
-  if (!(o.stopper_depth > o.stopper_min)) return;
+std::vector<Eigen::Vector2f> MarkStoppers(const cloud::Points& points,
+                                          const PlaneDecomposition& planes, int plane_index,
+                                          const Eigen::Vector3f& u, const Eigen::Vector3f& v,
+                                          const RegionOptions& o, Grid* grid) {
+  std::vector<Eigen::Vector2f> stoppers;
+  if (!(o.stopper_depth > o.stopper_min)) return stoppers;
   const Plane& plane = planes.planes[plane_index];
   const int reach = static_cast<int>(std::ceil(o.stopper_radius / grid->cell));
   for (size_t i = 0; i < points.size(); ++i) {
@@ -80,7 +82,9 @@ void MarkStoppers(const cloud::Points& points, const PlaneDecomposition& planes,
     if (planes.plane_of_point[i] == plane_index || !p.allFinite()) continue;
     const float dist = plane.Distance(p);
     if (dist > -o.stopper_min || dist < -o.stopper_depth) continue;
-    const auto [ci, cj] = CellOf({u.dot(p), v.dot(p)}, grid->cell);
+    const Eigen::Vector2f q(u.dot(p), v.dot(p));
+    stoppers.push_back(q);
+    const auto [ci, cj] = CellOf(q, grid->cell);
     for (int di = -reach; di <= reach; ++di) {
       for (int dj = -reach; dj <= reach; ++dj) {
         if (di * di + dj * dj > reach * reach) continue;
@@ -89,6 +93,110 @@ void MarkStoppers(const cloud::Points& points, const PlaneDecomposition& planes,
       }
     }
   }
+  return stoppers;
+}
+
+// The best cut of a region along one of its axes (axis 0: a line of
+// constant u, 1: of constant v): the stoppers (gap points behind the plane)
+// in 1 cm bins across the axis, 3 bins at a time, and the share of the
+// region's extent along the line (2 cm cells) those stoppers cover. Cuts
+// within min_split_piece of an end are not tried. Returns the coverage and
+// the cut coordinate (the stoppers' mean).
+std::pair<double, float> BestCut(const Eigen::Vector2f& lo, const Eigen::Vector2f& hi,
+                                 const std::vector<Eigen::Vector2f>& stoppers, int axis,
+                                 const RegionOptions& o) {
+  const int along = 1 - axis;
+  constexpr float kBin = 0.01f, kCell = 0.02f;
+  const float from = lo[axis] + static_cast<float>(o.min_split_piece);
+  const float to = hi[axis] - static_cast<float>(o.min_split_piece);
+  if (!(to > from)) return {0, 0};
+  const int bins = static_cast<int>((to - from) / kBin) + 1;
+  const int cells = std::max(1, static_cast<int>((hi[along] - lo[along]) / kCell) + 1);
+  std::vector<std::vector<uint8_t>> covered(bins, std::vector<uint8_t>(cells, 0));
+  std::vector<double> sum(bins, 0);
+  std::vector<int> count(bins, 0);
+  for (const auto& s : stoppers) {
+    if (s[axis] < from || s[axis] > to || s[along] < lo[along] || s[along] > hi[along]) continue;
+    const int b = std::min(bins - 1, static_cast<int>((s[axis] - from) / kBin));
+    const int c = std::min(cells - 1, static_cast<int>((s[along] - lo[along]) / kCell));
+    covered[b][c] = 1;
+    sum[b] += s[axis];
+    ++count[b];
+  }
+  double best = 0;
+  float at = 0;
+  for (int b = 1; b + 1 < bins; ++b) {
+    int cover = 0, n = 0;
+    double total = 0;
+    for (int c = 0; c < cells; ++c)
+      cover += covered[b - 1][c] || covered[b][c] || covered[b + 1][c];
+    for (int k = b - 1; k <= b + 1; ++k) {
+      n += count[k];
+      total += sum[k];
+    }
+    const double share = static_cast<double>(cover) / cells;
+    if (n > 0 && share > best) {
+      best = share;
+      at = static_cast<float>(total / n);
+    }
+  }
+  return {best, at};
+}
+
+// Splits a grown region at the gaps the stoppers did not close: a line
+// across it along which the points seen through the plane (the carcass
+// behind the 4 mm gap between coplanar fronts) cover at least
+// split_coverage of the region's extent. The stoppers cut regions only
+// where the gap was seen densely; a gap seen in patches leaks. Recursive;
+// pieces keep their points (boundary points stay boundary).
+void SplitAtGaps(const cloud::Points& points, const Eigen::Vector3f& u, const Eigen::Vector3f& v,
+                 const std::vector<Eigen::Vector2f>& stoppers, const RegionOptions& o, Region r,
+                 int depth, std::vector<Region>* out) {
+  if (o.split_coverage <= 0 || o.split_coverage > 1 || depth > 8 || stoppers.empty()) {
+    out->push_back(std::move(r));
+    return;
+  }
+  std::vector<Eigen::Vector2f> q;
+  q.reserve(r.points.size());
+  Eigen::Vector2f lo(1e9f, 1e9f), hi(-1e9f, -1e9f);
+  for (uint32_t i : r.points) {
+    q.emplace_back(u.dot(points[i]), v.dot(points[i]));
+    lo = lo.cwiseMin(q.back());
+    hi = hi.cwiseMax(q.back());
+  }
+  double best = 0;
+  int axis = -1;
+  float at = 0;
+  for (int a = 0; a < 2; ++a) {
+    const auto [share, cut] = BestCut(lo, hi, stoppers, a, o);
+    if (share > best) {
+      best = share;
+      axis = a;
+      at = cut;
+    }
+  }
+  if (axis < 0 || best < o.split_coverage) {
+    out->push_back(std::move(r));
+    return;
+  }
+  Region low = r, high = r;
+  low.points.clear();
+  low.boundary.clear();
+  high.points.clear();
+  high.boundary.clear();
+  for (size_t k = 0; k < r.points.size(); ++k)
+    (q[k][axis] < at ? low : high).points.push_back(r.points[k]);
+  for (uint32_t i : r.boundary) {
+    const float c = axis == 0 ? u.dot(points[i]) : v.dot(points[i]);
+    (c < at ? low : high).boundary.push_back(i);
+  }
+  if (static_cast<int>(low.points.size()) < o.min_region_points ||
+      static_cast<int>(high.points.size()) < o.min_region_points) {
+    out->push_back(std::move(r));
+    return;
+  }
+  SplitAtGaps(points, u, v, stoppers, o, std::move(low), depth + 1, out);
+  SplitAtGaps(points, u, v, stoppers, o, std::move(high), depth + 1, out);
 }
 
 void GrowPlane(const cloud::Points& points, const PlaneDecomposition& planes, int plane_index,
@@ -129,7 +237,8 @@ void GrowPlane(const cloud::Points& points, const PlaneDecomposition& planes, in
     }
     if (around >= 6) grid.Add(i, j);
   }
-  MarkStoppers(points, planes, plane_index, u, v, o, &grid);
+  const std::vector<Eigen::Vector2f> stoppers =
+      MarkStoppers(points, planes, plane_index, u, v, o, &grid);
   // Boundary leaves: blocked, or with a free 8-neighbour (a gap of at least
   // 90 degrees around the leaf, PCL's boundary criterion at leaf level).
   const size_t leaves = grid.members.size();
@@ -195,7 +304,11 @@ void GrowPlane(const cloud::Points& points, const PlaneDecomposition& planes, in
     }
     std::sort(r.points.begin(), r.points.end());
     std::sort(r.boundary.begin(), r.boundary.end());
-    out->push_back(std::move(r));
+    if (r.orientation == Orientation::kVertical) {
+      SplitAtGaps(points, u, v, stoppers, o, std::move(r), 0, out);
+    } else {
+      out->push_back(std::move(r));
+    }
   }
 }
 
@@ -206,6 +319,9 @@ absl::Status RegionOptions::Validate() const {
   if (min_leaf_points < 1) return absl::InvalidArgumentError("min_leaf_points: must be >= 1");
   if (!(stopper_radius >= 0)) return absl::InvalidArgumentError("stopper_radius: must be >= 0");
   if (min_region_points < 3) return absl::InvalidArgumentError("min_region_points: must be >= 3");
+  if (!(split_coverage >= 0 && split_coverage <= 1))
+    return absl::InvalidArgumentError("split_coverage: must be in [0, 1]");
+  if (!(min_split_piece > 0)) return absl::InvalidArgumentError("min_split_piece: must be > 0");
   return absl::OkStatus();
 }
 

@@ -11,7 +11,8 @@
 // Our addition to the paper: points seen through the plane just behind it
 // (the carcass behind the gaps between coplanar cupboard and drawer fronts)
 // block the leaves within stopper_radius, so coplanar fronts become
-// separate regions.
+// separate regions; where the gap was seen only in patches, a vertical
+// region is split along the line those points cover (split_coverage).
 #pragma once
 
 #include <cstdint>
@@ -39,6 +40,12 @@ struct RegionOptions {
   double stopper_depth = 0.05;
   double stopper_radius = 0.03;
   int min_region_points = 150;
+  // A vertical region is split along a line across it where the stoppers
+  // cover at least split_coverage of its extent along the line (2 cm
+  // cells) - a gap seen only in patches, which the stoppers do not close;
+  // pieces are at least min_split_piece metres across. 0 disables.
+  double split_coverage = 0.5;
+  double min_split_piece = 0.1;
   absl::Status Validate() const;
 };
 

@@ -39,6 +39,8 @@ std::vector<std::pair<std::string, Field>> Fields(MapOptions* o) {
           {"regions.stopper_min", &o->regions.stopper_min},
           {"regions.stopper_depth", &o->regions.stopper_depth},
           {"regions.min_region_points", &o->regions.min_region_points},
+          {"regions.split_coverage", &o->regions.split_coverage},
+          {"regions.min_split_piece", &o->regions.min_split_piece},
           {"fixtures.cluster_tolerance", &o->fixtures.cluster_tolerance},
           {"fixtures.min_points", &o->fixtures.min_points},
           {"fixtures.line_distance", &o->fixtures.line_distance},

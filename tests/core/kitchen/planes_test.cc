@@ -1,3 +1,4 @@
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -139,6 +140,55 @@ TEST(GrowRegions, StoppersBehindTheGapSeparateTouchingFronts) {
   };
   EXPECT_EQ(fronts(*without), 1);
   EXPECT_EQ(fronts(*with), 2);
+}
+
+// A gap seen only in patches (carcass points behind the joint over 0.36 m of
+// the 0.6 m height with holes of 12 cm the 3 cm stoppers cannot close) leaks:
+// the region is split along the line those points cover instead.
+TEST(GrowRegions, SplitsAtAGapSeenOnlyInPatches) {
+  std::mt19937 rng(5);
+  cloud::Points p;
+  testing::AddRectangle({0, 0, 0}, {0.5f, 0, 0}, {0, 0, 0.6f}, 0.006f, 0.001f, rng, &p);
+  testing::AddRectangle({0.505f, 0, 0}, {0.5f, 0, 0}, {0, 0, 0.6f}, 0.006f, 0.001f, rng, &p);
+  for (float z = 0; z < 0.6f; z += 0.01f) {
+    if (std::fmod(z, 0.3f) < 0.18f) p.emplace_back(0.502f, 0.02f, z);
+  }
+  testing::AddRectangle({0, -2, 0}, {1, 0, 0}, {0, 0, 0.3f}, 0.05f, 0, rng, &p);
+  PlaneOptions po;
+  po.min_plane_points = 200;
+  auto d = DecomposePlanes(p, po);
+  ASSERT_TRUE(d.ok());
+  auto fronts = [](const std::vector<Region>& rs) {
+    std::vector<const Region*> out;
+    for (const auto& r : rs) {
+      if (std::abs(r.normal.y()) > 0.9f && r.d < 0.05f && r.d > -0.05f) out.push_back(&r);
+    }
+    return out;
+  };
+  RegionOptions ro;
+  ro.split_coverage = 0;  // Disabled: the stoppers alone leak.
+  auto unsplit = GrowRegions(p, *d, ro);
+  ASSERT_TRUE(unsplit.ok());
+  EXPECT_EQ(fronts(*unsplit).size(), 1u);
+  auto split = GrowRegions(p, *d, RegionOptions{});
+  ASSERT_TRUE(split.ok());
+  const auto pieces = fronts(*split);
+  ASSERT_EQ(pieces.size(), 2u);
+  for (const Region* r : pieces) {
+    float lo = 1e9f, hi = -1e9f;
+    for (uint32_t i : r->points) {
+      lo = std::min(lo, p[i].x());
+      hi = std::max(hi, p[i].x());
+    }
+    // Each piece is one front: it ends at the joint (x = 0.502 +- 1 cm).
+    EXPECT_TRUE(std::abs(hi - 0.502f) < 0.01f || std::abs(lo - 0.502f) < 0.01f) << lo << " " << hi;
+    EXPECT_GT(hi - lo, 0.48f);
+  }
+  // A full coverage requirement leaves it whole.
+  ro.split_coverage = 1;
+  auto strict = GrowRegions(p, *d, ro);
+  ASSERT_TRUE(strict.ok());
+  EXPECT_EQ(fronts(*strict).size(), 1u);
 }
 
 }  // namespace
