@@ -46,8 +46,17 @@ void ScoreItems(const TrainingScan& data, const SemanticMap& map, KitchenScores*
     const int t = truth == "wall" ? 0 : furniture_truth ? 1 : -1;
     const std::string level1 = m.level == Level::kFurniture ? "furniture" : m.label;
     if (t >= 0) s->vertical.Add(t, IndexIn(VerticalLabels(), level1));
-    if (furniture_truth && m.level == Level::kFurniture)
+    if (furniture_truth && m.level == Level::kFurniture) {
       s->furniture.Add(IndexIn(FurnitureLabels(), truth), IndexIn(FurnitureLabels(), m.label));
+      if (truth != m.label) {
+        std::string features;
+        for (double x : m.features)
+          absl::StrAppend(&features, features.empty() ? "" : " ", absl::StrFormat("%.2f", x));
+        s->misses.push_back(absl::StrFormat(
+            "%s %s region %d (%zu points) called %s; features %s", data.source, truth,
+            static_cast<int>(&m - map.regions.data()), m.region.points.size(), m.label, features));
+      }
+    }
   }
 }
 

@@ -71,10 +71,16 @@ std::vector<double> VerticalFeatures(const RegionGeometry& g, double floor_z, do
   return {g.z_max - g.z_min, g.z_min - floor_z, ceiling_z - g.z_max, g.Width()};
 }
 
-std::vector<double> FurnitureFeatures(const RegionGeometry& g, int handles, int knobs,
-                                      double min_fixture_distance) {
-  return {g.Height(), g.Width(), static_cast<double>(handles), static_cast<double>(knobs),
-          min_fixture_distance};
+std::vector<double> FurnitureFeatures(const RegionGeometry& g, const FixtureSummary& f,
+                                      double facing) {
+  return {g.Height(),
+          g.Width(),
+          static_cast<double>(f.handles),
+          static_cast<double>(f.knobs),
+          f.min_distance,
+          static_cast<double>(f.horizontal_handles),
+          f.longest_handle,
+          facing};
 }
 
 std::vector<std::pair<int, int>> NeighbourPairs(const std::vector<const RegionGeometry*>& items,

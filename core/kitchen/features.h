@@ -44,12 +44,28 @@ RegionGeometry Describe(const cloud::Points& points, const Region& region,
 
 constexpr int kHorizontalFeatures = 3;
 constexpr int kVerticalFeatures = 4;
-constexpr int kFurnitureFeatures = 5;
+constexpr int kFurnitureFeatures = 8;
 
 std::vector<double> HorizontalFeatures(const RegionGeometry& g);
 std::vector<double> VerticalFeatures(const RegionGeometry& g, double floor_z, double ceiling_z);
-std::vector<double> FurnitureFeatures(const RegionGeometry& g, int handles, int knobs,
-                                      double min_fixture_distance);
+// What FurnitureFeatures needs of a face's fixtures.
+struct FixtureSummary {
+  int handles = 0, knobs = 0;
+  double min_distance = 0;     // Face centre to the nearest fixture, in the plane, metres.
+  int horizontal_handles = 0;  // Bars within 45 degrees of the face's horizontal axis.
+  double longest_handle = 0;   // Metres; 0 without handles.
+};
+
+// Table III - height H_f, width W_f, N_h, N_k, D_m - plus three of ours
+// (the paper's level-2 features cannot tell appliances from cupboards, its
+// section VII): the number of horizontal handles and the longest handle's
+// length (an oven's or dishwasher's long horizontal bar against a door's
+// short vertical one or a drawer's short horizontal one), and `facing`,
+// |cos| of the angle between the face's normal and the dominant normal of
+// the furniture faces (DominantNormal): carcass sides stand across the
+// fronts.
+std::vector<double> FurnitureFeatures(const RegionGeometry& g, const FixtureSummary& fixtures,
+                                      double facing);
 
 // Pairs (i < j) of `items` whose boxes are at most `gap` metres apart.
 std::vector<std::pair<int, int>> NeighbourPairs(const std::vector<const RegionGeometry*>& items,

@@ -310,4 +310,24 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
   return out;
 }
 
+FixtureSummary SummarizeFixtures(const RegionGeometry& g, const Eigen::Vector3f& normal,
+                                 const std::vector<DetectedFixture>& fixtures,
+                                 double no_fixture_distance) {
+  FixtureSummary s;
+  s.min_distance = no_fixture_distance;
+  const Eigen::Vector3f centre = g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
+  for (const auto& x : fixtures) {
+    const bool handle = x.kind == DetectedFixture::Kind::kHandle;
+    (handle ? s.handles : s.knobs)++;
+    if (handle) {
+      s.horizontal_handles += std::abs(x.axis.dot(g.u)) > std::abs(x.axis.dot(g.v));
+      s.longest_handle = std::max(s.longest_handle, static_cast<double>(x.size));
+    }
+    const Eigen::Vector3f d = x.position - centre;
+    const Eigen::Vector3f in_plane = d - normal * normal.dot(d);
+    s.min_distance = std::min(s.min_distance, static_cast<double>(in_plane.norm()));
+  }
+  return s;
+}
+
 }  // namespace percept::kitchen

@@ -86,4 +86,12 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
                                           const Region& face, const RegionGeometry& geometry,
                                           int region_index, const FixtureOptions& options);
 
+// FurnitureFeatures' view of a face's fixtures: counts, the in-plane
+// distance from the rectangle's centre to the nearest (no_fixture_distance
+// without any), horizontal bars (closer to g.u than to g.v) and the longest
+// bar.
+FixtureSummary SummarizeFixtures(const RegionGeometry& g, const Eigen::Vector3f& normal,
+                                 const std::vector<DetectedFixture>& fixtures,
+                                 double no_fixture_distance);
+
 }  // namespace percept::kitchen

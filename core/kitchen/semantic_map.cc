@@ -101,7 +101,7 @@ struct FaceFixtures {
 };
 
 FaceFixtures FixturesOf(const cloud::Points& points, const Segmentation& seg, int r,
-                        const MapOptions& o) {
+                        const Eigen::Vector3f& dominant, const MapOptions& o) {
   FaceFixtures f;
   RectangleOptions ro;
   ro.stopper_min = o.regions.stopper_min;
@@ -109,16 +109,10 @@ FaceFixtures FixturesOf(const cloud::Points& points, const Segmentation& seg, in
   f.rectangle = FaceRectangle(points, seg.off_plane, seg.regions[r], seg.geometry[r], ro);
   const RegionGeometry& g = f.rectangle;
   f.fixtures = FindFixtures(points, seg.off_plane, seg.regions[r], g, r, o.fixtures);
-  int handles = 0, knobs = 0;
-  double nearest = o.no_fixture_distance;
-  const Eigen::Vector3f centre = g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
-  for (const auto& x : f.fixtures) {
-    (x.kind == DetectedFixture::Kind::kHandle ? handles : knobs)++;
-    const Eigen::Vector3f d = x.position - centre;
-    const Eigen::Vector3f in_plane = d - seg.regions[r].normal * seg.regions[r].normal.dot(d);
-    nearest = std::min(nearest, static_cast<double>(in_plane.norm()));
-  }
-  f.features = FurnitureFeatures(g, handles, knobs, nearest);
+  const FixtureSummary summary =
+      SummarizeFixtures(g, seg.regions[r].normal, f.fixtures, o.no_fixture_distance);
+  const double facing = std::abs(static_cast<double>(seg.regions[r].normal.dot(dominant)));
+  f.features = FurnitureFeatures(g, summary, facing);
   return f;
 }
 
@@ -290,6 +284,23 @@ int MajorityClass(const Region& region, const std::vector<int32_t>& classes) {
   return *it == 0 ? -1 : static_cast<int>(it - count.begin());
 }
 
+Eigen::Vector3f DominantNormal(const Segmentation& seg, const std::vector<int>& faces) {
+  Eigen::Vector3f best = Eigen::Vector3f::UnitX();
+  size_t best_score = 0;
+  for (int f : faces) {
+    size_t score = 0;
+    for (int g : faces) {
+      if (std::abs(seg.regions[f].normal.dot(seg.regions[g].normal)) > 0.9f)
+        score += seg.regions[g].points.size();
+    }
+    if (score > best_score) {
+      best_score = score;
+      best = seg.regions[f].normal;
+    }
+  }
+  return best;
+}
+
 absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
                                         const MapOptions& options, const JobContext& job) {
   if (auto s = options.Validate(); !s.ok()) return s;
@@ -337,8 +348,9 @@ absl::StatusOr<KitchenModel> TrainModel(const std::vector<TrainingScan>& scans,
       }
       vertical.push_back(std::move(vs.graph));
       Stage fs = MakeStage(faces, seg->regions, seg->geometry, options.neighbour_gap);
+      const Eigen::Vector3f dominant = DominantNormal(*seg, faces);
       for (int r : faces) {
-        fs.graph.features.push_back(FixturesOf(scan.points, *seg, r, options).features);
+        fs.graph.features.push_back(FixturesOf(scan.points, *seg, r, dominant, options).features);
         fs.graph.labels.push_back(IndexOf(FurnitureLabels(), truth[r]));
       }
       furniture.push_back(std::move(fs.graph));
@@ -427,9 +439,10 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
     Stage fs = MakeStage(faces, seg->regions, seg->geometry, o.neighbour_gap);
     std::vector<std::vector<DetectedFixture>> found;
     std::vector<RegionGeometry> rectangles;
+    const Eigen::Vector3f dominant = DominantNormal(*seg, faces);
     for (int r : faces) {
       if (cancel.Cancelled()) return absl::CancelledError("kitchen map cancelled");
-      FaceFixtures f = FixturesOf(points, *seg, r, o);
+      FaceFixtures f = FixturesOf(points, *seg, r, dominant, o);
       fs.graph.features.push_back(f.features);
       found.push_back(std::move(f.fixtures));
       rectangles.push_back(f.rectangle);

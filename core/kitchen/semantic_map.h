@@ -133,6 +133,11 @@ MapOptions ForSpacing(const MapOptions& options, double spacing, double* scale =
 absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptions& options,
                                      const CancelToken& cancel = {});
 
+// The normal most of the faces' points share (within 25 degrees, either
+// sign): the fronts' direction, for the `facing` feature (features.h).
+// Unit X without faces. `faces`: indices into seg.regions.
+Eigen::Vector3f DominantNormal(const Segmentation& seg, const std::vector<int>& faces);
+
 // The majority MapClasses index of a region's points (-1 when none is labeled).
 int MajorityClass(const Region& region, const std::vector<int32_t>& classes);
 

@@ -91,8 +91,8 @@ int HandlesFound(uint32_t seed, const FixtureOptions& options) {
   if (!regions.ok() || regions->size() != 1) return 0;
   const Region& front = (*regions)[0];
   int handles = 0;
-  for (const auto& f : FindFixtures(p, OffPlanePoints(p, *planes), front, Describe(p, front), 0,
-                                    options)) {
+  for (const auto& f :
+       FindFixtures(p, OffPlanePoints(p, *planes), front, Describe(p, front), 0, options)) {
     handles += f.kind == DetectedFixture::Kind::kHandle && std::abs(f.size - 0.25f) < 0.03f &&
                std::abs(f.position.x() - 0.325f) < 0.02f &&
                std::abs(f.position.z() - 0.1f) < 0.005f;
@@ -111,6 +111,64 @@ TEST(Fixtures, HandleBarsSeenAllRoundWithScanNoiseAreFound) {
   }
   EXPECT_EQ(found, 8);
   EXPECT_LE(found_before, 4);
+}
+
+// The level-2 features beyond Table III: an oven-like face (one long
+// horizontal bar) and a door (one short vertical bar) have the same Table III
+// features up to the distance, but differ in horizontal handles and the
+// longest bar; a carcass side across the fronts has facing ~0.
+TEST(FurnitureFeatures, HandleOrientationLengthAndFacingTellAppliancesAndSides) {
+  RegionGeometry g;
+  g.centroid = {0.3f, 0, 0.4f};
+  g.u = Eigen::Vector3f::UnitX();
+  g.v = Eigen::Vector3f::UnitZ();
+  g.u_min = 0;
+  g.u_max = 0.6f;
+  g.v_min = 0;
+  g.v_max = 0.75f;
+  const Eigen::Vector3f normal = -Eigen::Vector3f::UnitY();
+  DetectedFixture oven_bar, door_bar, knob;
+  oven_bar.position = {0.3f, -0.035f, 0.7f};
+  oven_bar.axis = Eigen::Vector3f::UnitX();
+  oven_bar.size = 0.45f;
+  door_bar.position = {0.55f, -0.035f, 0.64f};
+  door_bar.axis = Eigen::Vector3f::UnitZ();
+  door_bar.size = 0.15f;
+  knob.kind = DetectedFixture::Kind::kKnob;
+  knob.position = {0.1f, -0.03f, 0.375f};
+  const FixtureSummary oven = SummarizeFixtures(g, normal, {oven_bar}, 2.0);
+  EXPECT_EQ(oven.handles, 1);
+  EXPECT_EQ(oven.horizontal_handles, 1);
+  EXPECT_NEAR(oven.longest_handle, 0.45, 1e-6);
+  EXPECT_NEAR(oven.min_distance, 0.325, 1e-5);
+  const FixtureSummary door = SummarizeFixtures(g, normal, {door_bar, knob}, 2.0);
+  EXPECT_EQ(door.handles, 1);
+  EXPECT_EQ(door.knobs, 1);
+  EXPECT_EQ(door.horizontal_handles, 0);
+  EXPECT_NEAR(door.longest_handle, 0.15, 1e-6);
+  EXPECT_NEAR(door.min_distance, 0.2, 1e-5);  // The knob.
+  const FixtureSummary bare = SummarizeFixtures(g, normal, {}, 2.0);
+  EXPECT_EQ(bare.handles + bare.knobs + bare.horizontal_handles, 0);
+  EXPECT_EQ(bare.min_distance, 2.0);
+  const auto f = FurnitureFeatures(g, oven, 0.0);
+  ASSERT_EQ(f.size(), static_cast<size_t>(kFurnitureFeatures));
+  EXPECT_NEAR(f[0], 0.75, 1e-6);
+  EXPECT_NEAR(f[1], 0.6, 1e-6);
+  EXPECT_EQ(f[5], 1);
+  EXPECT_NEAR(f[6], 0.45, 1e-6);
+  EXPECT_EQ(f[7], 0);
+  // Dominant normal: three fronts facing -y outweigh one side facing +x.
+  Segmentation seg;
+  for (int k = 0; k < 4; ++k) {
+    Region r;
+    r.normal = k < 3 ? Eigen::Vector3f(0, -1, 0) : Eigen::Vector3f(1, 0, 0);
+    r.points.resize(k < 3 ? 1000 : 2500);
+    seg.regions.push_back(r);
+  }
+  const Eigen::Vector3f dominant = DominantNormal(seg, {0, 1, 2, 3});
+  EXPECT_GT(std::abs(dominant.y()), 0.99f);
+  EXPECT_LT(std::abs(seg.regions[3].normal.dot(dominant)), 0.01f);
+  EXPECT_GT(std::abs(DominantNormal(seg, {3}).x()), 0.99f);
 }
 
 // The four oriented lines (section V-A): a door region cut 3 cm short of
