@@ -228,6 +228,8 @@ absl::Status FixtureOptions::Validate() const {
   if (!(min_knob_radius > 0 && min_knob_radius < max_knob_radius))
     return absl::InvalidArgumentError("fixture min_knob_radius: needs 0 < min < max");
   if (pretest_points < 0) return absl::InvalidArgumentError("fixture pretest_points: must be >= 0");
+  if (!(max_handle_span > 0))
+    return absl::InvalidArgumentError("fixture max_handle_span: must be > 0");
   if (!(min_inlier_share > 0 && min_inlier_share <= 1))
     return absl::InvalidArgumentError("fixture min_inlier_share: must be in (0, 1]");
   return absl::OkStatus();
@@ -298,6 +300,14 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
     if (major >= 0.8 * o.min_handle_length && major <= 1.2 * o.max_handle_length)
       handle = TryHandle(c, o);
     if (major <= 3 * o.max_knob_radius) knob = TryKnob(c, g, n, o);
+    // A bar as long as the face is across it is an edge in front of the
+    // face (a counter's lip above a door), not a handle.
+    if (handle.ok) {
+      const Eigen::Vector3f& axis = handle.fixture.axis;
+      const double extent =
+          std::abs(axis.dot(g.u)) * g.Width() + std::abs(axis.dot(g.v)) * g.Height();
+      if (handle.fixture.size > o.max_handle_span * extent) handle.ok = false;
+    }
     std::optional<DetectedFixture> best;
     if (handle.ok && (!knob.ok || handle.fixture.error <= knob.fixture.error))
       best = handle.fixture;

@@ -33,6 +33,7 @@ struct FixtureOptions {
   double circle_distance = 0.005;
   double min_handle_length = 0.06;  // Metres.
   double max_handle_length = 0.7;
+  double max_handle_span = 0.9;  // A bar spans at most this share of its face along it.
   double min_knob_radius = 0.008;
   double max_knob_radius = 0.04;
   double min_inlier_share = 0.6;

@@ -48,6 +48,7 @@ std::vector<std::pair<std::string, Field>> Fields(MapOptions* o) {
           {"fixtures.min_inlier_share", &o->fixtures.min_inlier_share},
           {"fixtures.pretest_points", &o->fixtures.pretest_points},
           {"fixtures.edge_inset", &o->fixtures.edge_inset},
+          {"fixtures.max_handle_span", &o->fixtures.max_handle_span},
           {"fixtures.margin", &o->fixtures.margin},
           {"crf.l2", &o->crf.l2},
           {"crf.max_iterations", &o->crf.max_iterations},

@@ -113,6 +113,39 @@ TEST(Fixtures, HandleBarsSeenAllRoundWithScanNoiseAreFound) {
   EXPECT_LE(found_before, 4);
 }
 
+// A counter's lip 2 cm in front of a door's top edge, as long as the door
+// is wide, fits a bar; it is an edge, not a handle (max_handle_span).
+TEST(Fixtures, ABarSpanningTheWholeFaceIsNoHandle) {
+  std::mt19937 rng(3);
+  cloud::Points p;
+  testing::AddRectangle({0, 0, 0}, {0.6f, 0, 0}, {0, 0, 0.7f}, 0.005f, 0.001f, rng, &p);
+  testing::AddRectangle({-0.01f, -0.03f, 0.65f}, {0.62f, 0, 0}, {0, 0, 0.015f}, 0.004f, 0.001f, rng,
+                        &p);
+  testing::AddRectangle({0, -2, 0}, {1, 0, 0}, {0, 0, 0.3f}, 0.05f, 0, rng, &p);
+  PlaneOptions po;
+  po.min_plane_points = 2000;
+  auto planes = DecomposePlanes(p, po);
+  ASSERT_TRUE(planes.ok());
+  auto regions = GrowRegions(p, *planes, RegionOptions{});
+  ASSERT_TRUE(regions.ok());
+  const Region* door = nullptr;
+  for (const auto& r : *regions) {
+    if (std::abs(r.normal.y()) > 0.9f && std::abs(r.d) < 0.01f) door = &r;
+  }
+  ASSERT_NE(door, nullptr);
+  const RegionGeometry g = Describe(p, *door);
+  auto handles = [&](const FixtureOptions& o) {
+    int n = 0;
+    for (const auto& f : FindFixtures(p, OffPlanePoints(p, *planes), *door, g, 0, o))
+      n += f.kind == DetectedFixture::Kind::kHandle;
+    return n;
+  };
+  FixtureOptions unlimited;
+  unlimited.max_handle_span = 10;
+  EXPECT_EQ(handles(unlimited), 1);
+  EXPECT_EQ(handles(FixtureOptions{}), 0);
+}
+
 // The level-2 features beyond Table III: an oven-like face (one long
 // horizontal bar) and a door (one short vertical bar) have the same Table III
 // features up to the distance, but differ in horizontal handles and the
