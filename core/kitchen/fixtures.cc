@@ -26,10 +26,15 @@ struct Candidate {
 
 // RMSAC then refinement on a model; returns inliers and coefficients.
 template <typename Model>
-bool Fit(const std::shared_ptr<Model>& model, double threshold, Eigen::VectorXf* coefficients,
-         pcl::Indices* inliers) {
+bool Fit(const std::shared_ptr<Model>& model, double threshold, int pretest_points,
+         Eigen::VectorXf* coefficients, pcl::Indices* inliers) {
   pcl::RandomizedMEstimatorSampleConsensus<pcl::PointXYZ> rmsac(model, threshold);
   rmsac.setMaxIterations(200);
+  // RMSAC's T(d,d) pretest with d = pretest_points (FixtureOptions).
+  if (pretest_points > 0) {
+    const double n = static_cast<double>(std::max<size_t>(model->getIndices()->size(), 1));
+    rmsac.setFractionNrPretest(100.0 * pretest_points / n);
+  }
   if (!rmsac.computeModel()) return false;
   Eigen::VectorXf raw;
   rmsac.getModelCoefficients(raw);
@@ -51,7 +56,7 @@ Candidate TryHandle(const PclCloud::Ptr& cluster, const FixtureOptions& o) {
   auto model = std::make_shared<pcl::SampleConsensusModelLine<pcl::PointXYZ>>(cluster);
   Eigen::VectorXf k;
   pcl::Indices inliers;
-  if (!Fit(model, o.line_distance, &k, &inliers)) return c;
+  if (!Fit(model, o.line_distance, o.pretest_points, &k, &inliers)) return c;
   if (inliers.size() < o.min_inlier_share * static_cast<double>(cluster->size())) return c;
   const Eigen::Vector3f p0 = k.head<3>(), dir = k.segment<3>(3).normalized();
   float lo = 1e9f, hi = -1e9f;
@@ -117,7 +122,7 @@ Candidate TryKnob(const PclCloud::Ptr& cluster, const RegionGeometry& g,
   model->setRadiusLimits(o.min_knob_radius * kScale, o.max_knob_radius * kScale);
   Eigen::VectorXf k;
   pcl::Indices inliers;
-  if (!Fit(model, o.circle_distance * kScale, &k, &inliers)) return c;
+  if (!Fit(model, o.circle_distance * kScale, o.pretest_points, &k, &inliers)) return c;
   if (inliers.size() < o.min_inlier_share * static_cast<double>(outline->size())) return c;
   const float r = k[3] / kScale;
   if (r < o.min_knob_radius || r > o.max_knob_radius) return c;
@@ -222,6 +227,9 @@ absl::Status FixtureOptions::Validate() const {
     return absl::InvalidArgumentError("fixture min_handle_length: needs 0 < min < max");
   if (!(min_knob_radius > 0 && min_knob_radius < max_knob_radius))
     return absl::InvalidArgumentError("fixture min_knob_radius: needs 0 < min < max");
+  if (pretest_points < 0) return absl::InvalidArgumentError("fixture pretest_points: must be >= 0");
+  if (!(max_handle_span > 0))
+    return absl::InvalidArgumentError("fixture max_handle_span: must be > 0");
   if (!(min_inlier_share > 0 && min_inlier_share <= 1))
     return absl::InvalidArgumentError("fixture min_inlier_share: must be in (0, 1]");
   return absl::OkStatus();
@@ -292,6 +300,14 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
     if (major >= 0.8 * o.min_handle_length && major <= 1.2 * o.max_handle_length)
       handle = TryHandle(c, o);
     if (major <= 3 * o.max_knob_radius) knob = TryKnob(c, g, n, o);
+    // A bar as long as the face is across it is an edge in front of the
+    // face (a counter's lip above a door), not a handle.
+    if (handle.ok) {
+      const Eigen::Vector3f& axis = handle.fixture.axis;
+      const double extent =
+          std::abs(axis.dot(g.u)) * g.Width() + std::abs(axis.dot(g.v)) * g.Height();
+      if (handle.fixture.size > o.max_handle_span * extent) handle.ok = false;
+    }
     std::optional<DetectedFixture> best;
     if (handle.ok && (!knob.ok || handle.fixture.error <= knob.fixture.error))
       best = handle.fixture;
@@ -302,6 +318,26 @@ std::vector<DetectedFixture> FindFixtures(const cloud::Points& points,
     out.push_back(*std::move(best));
   }
   return out;
+}
+
+FixtureSummary SummarizeFixtures(const RegionGeometry& g, const Eigen::Vector3f& normal,
+                                 const std::vector<DetectedFixture>& fixtures,
+                                 double no_fixture_distance) {
+  FixtureSummary s;
+  s.min_distance = no_fixture_distance;
+  const Eigen::Vector3f centre = g.At((g.u_min + g.u_max) / 2, (g.v_min + g.v_max) / 2);
+  for (const auto& x : fixtures) {
+    const bool handle = x.kind == DetectedFixture::Kind::kHandle;
+    (handle ? s.handles : s.knobs)++;
+    if (handle) {
+      s.horizontal_handles += std::abs(x.axis.dot(g.u)) > std::abs(x.axis.dot(g.v));
+      s.longest_handle = std::max(s.longest_handle, static_cast<double>(x.size));
+    }
+    const Eigen::Vector3f d = x.position - centre;
+    const Eigen::Vector3f in_plane = d - normal * normal.dot(d);
+    s.min_distance = std::min(s.min_distance, static_cast<double>(in_plane.norm()));
+  }
+  return s;
 }
 
 }  // namespace percept::kitchen
