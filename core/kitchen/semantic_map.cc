@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <optional>
 #include <variant>
 
@@ -56,7 +57,9 @@ std::vector<std::pair<std::string, Field>> Fields(MapOptions* o) {
           {"hinge_depth", &o->hinge_depth},
           {"no_fixture_distance", &o->no_fixture_distance},
           {"sparse_spacing", &o->sparse_spacing},
-          {"max_sparse_scale", &o->max_sparse_scale}};
+          {"max_sparse_scale", &o->max_sparse_scale},
+          {"oblique_min_deg", &o->oblique_min_deg},
+          {"oblique_max_deg", &o->oblique_max_deg}};
 }
 
 // The items of one CRF and their graph.
@@ -78,6 +81,13 @@ Stage MakeStage(const std::vector<int>& items, const std::vector<Region>& region
     if (regions[items[a]].plane == regions[items[b]].plane) s.graph.edges.emplace_back(a, b);
   }
   return s;
+}
+
+// Angle in [0, 45] degrees between the vertical normals a and b, modulo 90.
+double FoldedAngleDeg(const Eigen::Vector3f& a, const Eigen::Vector3f& b) {
+  const double c = std::min(1.0, std::abs(static_cast<double>(a.dot(b))));
+  const double deg = std::acos(c) * 180 / std::numbers::pi;
+  return std::min(deg, 90 - deg);
 }
 
 // Height of the largest region with `label` (by `label_of`), if any.
@@ -152,6 +162,8 @@ absl::Status MapOptions::Validate() const {
   if (!(sparse_spacing >= 0)) return absl::InvalidArgumentError("sparse_spacing: must be >= 0");
   if (!(max_sparse_scale >= 1 && max_sparse_scale <= 10))
     return absl::InvalidArgumentError("max_sparse_scale: must be in [1, 10]");
+  if (!(oblique_min_deg >= 0 && oblique_max_deg <= 45))
+    return absl::InvalidArgumentError("oblique_min_deg, oblique_max_deg: must be in [0, 45]");
   return absl::OkStatus();
 }
 
@@ -259,7 +271,8 @@ absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptio
   t = Clock::now();
   auto regions = GrowRegions(points, seg.planes, options.regions, cancel);
   if (!regions.ok()) return regions.status();
-  seg.regions = *std::move(regions);
+  seg.regions =
+      DropObliqueRegions(*std::move(regions), options.oblique_min_deg, options.oblique_max_deg);
   for (const Region& r : seg.regions) seg.geometry.push_back(Describe(points, r));
   // Off the planes for the fixtures: in no region (points a plane took but
   // region growing dropped, e.g. handles that happen to lie on another
@@ -273,6 +286,35 @@ absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptio
   }
   seg.seconds["regions"] = Since(t);
   return seg;
+}
+
+std::vector<Region> DropObliqueRegions(std::vector<Region> regions, double min_deg,
+                                       double max_deg) {
+  if (!(max_deg > min_deg)) return regions;
+  // The direction most vertical points share (within 3 degrees, modulo 90).
+  Eigen::Vector3f axis = Eigen::Vector3f::Zero();
+  size_t best = 0;
+  for (const Region& f : regions) {
+    if (f.orientation != Orientation::kVertical) continue;
+    size_t support = 0;
+    for (const Region& g : regions) {
+      if (g.orientation == Orientation::kVertical && FoldedAngleDeg(f.normal, g.normal) <= 3)
+        support += g.points.size();
+    }
+    if (support > best) {
+      best = support;
+      axis = f.normal;
+    }
+  }
+  if (best == 0) return regions;
+  std::vector<Region> kept;
+  for (Region& r : regions) {
+    const bool oblique = r.orientation == Orientation::kVertical &&
+                         FoldedAngleDeg(r.normal, axis) > min_deg &&
+                         FoldedAngleDeg(r.normal, axis) <= max_deg;
+    if (!oblique) kept.push_back(std::move(r));
+  }
+  return kept;
 }
 
 int MajorityClass(const Region& region, const std::vector<int32_t>& classes) {

@@ -56,6 +56,17 @@ struct MapOptions {
   // 0 disables.
   double sparse_spacing = 0.01;
   double max_sparse_scale = 3;
+  // Oblique cuts (DropObliqueRegions): a kitchen's fronts, sides and walls
+  // stand along two perpendicular directions. Sample consensus on the coarse
+  // cells of parallel fronts at several depths (the fridge 5 cm proud of the
+  // row, the wall cupboards 23 cm back) also finds planes a few degrees off
+  // them that cut a thin sliver out of each front they cross (4-5 degrees:
+  // 0.1-0.2 m wide, 1.8 m tall on a fridge). Segment drops the vertical
+  // regions whose normal is more than oblique_min_deg and at most
+  // oblique_max_deg (modulo 90) off the direction most vertical points share;
+  // their points stay off the planes. max <= min disables.
+  double oblique_min_deg = 3;
+  double oblique_max_deg = 15;
   absl::Status Validate() const;
   // KEY=VALUE form (planes.coarse_cell, regions.stopper_radius, crf.l2, ...).
   std::map<std::string, std::string> ToParameters() const;
@@ -137,6 +148,12 @@ absl::StatusOr<Segmentation> Segment(const cloud::Points& points, const MapOptio
 // sign): the fronts' direction, for the `facing` feature (features.h).
 // Unit X without faces. `faces`: indices into seg.regions.
 Eigen::Vector3f DominantNormal(const Segmentation& seg, const std::vector<int>& faces);
+
+// The regions less the vertical ones whose normal lies more than min_deg and
+// at most max_deg off (modulo 90 degrees) the direction most vertical points
+// share, within 3 degrees (see MapOptions::oblique_min_deg). Unchanged when
+// max_deg <= min_deg or there is no vertical region.
+std::vector<Region> DropObliqueRegions(std::vector<Region> regions, double min_deg, double max_deg);
 
 // The majority MapClasses index of a region's points (-1 when none is labeled).
 int MajorityClass(const Region& region, const std::vector<int32_t>& classes);

@@ -1,3 +1,4 @@
+#include <numbers>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -272,6 +273,45 @@ TEST(BuildMap, WithoutACeilingLeavesVerticalRegionsUnlabeledAndSaysWhy) {
   for (int32_t l : map->point_labels) (l == MapClassIndex("floor") ? floor : unlabeled) += l >= -1;
   EXPECT_GT(floor, 20000);
   EXPECT_GT(unlabeled, 4 * 20000);
+}
+
+// A vertical region of `points` points whose normal is `deg` degrees from -y
+// about Z.
+Region VerticalRegion(double deg, int points) {
+  Region r;
+  r.orientation = Orientation::kVertical;
+  const double a = deg * std::numbers::pi / 180;
+  r.normal = Eigen::Vector3f(static_cast<float>(std::sin(a)), static_cast<float>(-std::cos(a)), 0);
+  r.points.resize(points);
+  return r;
+}
+
+TEST(DropObliqueRegions, DropsVerticalCutsAFewDegreesOffTheFrontsOnly) {
+  std::vector<Region> regions = {VerticalRegion(0, 5000),    // the row of fronts
+                                 VerticalRegion(90, 800),    // a carcass side
+                                 VerticalRegion(4.7, 300),   // a cut through the fronts
+                                 VerticalRegion(-8, 200),    // another
+                                 VerticalRegion(1.5, 400),   // a front, slightly off
+                                 VerticalRegion(94.5, 250),  // a cut, modulo 90
+                                 VerticalRegion(30, 600)};   // a diagonal unit
+  Region floor;
+  floor.points.resize(9000);
+  regions.push_back(floor);
+  const std::vector<Region> kept = DropObliqueRegions(regions, 3, 15);
+  std::vector<size_t> sizes;
+  for (const Region& r : kept) sizes.push_back(r.points.size());
+  EXPECT_EQ(sizes, (std::vector<size_t>{5000, 800, 400, 600, 9000}));
+  EXPECT_EQ(DropObliqueRegions(regions, 3, 3).size(), regions.size());  // Disabled.
+  EXPECT_TRUE(DropObliqueRegions({}, 3, 15).empty());
+  // The direction comes from the points: with the cuts in the majority they are the axis.
+  std::vector<Region> mostly_cut = {VerticalRegion(0, 100), VerticalRegion(4.7, 3000)};
+  EXPECT_EQ(DropObliqueRegions(mostly_cut, 3, 15).front().points.size(), 3000u);
+  MapOptions o;
+  o.oblique_max_deg = 50;
+  EXPECT_FALSE(o.Validate().ok());
+  o.oblique_max_deg = 15;
+  o.oblique_min_deg = -1;
+  EXPECT_FALSE(o.Validate().ok());
 }
 
 TEST(MapOptions, ParametersRoundTripAndNameBadKeys) {
