@@ -11,6 +11,22 @@
 namespace percept::kitchen {
 namespace {
 
+struct Segmented {
+  PlaneDecomposition planes;
+  std::vector<Region> regions;
+};
+
+// Planes of at least min_plane_points points and the regions grown on them.
+absl::StatusOr<Segmented> PlanesAndRegions(const cloud::Points& points, int min_plane_points) {
+  PlaneOptions po;
+  po.min_plane_points = min_plane_points;
+  auto planes = DecomposePlanes(points, po);
+  if (!planes.ok()) return planes.status();
+  auto regions = GrowRegions(points, *planes, RegionOptions{});
+  if (!regions.ok()) return regions.status();
+  return Segmented{*std::move(planes), *std::move(regions)};
+}
+
 // A 0.6 x 0.7 m door on y = 0 facing -y with a vertical handle bar 5 cm
 // from its right edge (3.5 cm proud) and a knob near its top left.
 cloud::Points Door(std::mt19937& rng) {
@@ -34,17 +50,13 @@ cloud::Points Door(std::mt19937& rng) {
 TEST(Fixtures, FindsTheHandleAndTheKnobAndTheHingeOppositeTheHandle) {
   std::mt19937 rng(1);
   const cloud::Points points = Door(rng);
-  PlaneOptions po;
-  po.min_plane_points = 500;
-  auto planes = DecomposePlanes(points, po);
-  ASSERT_TRUE(planes.ok());
-  auto regions = GrowRegions(points, *planes, RegionOptions{});
-  ASSERT_TRUE(regions.ok());
-  ASSERT_EQ(regions->size(), 1u);
-  const Region& door = (*regions)[0];
+  auto seg = PlanesAndRegions(points, 500);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->regions.size(), 1u);
+  const Region& door = seg->regions[0];
   const RegionGeometry g = Describe(points, door);
   auto fixtures =
-      FindFixtures(points, OffPlanePoints(points, *planes), door, g, 0, FixtureOptions{});
+      FindFixtures(points, OffPlanePoints(points, seg->planes), door, g, 0, FixtureOptions{});
   ASSERT_EQ(fixtures.size(), 2u);
   const DetectedFixture* handle = nullptr;
   const DetectedFixture* knob = nullptr;
@@ -82,18 +94,13 @@ int HandlesFound(uint32_t seed, const FixtureOptions& options) {
     const float a = angle(rng), r = 0.008f + n(rng);
     p.emplace_back(along(rng), -0.035f - r * std::sin(a), 0.1f + r * std::cos(a));
   }
-  PlaneOptions po;
-  po.min_plane_points = 500;
-  auto planes = DecomposePlanes(p, po);
-  EXPECT_TRUE(planes.ok());
-  if (!planes.ok()) return 0;
-  auto regions = GrowRegions(p, *planes, RegionOptions{});
-  EXPECT_TRUE(regions.ok() && regions->size() == 1);
-  if (!regions.ok() || regions->size() != 1) return 0;
-  const Region& front = (*regions)[0];
+  auto seg = PlanesAndRegions(p, 500);
+  EXPECT_TRUE(seg.ok() && seg->regions.size() == 1);
+  if (!seg.ok() || seg->regions.size() != 1) return 0;
+  const Region& front = seg->regions[0];
   int handles = 0;
   for (const auto& f :
-       FindFixtures(p, OffPlanePoints(p, *planes), front, Describe(p, front), 0, options)) {
+       FindFixtures(p, OffPlanePoints(p, seg->planes), front, Describe(p, front), 0, options)) {
     handles += f.kind == DetectedFixture::Kind::kHandle && std::abs(f.size - 0.25f) < 0.03f &&
                std::abs(f.position.x() - 0.325f) < 0.02f &&
                std::abs(f.position.z() - 0.1f) < 0.005f;
@@ -123,21 +130,17 @@ TEST(Fixtures, ABarSpanningTheWholeFaceIsNoHandle) {
   testing::AddRectangle({-0.01f, -0.03f, 0.65f}, {0.62f, 0, 0}, {0, 0, 0.015f}, 0.004f, 0.001f, rng,
                         &p);
   testing::AddRectangle({0, -2, 0}, {1, 0, 0}, {0, 0, 0.3f}, 0.05f, 0, rng, &p);
-  PlaneOptions po;
-  po.min_plane_points = 2000;
-  auto planes = DecomposePlanes(p, po);
-  ASSERT_TRUE(planes.ok());
-  auto regions = GrowRegions(p, *planes, RegionOptions{});
-  ASSERT_TRUE(regions.ok());
+  auto seg = PlanesAndRegions(p, 2000);
+  ASSERT_TRUE(seg.ok()) << seg.status();
   const Region* door = nullptr;
-  for (const auto& r : *regions) {
+  for (const auto& r : seg->regions) {
     if (std::abs(r.normal.y()) > 0.9f && std::abs(r.d) < 0.01f) door = &r;
   }
   ASSERT_NE(door, nullptr);
   const RegionGeometry g = Describe(p, *door);
   auto handles = [&](const FixtureOptions& o) {
     int n = 0;
-    for (const auto& f : FindFixtures(p, OffPlanePoints(p, *planes), *door, g, 0, o))
+    for (const auto& f : FindFixtures(p, OffPlanePoints(p, seg->planes), *door, g, 0, o))
       n += f.kind == DetectedFixture::Kind::kHandle;
     return n;
   };
@@ -216,20 +219,16 @@ TEST(FaceRectangle, EdgesComeFromTheGapBehindTheFaceOrTheRegionBoundary) {
   for (float z = 0.02f; z < 0.68f; z += 0.005f) {
     for (float x = 0.601f; x < 0.604f; x += 0.0015f) points.emplace_back(x, 0.02f + n(rng), z);
   }
-  PlaneOptions po;
-  po.min_plane_points = 500;
-  auto planes = DecomposePlanes(points, po);
-  ASSERT_TRUE(planes.ok());
-  auto regions = GrowRegions(points, *planes, RegionOptions{});
-  ASSERT_TRUE(regions.ok());
-  ASSERT_EQ(regions->size(), 1u);
-  const Region& door = (*regions)[0];
+  auto seg = PlanesAndRegions(points, 500);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->regions.size(), 1u);
+  const Region& door = seg->regions[0];
   RegionGeometry cut = Describe(points, door);
   const bool u_along_x = cut.u.x() > 0;
   ASSERT_GT(std::abs(cut.u.x()), 0.99f);
   // The right edge (x = 0.6) cut 3 cm short.
   (u_along_x ? cut.u_max : cut.u_min) += u_along_x ? -0.03f : 0.03f;
-  const RegionGeometry r = FaceRectangle(points, OffPlanePoints(points, *planes), door, cut);
+  const RegionGeometry r = FaceRectangle(points, OffPlanePoints(points, seg->planes), door, cut);
   const float right = u_along_x ? r.u_max : -r.u_min, left = u_along_x ? r.u_min : -r.u_max;
   EXPECT_NEAR(right, 0.6025, 0.004);
   EXPECT_NEAR(left, 0.0, 0.006);

@@ -25,6 +25,14 @@ cloud::Points ChairLike(int n, uint64_t seed) {
   return p;
 }
 
+// A pose turned by yaw about z (radians) at translation t.
+Eigen::Isometry3d YawPose(double yaw, const Eigen::Vector3d& t) {
+  Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+  pose.translation() = t;
+  pose.linear() = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  return pose;
+}
+
 TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
   const cloud::Points model = ChairLike(3000, 1);
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
@@ -34,9 +42,7 @@ TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
   truth.translation() = Eigen::Vector3d(2.0, -1.0, 0.1);
   cloud::Points data;
   for (const auto& m : ChairLike(3000, 2)) data.push_back((truth * m.cast<double>()).cast<float>());
-  Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
-  initial.translation() = Eigen::Vector3d(1.9, -0.93, 0.0);
-  initial.linear() = Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Isometry3d initial = YawPose(0.1, {1.9, -0.93, 0.0});
   IcpOptions o;
   o.min_distance = 0.02;
   auto r = Icp(model, data, initial, o);
@@ -56,9 +62,7 @@ TEST(LocalizeIcpTest, RecoversTheTransformOfAnExactCopyToAMillimetre) {
   truth.translation() = Eigen::Vector3d(-1.0, 0.5, 0.02);
   cloud::Points data;
   for (const auto& m : model) data.push_back((truth * m.cast<double>()).cast<float>());
-  Eigen::Isometry3d initial = Eigen::Isometry3d::Identity();
-  initial.translation() = Eigen::Vector3d(-0.94, 0.44, 0.0);
-  initial.linear() = Eigen::AngleAxisd(-0.2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Isometry3d initial = YawPose(-0.2, {-0.94, 0.44, 0.0});
   IcpOptions o;
   o.min_distance = 0.01;
   o.iterations = 100;
