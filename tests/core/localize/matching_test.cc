@@ -1,5 +1,6 @@
 #include <cmath>
 #include <random>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -33,6 +34,18 @@ Eigen::Isometry3d YawPose(double yaw, const Eigen::Vector3d& t) {
   return pose;
 }
 
+cloud::Points Transformed(const cloud::Points& points, const Eigen::Isometry3d& pose) {
+  cloud::Points out;
+  for (const auto& p : points) out.push_back((pose * p.cast<double>()).cast<float>());
+  return out;
+}
+
+// Translation (metres) and rotation (radians) between a pose and the truth.
+std::pair<double, double> PoseError(const Eigen::Isometry3d& truth, const Eigen::Isometry3d& pose) {
+  const Eigen::Isometry3d error = truth.inverse() * pose;
+  return {error.translation().norm(), Eigen::AngleAxisd(error.linear()).angle()};
+}
+
 TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
   const cloud::Points model = ChairLike(3000, 1);
   Eigen::Isometry3d truth = Eigen::Isometry3d::Identity();
@@ -40,16 +53,13 @@ TEST(LocalizeIcpTest, RecoversAKnownRigidTransform) {
                     Eigen::AngleAxisd(0.05, Eigen::Vector3d::UnitX()))
                        .toRotationMatrix();
   truth.translation() = Eigen::Vector3d(2.0, -1.0, 0.1);
-  cloud::Points data;
-  for (const auto& m : ChairLike(3000, 2)) data.push_back((truth * m.cast<double>()).cast<float>());
-  const Eigen::Isometry3d initial = YawPose(0.1, {1.9, -0.93, 0.0});
   IcpOptions o;
   o.min_distance = 0.02;
-  auto r = Icp(model, data, initial, o);
+  auto r = Icp(model, Transformed(ChairLike(3000, 2), truth), YawPose(0.1, {1.9, -0.93, 0.0}), o);
   ASSERT_TRUE(r.ok()) << r.status();
-  const Eigen::Isometry3d error = truth.inverse() * r->pose;
-  EXPECT_LT(error.translation().norm(), 0.005);
-  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 0.2 * M_PI / 180);
+  const auto [metres, radians] = PoseError(truth, r->pose);
+  EXPECT_LT(metres, 0.005);
+  EXPECT_LT(radians, 0.2 * M_PI / 180);
   EXPECT_GT(r->fitness, 0.9);
 }
 
@@ -60,17 +70,14 @@ TEST(LocalizeIcpTest, RecoversTheTransformOfAnExactCopyToAMillimetre) {
                     Eigen::AngleAxisd(0.04, Eigen::Vector3d::UnitY()))
                        .toRotationMatrix();
   truth.translation() = Eigen::Vector3d(-1.0, 0.5, 0.02);
-  cloud::Points data;
-  for (const auto& m : model) data.push_back((truth * m.cast<double>()).cast<float>());
-  const Eigen::Isometry3d initial = YawPose(-0.2, {-0.94, 0.44, 0.0});
   IcpOptions o;
   o.min_distance = 0.01;
   o.iterations = 100;
-  auto r = Icp(model, data, initial, o);
+  auto r = Icp(model, Transformed(model, truth), YawPose(-0.2, {-0.94, 0.44, 0.0}), o);
   ASSERT_TRUE(r.ok()) << r.status();
-  const Eigen::Isometry3d error = truth.inverse() * r->pose;
-  EXPECT_LT(error.translation().norm(), 0.001);
-  EXPECT_LT(Eigen::AngleAxisd(error.linear()).angle(), 0.1 * M_PI / 180);
+  const auto [metres, radians] = PoseError(truth, r->pose);
+  EXPECT_LT(metres, 0.001);
+  EXPECT_LT(radians, 0.1 * M_PI / 180);
   EXPECT_GT(r->fitness, 0.99);
 }
 
