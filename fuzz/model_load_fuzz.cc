@@ -4,9 +4,18 @@
 #include <cstdint>
 #include <cstdlib>
 
+#include <google/protobuf/stubs/logging.h>
+
 #include "core/cloud/point_cloud.h"
 #include "percept/v1/model.pb.h"
 #include "server/kinds/kind.h"
+
+// Invalid UTF-8 in string fields is an expected parse failure; protobuf's
+// log line for each would bury the fuzzer's own report.
+extern "C" int LLVMFuzzerInitialize(int*, char***) {
+  google::protobuf::SetLogHandler(nullptr);
+  return 0;
+}
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   percept::v1::Model model;

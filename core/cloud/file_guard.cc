@@ -1,5 +1,6 @@
 #include "core/cloud/file_guard.h"
 
+#include <cctype>
 #include <cstdint>
 #include <fstream>
 #include <set>
@@ -59,6 +60,7 @@ uint64_t Remaining(std::ifstream& in, std::streamoff position) {
 struct PcdHeader {
   size_t fields = 0;
   std::vector<uint64_t> sizes, counts;
+  std::vector<std::string> types;
   uint64_t width = 0, height = 1;
   std::string data;
   std::string unknown_keyword;  // The first header line PCD does not define.
@@ -82,6 +84,7 @@ std::streamoff ReadPcdHeader(std::ifstream& in, PcdHeader& h, bool& numbers_ok) 
     if (t[0] == "FIELDS") h.fields = t.size() - 1;
     if (t[0] == "SIZE") numbers_ok &= ParseUints(t, h.sizes);
     if (t[0] == "COUNT") numbers_ok &= ParseUints(t, h.counts);
+    if (t[0] == "TYPE") h.types.assign(t.begin() + 1, t.end());
     if (t[0] == "WIDTH") numbers_ok &= t.size() == 2 && ToUint(t[1], h.width);
     if (t[0] == "HEIGHT") numbers_ok &= t.size() == 2 && ToUint(t[1], h.height);
     if (t[0] == "DATA") {
@@ -121,6 +124,21 @@ absl::Status CheckCompressed(const std::string& path, std::ifstream& in, std::st
   return absl::OkStatus();
 }
 
+// The TYPE/SIZE pairs PCL's PCD reader can decode (it reads TYPE
+// case-insensitively); others crash it.
+bool IsPcdFieldType(const std::string& type, uint64_t size) {
+  if (type.size() != 1) return false;
+  switch (std::toupper(static_cast<unsigned char>(type[0]))) {
+    case 'I':
+    case 'U':
+      return size == 1 || size == 2 || size == 4 || size == 8;
+    case 'F':
+      return size == 4 || size == 8;
+    default:
+      return false;
+  }
+}
+
 uint64_t PlyTypeSize(const std::string& type) {
   if (type == "char" || type == "uchar" || type == "int8" || type == "uint8") return 1;
   if (type == "short" || type == "ushort" || type == "int16" || type == "uint16") return 2;
@@ -149,6 +167,13 @@ absl::Status CheckPcdHeader(const std::string& path) {
   }
   if (h.fields == 0) return bad("no FIELDS in the header");
   if (h.sizes.size() != h.fields) return bad("SIZE does not list one size per field");
+  if (h.types.size() != h.fields) return bad("TYPE does not list one type per field");
+  for (size_t i = 0; i < h.fields; ++i) {
+    if (!IsPcdFieldType(h.types[i], h.sizes[i])) {
+      return bad(absl::StrCat("field ", i + 1, " has TYPE '", absl::CHexEscape(h.types[i]),
+                              "' with SIZE ", h.sizes[i], "; PCD knows I/U 1, 2, 4, 8 and F 4, 8"));
+    }
+  }
   if (h.counts.empty()) h.counts.assign(h.fields, 1);
   if (h.counts.size() != h.fields) return bad("COUNT does not list one count per field");
   uint64_t point_bytes = 0;

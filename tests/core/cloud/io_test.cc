@@ -161,6 +161,10 @@ TEST_F(IoTest, CorruptFilesAreInvalidArgumentNamingThePath) {
       {"overflow.pcd", pcd + "WIDTH 18446744073709551615\nHEIGHT 2\nDATA binary\n"},
       {"bad_size.pcd", "FIELDS x y\nSIZE 4\nTYPE F F\nWIDTH 1\nDATA ascii\n1 2\n"},
       {"bad_type.pcd", "FIELDS x\nSIZE 3\nTYPE F\nWIDTH 1\nDATA ascii\n1\n"},
+      // PCL's reader dereferenced null on a two-byte float (fuzz/regressions).
+      {"half_float.pcd", "FIELDS x y\nSIZE 4 2\nTYPE F F\nWIDTH 1\nDATA ascii\n1 2\n"},
+      {"unknown_type.pcd", "FIELDS x\nSIZE 4\nTYPE Q\nWIDTH 1\nDATA ascii\n1\n"},
+      {"missing_type.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F\nWIDTH 1\nDATA ascii\n1 2\n"},
       {"garbage.ply", "this is not a point cloud\n"},
       {"bomb.ply",
        "ply\nformat ascii 1.0\nelement vertex 2000000000000\nproperty float x\nend_header\n1\n"},
