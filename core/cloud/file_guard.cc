@@ -179,7 +179,7 @@ absl::Status CheckPcdHeader(const std::string& path) {
   uint64_t point_bytes = 0;
   uint64_t point_elements = 0;
   for (size_t i = 0; i < h.fields; ++i) {
-    if (h.sizes[i] > 8 || h.counts[i] > (1u << 20)) return bad("implausible SIZE or COUNT");
+    if (h.counts[i] == 0 || h.counts[i] > (1u << 20)) return bad("implausible COUNT");
     point_bytes += h.sizes[i] * h.counts[i];
     point_elements += h.counts[i];
   }

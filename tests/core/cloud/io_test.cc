@@ -164,6 +164,7 @@ TEST_F(IoTest, CorruptFilesAreInvalidArgumentNamingThePath) {
       // PCL's reader dereferenced null on a two-byte float (fuzz/regressions).
       {"half_float.pcd", "FIELDS x y\nSIZE 4 2\nTYPE F F\nWIDTH 1\nDATA ascii\n1 2\n"},
       {"unknown_type.pcd", "FIELDS x\nSIZE 4\nTYPE Q\nWIDTH 1\nDATA ascii\n1\n"},
+      {"zero_count.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 0 1\nWIDTH 1\nDATA binary\n1234"},
       {"missing_type.pcd", "FIELDS x y\nSIZE 4 4\nTYPE F\nWIDTH 1\nDATA ascii\n1 2\n"},
       {"garbage.ply", "this is not a point cloud\n"},
       {"bomb.ply",
