@@ -152,9 +152,41 @@ void ScoreFixtures(const KitchenScan& scan, const std::string& source,
   }
 }
 
+// Why a door's hinge is wrong: the face rectangle against the door's own
+// points (in the rectangle's u / v), and the handles found on the face.
+std::string WrongHingeWhy(const cloud::Points& points, const std::vector<int32_t>& instance,
+                          const SemanticMap& map, int32_t door, int region,
+                          const DetectedHinge& hinge, float axis_error) {
+  const MapRegion& m = map.regions[region];
+  const RegionGeometry& g = m.geometry;
+  float u0 = 1e9f, u1 = -1e9f, v0 = 1e9f, v1 = -1e9f;
+  for (size_t i = 0; i < instance.size(); ++i) {
+    if (instance[i] != door) continue;
+    const Eigen::Vector3f p = points[i];
+    u0 = std::min(u0, g.u.dot(p)), u1 = std::max(u1, g.u.dot(p));
+    v0 = std::min(v0, g.v.dot(p)), v1 = std::max(v1, g.v.dot(p));
+  }
+  std::string handles;
+  for (int f : m.fixtures) {
+    const DetectedFixture& x = map.fixtures[f];
+    if (x.kind != DetectedFixture::Kind::kHandle) continue;
+    absl::StrAppend(&handles, absl::StrFormat(" [u %.3f v %.3f len %.2f %s]", g.u.dot(x.position),
+                                              g.v.dot(x.position), x.size,
+                                              std::abs(x.axis.dot(g.v)) > 0.7f ? "vert" : "horz"));
+  }
+  return absl::StrFormat(
+      "got %s at u %.3f v %.3f, axis off %.1f cm; region %d '%s' (%zu points) extents u "
+      "%.3f..%.3f v %.3f..%.3f, "
+      "door's points u %.3f..%.3f v %.3f..%.3f; handles%s",
+      hinge.side, g.u.dot(hinge.point), g.v.dot(hinge.point), 100 * axis_error, region, m.label,
+      m.region.points.size(), g.u_min, g.u_max, g.v_min, g.v_max, u0, u1, v0, v1,
+      handles.empty() ? " none" : handles);
+}
+
 void ScoreHinges(const KitchenScan& scan, const std::string& source,
-                 const std::vector<int32_t>& instance, const std::map<int32_t, int>& points_of,
-                 const SemanticMap& map, KitchenScores* s) {
+                 const cloud::Points& data_points, const std::vector<int32_t>& instance,
+                 const std::map<int32_t, int>& points_of, const SemanticMap& map,
+                 KitchenScores* s) {
   for (const auto& h : scan.scene.hinges) {
     const auto it = points_of.find(h.door);
     if (it == points_of.end() || it->second < kVisibleDoorPoints) continue;
@@ -182,6 +214,10 @@ void ScoreHinges(const KitchenScan& scan, const std::string& source,
     const bool parallel = std::abs(d.axis.dot(h.axis.cast<float>())) > kAxisParallelCos;
     s->axis_error_sum += dist;
     s->axis_within += parallel && dist <= kAxisWithin;
+    if (d.side != h.side || !parallel || dist > kAxisWithin)
+      s->misses.push_back(
+          absl::StrFormat("%s door %d (hinge %s): %s", source, h.door, h.side,
+                          WrongHingeWhy(data_points, instance, map, h.door, region, d, dist)));
   }
 }
 
@@ -254,7 +290,7 @@ absl::Status ScoreMap(const KitchenScan& scan, const TrainingScan& data, const S
   for (int32_t id : *instance) ++points_of[id];
   ScoreItems(data, map, scores);
   ScoreFixtures(scan, source, *instance, points_of, map, scores);
-  ScoreHinges(scan, source, *instance, points_of, map, scores);
+  ScoreHinges(scan, source, data.points, *instance, points_of, map, scores);
   for (const auto& w : map.warnings) scores->warnings.push_back(w);
   return absl::OkStatus();
 }

@@ -2,13 +2,15 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 
 namespace percept::kitchen {
 
 std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face,
                                            const Eigen::Vector3f& normal,
                                            const std::vector<const DetectedFixture*>& fixtures,
-                                           int region_index, double depth) {
+                                           int region_index, double depth, bool along_handle) {
   const DetectedFixture* handle = nullptr;
   for (const auto* f : fixtures) {
     if (f->kind == DetectedFixture::Kind::kHandle && (!handle || f->size > handle->size))
@@ -17,8 +19,19 @@ std::optional<DetectedHinge> EstimateHinge(const RegionGeometry& face,
   if (!handle) return std::nullopt;
   const float a = face.u.dot(handle->position), b = face.v.dot(handle->position);
   // Distances from the handle to the left, right, bottom and top edges.
-  const std::array<float, 4> edge = {a - face.u_min, face.u_max - a, b - face.v_min,
-                                     face.v_max - b};
+  std::array<float, 4> edge = {a - face.u_min, face.u_max - a, b - face.v_min, face.v_max - b};
+  if (along_handle) {
+    // The bar along v (vertical): the left and right edges; along u: the
+    // bottom and top.
+    const bool vertical_bar =
+        std::abs(handle->axis.dot(face.v)) >= std::abs(handle->axis.dot(face.u));
+    const float inf = std::numeric_limits<float>::infinity();
+    if (vertical_bar) {
+      edge[2] = edge[3] = inf;
+    } else {
+      edge[0] = edge[1] = inf;
+    }
+  }
   const int nearest = static_cast<int>(std::min_element(edge.begin(), edge.end()) - edge.begin());
   static const std::array<const char*, 4> kOpposite = {"right", "left", "top", "bottom"};
   DetectedHinge h;

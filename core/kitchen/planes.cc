@@ -354,16 +354,21 @@ absl::StatusOr<PlaneDecomposition> DecomposePlanes(const cloud::Points& points,
       }
     }
     for (size_t k = 0; k < planes.size(); ++k) {
-      // A later round's plane that repeats an earlier one joins it.
+      // A later round's plane that repeats an earlier one joins it: those of
+      // its points within point_distance of the earlier plane itself (the
+      // repeat may be tilted by up to 3 degrees and its offset is compared
+      // at the origin, so its other members can lie several centimetres
+      // off - handle bars in front of a row of doors); the rest stay free.
       if (round > 0) {
         const int same = SamePlane(out.planes, first, planes[k].fit, o);
         if (same >= 0) {
+          auto& inliers = out.planes[same].inliers;
           for (uint32_t i : members[k]) {
+            if (!(std::abs(out.planes[same].Distance(points[i])) <= o.point_distance)) continue;
             keep[i] = 0;
             out.plane_of_point[i] = same;
+            inliers.push_back(i);
           }
-          auto& inliers = out.planes[same].inliers;
-          inliers.insert(inliers.end(), members[k].begin(), members[k].end());
           std::sort(inliers.begin(), inliers.end());
           continue;
         }

@@ -55,6 +55,7 @@ std::vector<std::pair<std::string, Field>> Fields(MapOptions* o) {
           {"crf.max_iterations", &o->crf.max_iterations},
           {"neighbour_gap", &o->neighbour_gap},
           {"hinge_depth", &o->hinge_depth},
+          {"hinge_along_handle", &o->hinge_along_handle},
           {"no_fixture_distance", &o->no_fixture_distance},
           {"sparse_spacing", &o->sparse_spacing},
           {"max_sparse_scale", &o->max_sparse_scale},
@@ -157,6 +158,8 @@ absl::Status MapOptions::Validate() const {
   if (!(neighbour_gap >= 0)) return absl::InvalidArgumentError("neighbour_gap: must be >= 0");
   if (!(hinge_depth >= 0 && hinge_depth < 0.2))
     return absl::InvalidArgumentError("hinge_depth: must be in [0, 0.2)");
+  if (hinge_along_handle != 0 && hinge_along_handle != 1)
+    return absl::InvalidArgumentError("hinge_along_handle: must be 0 or 1");
   if (!(no_fixture_distance > 0))
     return absl::InvalidArgumentError("no_fixture_distance: must be > 0");
   if (!(sparse_spacing >= 0)) return absl::InvalidArgumentError("sparse_spacing: must be >= 0");
@@ -501,8 +504,8 @@ absl::StatusOr<SemanticMap> BuildMap(const KitchenModel& model, const cloud::Poi
       }
       for (int i : m.fixtures) on_face.push_back(&map.fixtures[i]);
       if (m.label == "cupboard" || m.label == "appliance") {
-        auto hinge =
-            EstimateHinge(rectangles[k], m.region.normal, on_face, faces[k], o.hinge_depth);
+        auto hinge = EstimateHinge(rectangles[k], m.region.normal, on_face, faces[k], o.hinge_depth,
+                                   o.hinge_along_handle != 0);
         if (hinge) {
           m.hinge = static_cast<int>(map.hinges.size());
           map.hinges.push_back(*std::move(hinge));

@@ -45,6 +45,9 @@ struct MapOptions {
   CrfOptions crf;
   double neighbour_gap = 0.05;  // Regions whose boxes are this close are CRF neighbours, metres.
   double hinge_depth = 0.02;    // Hinge axes behind the door face, metres.
+  // 1: the hinge is on one of the two face edges parallel to the handle bar
+  // (EstimateHinge's along_handle); 0: on any of the four (the paper).
+  int hinge_along_handle = 1;
   double no_fixture_distance = 1.0;  // D_m of a face without fixtures, metres.
   // Sparse scans (a real room scan: 112 k points over 25 m). When a scan's
   // point spacing (PointSpacing, world_frame.h) exceeds sparse_spacing metres,

@@ -108,6 +108,45 @@ int HandlesFound(uint32_t seed, const FixtureOptions& options) {
   return handles;
 }
 
+// The hinge is on an edge parallel to the handle's bar (along_handle): a
+// wall cupboard's vertical bar 6 cm above the bottom edge of a face that
+// also holds 0.2 m of the next door (the right edge 0.25 m away) still
+// gives a left hinge; the paper's nearest-of-four-edges rule gives "top". A
+// horizontal bar 3 cm from the left edge of a flap gives a bottom hinge
+// (the four-edge rule: "right").
+TEST(Hinges, AreOnAnEdgeParallelToTheHandleBar) {
+  RegionGeometry g;
+  g.u = Eigen::Vector3f::UnitX();
+  g.v = Eigen::Vector3f::UnitZ();
+  g.u_min = 0, g.u_max = 0.8f, g.v_min = 1.45f, g.v_max = 2.15f;
+  const Eigen::Vector3f normal = -Eigen::Vector3f::UnitY();  // Facing the viewer at -y.
+  DetectedFixture bar;
+  bar.kind = DetectedFixture::Kind::kHandle;
+  bar.position = {0.55f, -0.04f, 1.51f};
+  bar.axis = Eigen::Vector3f::UnitZ();
+  bar.size = 0.14f;
+  auto along = EstimateHinge(g, normal, {&bar}, 3, 0.02);
+  ASSERT_TRUE(along.has_value());
+  EXPECT_EQ(along->side, "left");
+  EXPECT_EQ(along->region, 3);
+  EXPECT_FLOAT_EQ(along->point.x(), 0.0f);
+  EXPECT_FLOAT_EQ(along->point.y(), 0.02f);
+  EXPECT_FLOAT_EQ(along->point.z(), 1.8f);
+  EXPECT_FLOAT_EQ(std::abs(along->axis.z()), 1.0f);
+  auto four = EstimateHinge(g, normal, {&bar}, 3, 0.02, /*along_handle=*/false);
+  ASSERT_TRUE(four.has_value());
+  EXPECT_EQ(four->side, "top");
+  DetectedFixture flap = bar;
+  flap.position = {0.08f, -0.04f, 2.0f};
+  flap.axis = Eigen::Vector3f::UnitX();
+  auto bottom = EstimateHinge(g, normal, {&flap}, 3, 0.02);
+  ASSERT_TRUE(bottom.has_value());
+  EXPECT_EQ(bottom->side, "bottom");
+  EXPECT_FLOAT_EQ(bottom->point.z(), 1.45f);
+  EXPECT_FLOAT_EQ(std::abs(bottom->axis.x()), 1.0f);
+  EXPECT_EQ(EstimateHinge(g, normal, {&flap}, 3, 0.02, false)->side, "right");
+}
+
 TEST(Fixtures, HandleBarsSeenAllRoundWithScanNoiseAreFound) {
   FixtureOptions before;  // Session 5: PCL's pretest, 8 mm.
   before.pretest_points = 0;

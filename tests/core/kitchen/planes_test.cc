@@ -82,6 +82,34 @@ TEST(DecomposePlanes, BoxRoomYieldsExactlySixPlanes) {
   EXPECT_EQ(MatchPlanes(*d, *r, 1000).matched, 6);
 }
 
+// A second-round plane that repeats a first-round one (within 3 degrees,
+// offsets compared at the origin) joins it only with its points that lie
+// within point_distance of the first plane. B, 2.5 degrees off A about the
+// z axis through the origin, is dropped as a repeat of A in round 1 and
+// found again on the leftovers in round 2; its points are 1.7-5.2 cm off A
+// and stay off the planes (before, all 8181 joined A).
+TEST(DecomposePlanes, ARepeatedPlaneGivesTheFirstOnlyPointsNearIt) {
+  std::mt19937 rng(3);
+  cloud::Points points;
+  testing::AddRectangle({-1.6f, 0, 0}, {1.4f, 0, 0}, {0, 0, 1}, 0.01f, 0.001f, rng, &points);
+  const size_t a_points = points.size();
+  const float t = std::tan(2.5f * static_cast<float>(M_PI) / 180);
+  testing::AddRectangle({0.4f, -0.4f * t, 0}, {0.8f, -0.8f * t, 0}, {0, 0, 1}, 0.01f, 0.001f, rng,
+                        &points);
+  PlaneOptions o;
+  auto d = DecomposePlanes(points, o);
+  ASSERT_TRUE(d.ok()) << d.status();
+  ASSERT_EQ(d->planes.size(), 1u);
+  const Plane& plane = d->planes[0];
+  int far = 0;
+  for (uint32_t i : plane.inliers) far += std::abs(plane.Distance(points[i])) > o.point_distance;
+  EXPECT_EQ(far, 0);
+  EXPECT_EQ(plane.inliers.size(), a_points);
+  int free_b = 0;
+  for (size_t i = a_points; i < points.size(); ++i) free_b += d->plane_of_point[i] < 0;
+  EXPECT_EQ(free_b, static_cast<int>(points.size() - a_points));
+}
+
 TEST(DecomposePlanes, RejectsBadInput) {
   EXPECT_EQ(DecomposePlanes({}, PlaneOptions{}).status().code(),
             absl::StatusCode::kInvalidArgument);
