@@ -192,6 +192,10 @@ RegionGeometry FaceRectangle(const cloud::Points& points, const std::vector<uint
     const Eigen::Vector3f& p = points[i];
     const float a = g.u.dot(p), b = g.v.dot(p);
     const float da = std::min(a - g.u_min, g.u_max - a), db = std::min(b - g.v_min, g.v_max - b);
+    // Only the outer own_share of the face on each side: the boundary
+    // around a hole in the face's middle (a handle bar's shadow seen from
+    // below) is no edge.
+    if (da < db ? da > o.own_share * g.Width() : db > o.own_share * g.Height()) continue;
     if (da < db) {
       own[a < mid_a ? 0 : 1].push_back(p);
     } else {

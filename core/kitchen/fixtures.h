@@ -73,6 +73,13 @@ struct RectangleOptions {
   double band = 0.06;            // Beyond the region's side, metres.
   double line_distance = 0.006;  // Inlier distance, metres.
   int min_points = 6;            // Evidence needed on a side.
+  // The region's own boundary points count for a side only within this
+  // share of the face's width / height from that side: the outline of a
+  // hole in the face's middle (the shadow a handle bar casts on a wall
+  // cupboard seen from below) moved a bottom edge 0.2 m up, above the
+  // handle; a joint to a neighbour's piece merged into the region (< 1/4
+  // of it, seeds 14, 18, 19) still counts.
+  double own_share = 0.25;
 };
 RegionGeometry FaceRectangle(const cloud::Points& points, const std::vector<uint32_t>& off_plane,
                              const Region& face, const RegionGeometry& geometry,

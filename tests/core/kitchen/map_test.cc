@@ -281,6 +281,45 @@ TEST(FaceRectangle, EdgesComeFromTheGapBehindTheFaceOrTheRegionBoundary) {
   EXPECT_EQ(same.u_max, cut.u_max);
 }
 
+// The region's own boundary counts as a side's evidence only in the outer
+// own_share of the face: on a 0.6 x 0.7 m face whose real bottom outline is
+// seen sparsely (every 3 cm), the dense outline of a handle shadow's hole at
+// v = 0.25 (beyond 0.25 x 0.7 = 0.175) does not move the bottom edge up,
+// while a joint to a merged piece at u = 0.48 (0.12 from the right side,
+// within 0.15) still gives the right edge. With own_share 0.5 the shadow
+// wins (the bottom edge at 0.25).
+TEST(FaceRectangle, OwnBoundaryCountsOnlyNearTheSide) {
+  cloud::Points points;
+  Region face;
+  face.orientation = Orientation::kVertical;
+  face.normal = -Eigen::Vector3f::UnitY();
+  face.d = 0;
+  auto add = [&](float x, float z) {
+    face.boundary.push_back(static_cast<uint32_t>(points.size()));
+    points.emplace_back(x, 0, z);
+  };
+  for (float x = 0; x <= 0.6f; x += 0.03f) add(x, 0);           // Bottom, sparse.
+  for (float x = 0; x <= 0.6f; x += 0.03f) add(x, 0.7f);        // Top, sparse.
+  for (float z = 0.03f; z < 0.7f; z += 0.03f) add(0, z);        // Left, sparse.
+  for (float z = 0.03f; z < 0.7f; z += 0.03f) add(0.6f, z);     // Right, sparse.
+  for (float x = 0.2f; x <= 0.4f; x += 0.0025f) add(x, 0.25f);  // Shadow top.
+  for (float z = 0.13f; z < 0.57f; z += 0.005f) add(0.48f, z);  // Joint.
+  RegionGeometry g;
+  g.u = Eigen::Vector3f::UnitX();
+  g.v = Eigen::Vector3f::UnitZ();
+  g.u_min = 0, g.u_max = 0.6f, g.v_min = 0, g.v_max = 0.7f;
+  const RegionGeometry r = FaceRectangle(points, {}, face, g);
+  EXPECT_NEAR(r.v_min, 0.0f, 1e-4f);
+  EXPECT_NEAR(r.v_max, 0.7f, 1e-4f);
+  EXPECT_NEAR(r.u_min, 0.0f, 1e-4f);
+  EXPECT_NEAR(r.u_max, 0.48f, 1e-4f);
+  RectangleOptions half;
+  half.own_share = 0.5;
+  const RegionGeometry h = FaceRectangle(points, {}, face, g, half);
+  EXPECT_NEAR(h.v_min, 0.25f, 1e-4f);
+  EXPECT_NEAR(h.u_max, 0.48f, 1e-4f);
+}
+
 // A model with all weights zero: every horizontal region is a floor (the
 // first label wins ties), so a scan has a floor and never a ceiling.
 KitchenModel ZeroModel() {
