@@ -108,6 +108,45 @@ int HandlesFound(uint32_t seed, const FixtureOptions& options) {
   return handles;
 }
 
+// The hinge is on an edge parallel to the handle's bar (along_handle): a
+// wall cupboard's vertical bar 6 cm above the bottom edge of a face that
+// also holds 0.2 m of the next door (the right edge 0.25 m away) still
+// gives a left hinge; the paper's nearest-of-four-edges rule gives "top". A
+// horizontal bar 3 cm from the left edge of a flap gives a bottom hinge
+// (the four-edge rule: "right").
+TEST(Hinges, AreOnAnEdgeParallelToTheHandleBar) {
+  RegionGeometry g;
+  g.u = Eigen::Vector3f::UnitX();
+  g.v = Eigen::Vector3f::UnitZ();
+  g.u_min = 0, g.u_max = 0.8f, g.v_min = 1.45f, g.v_max = 2.15f;
+  const Eigen::Vector3f normal = -Eigen::Vector3f::UnitY();  // Facing the viewer at -y.
+  DetectedFixture bar;
+  bar.kind = DetectedFixture::Kind::kHandle;
+  bar.position = {0.55f, -0.04f, 1.51f};
+  bar.axis = Eigen::Vector3f::UnitZ();
+  bar.size = 0.14f;
+  auto along = EstimateHinge(g, normal, {&bar}, 3, 0.02);
+  ASSERT_TRUE(along.has_value());
+  EXPECT_EQ(along->side, "left");
+  EXPECT_EQ(along->region, 3);
+  EXPECT_FLOAT_EQ(along->point.x(), 0.0f);
+  EXPECT_FLOAT_EQ(along->point.y(), 0.02f);
+  EXPECT_FLOAT_EQ(along->point.z(), 1.8f);
+  EXPECT_FLOAT_EQ(std::abs(along->axis.z()), 1.0f);
+  auto four = EstimateHinge(g, normal, {&bar}, 3, 0.02, /*along_handle=*/false);
+  ASSERT_TRUE(four.has_value());
+  EXPECT_EQ(four->side, "top");
+  DetectedFixture flap = bar;
+  flap.position = {0.08f, -0.04f, 2.0f};
+  flap.axis = Eigen::Vector3f::UnitX();
+  auto bottom = EstimateHinge(g, normal, {&flap}, 3, 0.02);
+  ASSERT_TRUE(bottom.has_value());
+  EXPECT_EQ(bottom->side, "bottom");
+  EXPECT_FLOAT_EQ(bottom->point.z(), 1.45f);
+  EXPECT_FLOAT_EQ(std::abs(bottom->axis.x()), 1.0f);
+  EXPECT_EQ(EstimateHinge(g, normal, {&flap}, 3, 0.02, false)->side, "right");
+}
+
 TEST(Fixtures, HandleBarsSeenAllRoundWithScanNoiseAreFound) {
   FixtureOptions before;  // Session 5: PCL's pretest, 8 mm.
   before.pretest_points = 0;
@@ -240,6 +279,45 @@ TEST(FaceRectangle, EdgesComeFromTheGapBehindTheFaceOrTheRegionBoundary) {
   const RegionGeometry same = FaceRectangle(points, {}, bare, cut);
   EXPECT_EQ(same.u_min, cut.u_min);
   EXPECT_EQ(same.u_max, cut.u_max);
+}
+
+// The region's own boundary counts as a side's evidence only in the outer
+// own_share of the face: on a 0.6 x 0.7 m face whose real bottom outline is
+// seen sparsely (every 3 cm), the dense outline of a handle shadow's hole at
+// v = 0.25 (beyond 0.25 x 0.7 = 0.175) does not move the bottom edge up,
+// while a joint to a merged piece at u = 0.48 (0.12 from the right side,
+// within 0.15) still gives the right edge. With own_share 0.5 the shadow
+// wins (the bottom edge at 0.25).
+TEST(FaceRectangle, OwnBoundaryCountsOnlyNearTheSide) {
+  cloud::Points points;
+  Region face;
+  face.orientation = Orientation::kVertical;
+  face.normal = -Eigen::Vector3f::UnitY();
+  face.d = 0;
+  auto add = [&](float x, float z) {
+    face.boundary.push_back(static_cast<uint32_t>(points.size()));
+    points.emplace_back(x, 0, z);
+  };
+  for (float x = 0; x <= 0.6f; x += 0.03f) add(x, 0);           // Bottom, sparse.
+  for (float x = 0; x <= 0.6f; x += 0.03f) add(x, 0.7f);        // Top, sparse.
+  for (float z = 0.03f; z < 0.7f; z += 0.03f) add(0, z);        // Left, sparse.
+  for (float z = 0.03f; z < 0.7f; z += 0.03f) add(0.6f, z);     // Right, sparse.
+  for (float x = 0.2f; x <= 0.4f; x += 0.0025f) add(x, 0.25f);  // Shadow top.
+  for (float z = 0.13f; z < 0.57f; z += 0.005f) add(0.48f, z);  // Joint.
+  RegionGeometry g;
+  g.u = Eigen::Vector3f::UnitX();
+  g.v = Eigen::Vector3f::UnitZ();
+  g.u_min = 0, g.u_max = 0.6f, g.v_min = 0, g.v_max = 0.7f;
+  const RegionGeometry r = FaceRectangle(points, {}, face, g);
+  EXPECT_NEAR(r.v_min, 0.0f, 1e-4f);
+  EXPECT_NEAR(r.v_max, 0.7f, 1e-4f);
+  EXPECT_NEAR(r.u_min, 0.0f, 1e-4f);
+  EXPECT_NEAR(r.u_max, 0.48f, 1e-4f);
+  RectangleOptions half;
+  half.own_share = 0.5;
+  const RegionGeometry h = FaceRectangle(points, {}, face, g, half);
+  EXPECT_NEAR(h.v_min, 0.25f, 1e-4f);
+  EXPECT_NEAR(h.u_max, 0.48f, 1e-4f);
 }
 
 // A model with all weights zero: every horizontal region is a floor (the
