@@ -149,6 +149,12 @@ AmplitudeStats GrowAmplitudeRegions(const AmplitudeInput& in, const Segmentation
     Describe(in, o.plane_distance, &regions.back());
   }
   for (const Region& r : regions) Relabel(in, s, o, r);
+  if (in.region != nullptr) {
+    in.region->assign(in.seg->roles.size(), -1);
+    for (size_t k = 0; k < regions.size(); ++k) {
+      for (uint32_t i : regions[k].pixels) (*in.region)[i] = static_cast<int32_t>(k);
+    }
+  }
   return s;
 }
 

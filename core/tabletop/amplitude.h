@@ -15,6 +15,8 @@ struct AmplitudeInput {
   const std::vector<float>* amplitude = nullptr;  // One per pixel.
   const cloud::Points* points = nullptr;          // One per pixel (NaN: invalid).
   Segmentation* seg = nullptr;  // Plane and geometric roles in; roles refined out.
+  // Out when not null: per pixel the id of its amplitude region, -1 none.
+  std::vector<int32_t>* region = nullptr;
 };
 
 // Estimates mu, sigma over T and mu-bar (equation 1) over T's 4-neighbour

@@ -87,7 +87,10 @@ const std::vector<std::string>& SegmentationKeys() {
                                                 "range_compensated_amplitude",
                                                 "flying_pixel_jump",
                                                 "low_confidence_share",
-                                                "low_confidence_depth"};
+                                                "low_confidence_depth",
+                                                "amplitude_components",
+                                                "low_confidence_ray_height",
+                                                "component_smooth_deg"};
   return keys;
 }
 
@@ -123,6 +126,7 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       ParseDouble(p, "flying_pixel_jump", &o.segmentation.flying_pixel_jump),
       ParseDouble(p, "low_confidence_share", &o.segmentation.low_confidence_share),
       ParseDouble(p, "low_confidence_depth", &o.segmentation.low_confidence_depth),
+      ParseDouble(p, "component_smooth_deg", &o.segmentation.component_smooth_deg),
       ParseInt(p, "min_cluster_points", &o.segmentation.min_cluster_points),
       ParseInt(p, "min_component_points", &o.segmentation.min_component_points),
       ParseInt(p, "max_clusters", &o.discretizer.max_clusters),
@@ -147,6 +151,16 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       return absl::InvalidArgumentError("range_compensated_amplitude: true or false");
     o.segmentation.range_compensated_amplitude = it->second == "true";
   }
+  if (auto it = p.find("low_confidence_ray_height"); it != p.end()) {
+    if (it->second != "true" && it->second != "false")
+      return absl::InvalidArgumentError("low_confidence_ray_height: true or false");
+    o.segmentation.low_confidence_ray_height = it->second == "true";
+  }
+  if (auto it = p.find("amplitude_components"); it != p.end()) {
+    if (it->second != "true" && it->second != "false")
+      return absl::InvalidArgumentError("amplitude_components: true or false");
+    o.segmentation.amplitude_components = it->second == "true";
+  }
   if (auto s = o.Validate(); !s.ok()) return s;
   return o;
 }
@@ -169,6 +183,9 @@ std::map<std::string, std::string> CategorizerOptions::ToParameters() const {
       {"flying_pixel_jump", absl::StrCat(segmentation.flying_pixel_jump)},
       {"low_confidence_share", absl::StrCat(segmentation.low_confidence_share)},
       {"low_confidence_depth", absl::StrCat(segmentation.low_confidence_depth)},
+      {"amplitude_components", segmentation.amplitude_components ? "true" : "false"},
+      {"low_confidence_ray_height", segmentation.low_confidence_ray_height ? "true" : "false"},
+      {"component_smooth_deg", absl::StrCat(segmentation.component_smooth_deg)},
       {"max_clusters", absl::StrCat(discretizer.max_clusters)},
       {"folds", absl::StrCat(discretizer.folds)}};
 }
@@ -445,7 +462,13 @@ absl::StatusOr<Categorizer> Categorizer::FromProto(const v1::BlnParams& p) {
   if (p.version() != kVersion)
     return absl::InvalidArgumentError(
         absl::StrCat("bln.version: ", p.version(), " is not ", kVersion));
-  auto options = CategorizerOptions::FromParameters({p.options().begin(), p.options().end()});
+  std::map<std::string, std::string> stored(p.options().begin(), p.options().end());
+  // Models saved before these options existed: components by role only,
+  // max_height of low-confidence regions from their points.
+  stored.emplace("amplitude_components", "false");
+  stored.emplace("low_confidence_ray_height", "false");
+  stored.emplace("component_smooth_deg", "0");
+  auto options = CategorizerOptions::FromParameters(stored);
   if (!options.ok())
     return absl::InvalidArgumentError(absl::StrCat("bln.options: ", options.status().message()));
   auto parsed = bln::Declarations::Parse(p.declarations());

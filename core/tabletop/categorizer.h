@@ -39,7 +39,8 @@ struct CategorizerOptions {
   // up (x,y,z), plane_distance, near_height, cluster_tolerance,
   // min_cluster_points, min_component_points, use_amplitude,
   // range_compensated_amplitude, flying_pixel_jump, low_confidence_share,
-  // low_confidence_depth, max_clusters, folds.
+  // low_confidence_depth, amplitude_components, low_confidence_ray_height,
+  // component_smooth_deg, max_clusters, folds.
   static absl::StatusOr<CategorizerOptions> FromParameters(
       const std::map<std::string, std::string>& parameters);
   std::map<std::string, std::string> ToParameters() const;

@@ -108,7 +108,8 @@ void Heights(const cloud::Points& points, const ObjectCandidate& object, const S
     shadow += seg.roles[i] == PointRole::kShadow;
   }
   const double n = static_cast<double>(object.indices.size());
-  (*a)["max_height"] = max_h;
+  // A low-confidence region's points are displaced: its rays give the height.
+  (*a)["max_height"] = std::isfinite(object.ray_height) ? object.ray_height : max_h;
   (*a)["mean_height"] = sum / n;
   (*a)["above_share"] = above / n;
   (*a)["below_share"] = below / n;
@@ -157,8 +158,16 @@ void Components(const cloud::Points& points, const ObjectCandidate& object, cons
       std::max_element(cs.begin(), cs.end(),
                        [](const auto& x, const auto& y) { return x.points < y.points; }) -
       cs.begin());
+  std::vector<size_t> others;
   for (size_t j = 0; j < cs.size(); ++j) {
-    if (j == main) continue;
+    if (j != main) others.push_back(j);
+  }
+  std::stable_sort(others.begin(), others.end(),
+                   [&](size_t x, size_t y) { return cs[x].points > cs[y].points; });
+  if (o.max_relations > 0 && others.size() > static_cast<size_t>(o.max_relations))
+    others.resize(static_cast<size_t>(o.max_relations));
+  std::sort(others.begin(), others.end());
+  for (size_t j : others) {
     const double dh = cs[main].height - cs[j].height;
     const double dr = cs[main].range - cs[j].range;
     ComponentRelation r;
@@ -461,6 +470,7 @@ absl::Status FeatureOptions::Validate() const {
   if (dilate_pixels < 0) return absl::InvalidArgumentError("dilate_pixels: must be >= 0");
   if (min_ellipse_points < 5) return absl::InvalidArgumentError("min_ellipse_points: must be >= 5");
   if (max_ellipses < 0) return absl::InvalidArgumentError("max_ellipses: must be >= 0");
+  if (max_relations < 0) return absl::InvalidArgumentError("max_relations: must be >= 0");
   if (!(max_arc_turn_deg > 0) || !(min_arc_coverage >= 0 && min_arc_coverage <= 1))
     return absl::InvalidArgumentError(
         "max_arc_turn_deg: must be > 0; min_arc_coverage: must be in [0, 1]");

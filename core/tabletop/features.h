@@ -7,6 +7,8 @@
 // degrees, shares in [0, 1]):
 //   normal_angle        mean angle of the point normals to the table normal
 //   max_height, mean_height   distance of the points from the table plane
+//                       (max_height of a low-confidence region: its
+//                       ObjectCandidate::ray_height, read from its rays)
 //   base_area           m^2: occupied leaves of an octree (octree_leaf) over the
 //                       points projected onto the table
 //   volume              m^3: sum over those cells of the highest point above them
@@ -69,6 +71,11 @@ struct FeatureOptions {
   double max_arc_turn_deg = 45;
   double min_arc_coverage = 0.25;
   int max_ellipses = 6;  // Per object, the largest kept.
+  // Relations of the main component to at most this many others, the
+  // largest (0: to all). Each relation is one more factor of the same
+  // object's evidence: an object split into many small parts (a textured
+  // box's stripes, a noisy plate) would otherwise outvote its attributes.
+  int max_relations = 0;
   absl::Status Validate() const;
 };
 

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <deque>
+#include <limits>
+#include <utility>
 
 #include <opencv2/imgproc.hpp>
 
@@ -152,6 +154,50 @@ void AttachLowConfidenceRegions(uint32_t width, uint32_t height,
   clusters->erase(
       std::remove_if(clusters->begin(), clusters->end(), [](const auto& c) { return c.empty(); }),
       clusters->end());
+}
+
+float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region,
+                const Segmentation& seg, const Eigen::Vector3f& viewpoint) {
+  const Eigen::Vector3f& n = seg.normal;
+  const auto horizontal = [&](const Eigen::Vector3f& v) -> Eigen::Vector3f {
+    return v - n.dot(v) * n;
+  };
+  std::vector<std::pair<float, uint32_t>> crossings;  // Horizontal distance, index.
+  std::vector<Eigen::Vector3f> at;                    // Table crossing per entry.
+  for (uint32_t i : region) {
+    const Eigen::Vector3f dir = points[i] - viewpoint;
+    const float along = n.dot(dir);
+    if (!(along < 0)) continue;
+    const float t = -(n.dot(viewpoint) + seg.d) / along;
+    if (!(t > 0)) continue;
+    const Eigen::Vector3f q = viewpoint + t * dir;
+    crossings.emplace_back(horizontal(q - viewpoint).norm(), i);
+    at.push_back(q);
+  }
+  if (crossings.size() < 3) return std::numeric_limits<float>::quiet_NaN();
+  std::vector<size_t> order(crossings.size());
+  for (size_t k = 0; k < order.size(); ++k) order[k] = k;
+  const size_t foot_rank = crossings.size() / 10;
+  std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(foot_rank),
+                   order.end(),
+                   [&](size_t a, size_t b) { return crossings[a].first < crossings[b].first; });
+  const Eigen::Vector3f foot = at[order[foot_rank]];
+  Eigen::Vector3f w = horizontal(foot - viewpoint);
+  if (!(w.norm() > 1e-6f)) return std::numeric_limits<float>::quiet_NaN();
+  w.normalize();
+  std::vector<float> heights;
+  for (const auto& c : crossings) {
+    const Eigen::Vector3f dir = points[c.second] - viewpoint;
+    const float facing = w.dot(dir);
+    if (!(facing > 0)) continue;
+    const Eigen::Vector3f x = viewpoint + (w.dot(foot - viewpoint) / facing) * dir;
+    heights.push_back(std::max(0.f, seg.Height(x)));
+  }
+  if (heights.size() < 3) return std::numeric_limits<float>::quiet_NaN();
+  const size_t top = std::min(heights.size() - 1, heights.size() * 9 / 10);
+  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(top),
+                   heights.end());
+  return heights[top];
 }
 
 }  // namespace percept::tabletop

@@ -48,4 +48,15 @@ void AttachLowConfidenceRegions(uint32_t width, uint32_t height,
                                 std::vector<std::vector<uint32_t>>* regions,
                                 std::vector<std::vector<uint32_t>>* clusters);
 
+// The height of a low-confidence region's object read from its rays rather
+// than its points (section V: the points of glasses and bottles "will be
+// estimated and sampled somewhere else in space", but the pixels they fill
+// are the object's silhouette): each pixel's ray is cut with the upright
+// plane facing the sensor through the region's foot (the 10th percentile,
+// nearest the sensor, of the rays' table crossings), and the height is the
+// 90th percentile of the cuts' heights above the table (>= 0). NaN when
+// fewer than 3 rays go down to the table.
+float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region,
+                const Segmentation& seg, const Eigen::Vector3f& viewpoint);
+
 }  // namespace percept::tabletop

@@ -21,6 +21,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/tabletop/amplitude.h"
+#include "core/tabletop/components.h"
 #include "core/tabletop/flying_pixels.h"
 #include "core/tabletop/low_confidence.h"
 
@@ -279,19 +280,38 @@ void AddComponents(const FinitePoints& f, const std::vector<uint32_t>& positions
   }
 }
 
+// A candidate from its points (positions in f): components from its
+// amplitude regions when `regions` is given (components.h), the points
+// they leave (and all without it) as connected points of one role.
 ObjectCandidate MakeObject(const FinitePoints& f, const std::vector<uint32_t>& cluster,
-                           const std::vector<PointRole>& roles, const SegmentationOptions& o) {
+                           const std::vector<PointRole>& roles, const SegmentationOptions& o,
+                           const RegionImage* regions, const std::vector<uint32_t>& position) {
   ObjectCandidate object;
-  std::vector<uint32_t> by_role[5];
-  for (uint32_t i : cluster) {
-    const uint32_t index = f.index[i];
-    object.indices.push_back(index);
-    by_role[static_cast<int>(roles[index])].push_back(i);
-  }
+  for (uint32_t i : cluster) object.indices.push_back(f.index[i]);
   std::sort(object.indices.begin(), object.indices.end());
+  std::vector<uint32_t> rest = cluster;
+  if (regions != nullptr) {
+    std::vector<uint32_t> left;  // Cloud indices.
+    PartOptions parts;
+    parts.gap = o.cluster_tolerance;
+    parts.min_points = o.min_component_points;
+    parts.by_region = o.amplitude_components;
+    parts.smooth_deg = o.component_smooth_deg;
+    object.components = RegionComponents(*regions, object.indices, parts, &left);
+    rest.clear();
+    for (uint32_t index : left) rest.push_back(position[index]);
+  }
+  std::vector<uint32_t> by_role[5];
+  for (uint32_t i : rest) by_role[static_cast<int>(roles[f.index[i]])].push_back(i);
   for (PointRole role : {PointRole::kOutside, PointRole::kNear, PointRole::kShadow}) {
     AddComponents(f, by_role[static_cast<int>(role)], role, o, &object);
   }
+  // Role order (outside, near, shadow), largest first within a role.
+  std::stable_sort(object.components.begin(), object.components.end(),
+                   [](const Component& a, const Component& b) {
+                     if (a.role != b.role) return a.role < b.role;
+                     return a.indices.size() > b.indices.size();
+                   });
   return object;
 }
 
@@ -519,6 +539,8 @@ absl::Status SegmentationOptions::Validate() const {
     return absl::InvalidArgumentError("low_confidence_depth: must be >= 0");
   if (min_component_points < 1)
     return absl::InvalidArgumentError("min_component_points: must be >= 1");
+  if (!(component_smooth_deg >= 0 && component_smooth_deg < 90))
+    return absl::InvalidArgumentError("component_smooth_deg: must be in [0, 90)");
   return absl::OkStatus();
 }
 
@@ -564,7 +586,9 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
         (*amplitude)[i] *= ((*points)[i] - viewpoint).squaredNorm();
       }
     }
-    AmplitudeInput in{cloud.width, cloud.height, &*amplitude, &*points, &seg};
+    const bool parts = o.amplitude_components || o.component_smooth_deg > 0;
+    AmplitudeInput in{cloud.width, cloud.height, &*amplitude,
+                      &*points,    &seg,         parts ? &seg.amplitude_region : nullptr};
     seg.amplitude = GrowAmplitudeRegions(in, o);
   }
   if (cancel.Cancelled()) return Cancelled();
@@ -614,18 +638,31 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
     MergeAroundOccluders(cloud, *points, o, &clusters);
   }
   if (o.fragment_share > 0) MergeFragments(*points, o, &clusters);
-  for (auto& region : low_regions) clusters.push_back(std::move(region));
+  std::unordered_map<uint32_t, float> ray_height;  // First cloud index -> height.
+  for (auto& region : low_regions) {
+    if (region.empty()) continue;
+    if (o.low_confidence_ray_height)
+      ray_height[region.front()] = RayHeight(*points, region, seg, viewpoint);
+    clusters.push_back(std::move(region));
+  }
   std::stable_sort(clusters.begin(), clusters.end(),
                    [](const auto& a, const auto& b) { return a.size() > b.size(); });
-  {
-    std::vector<uint32_t> position(cloud.size(), 0);
-    for (size_t i = 0; i < f.index.size(); ++i) position[f.index[i]] = static_cast<uint32_t>(i);
-    for (auto& c : clusters) {
-      for (uint32_t& i : c) i = position[i];
-    }
+  std::vector<uint32_t> position(cloud.size(), 0);
+  for (size_t i = 0; i < f.index.size(); ++i) position[f.index[i]] = static_cast<uint32_t>(i);
+  std::vector<float> cluster_height(clusters.size(), std::numeric_limits<float>::quiet_NaN());
+  for (size_t k = 0; k < clusters.size(); ++k) {
+    if (clusters[k].empty()) continue;
+    if (auto it = ray_height.find(clusters[k].front()); it != ray_height.end())
+      cluster_height[k] = it->second;
+    for (uint32_t& i : clusters[k]) i = position[i];
   }
-  for (const auto& cluster : clusters) {
-    seg.objects.push_back(MakeObject(f, cluster, seg.roles, o));
+  const RegionImage region_image{cloud.width, cloud.height, &*points, &seg.roles,
+                                 &seg.amplitude_region};
+  const RegionImage* regions = seg.amplitude_region.empty() ? nullptr : &region_image;
+  for (size_t k = 0; k < clusters.size(); ++k) {
+    const auto& cluster = clusters[k];
+    seg.objects.push_back(MakeObject(f, cluster, seg.roles, o, regions, position));
+    seg.objects.back().ray_height = cluster_height[k];
     for (uint32_t i : seg.objects.back().indices) clustered[i] = 1;
   }
   for (size_t i = 0; i < cloud.size(); ++i) {

@@ -12,6 +12,7 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include <Eigen/Core>
@@ -104,6 +105,23 @@ struct SegmentationOptions {
   // the 2-sigma tests of section V separate nothing and flat objects with
   // their own amplitude (silverware) are merged into the table.
   bool range_compensated_amplitude = true;
+  // Components (section V, Fig. 5 left) are the candidate's amplitude
+  // regions: points of one role and one amplitude region, connected, of at
+  // least min_component_points, the smaller regions' points joining the
+  // component they touch (components.h). So a box's faces, a mug's handle,
+  // a bottle's neck become components of their own and the relations of
+  // VI-A describe the object's parts. False (and always without amplitude,
+  // e.g. Kinect): connected points of one role (3D clusters).
+  bool amplitude_components = true;
+  // With amplitude region growing (TOF): > 0 makes components smooth too
+  // (components.h PartOptions::smooth_deg, degrees between neighbouring
+  // points' normals), splitting an object's parts by shape: a box's faces,
+  // a plate's rim from its bottom. 0: no shape split.
+  double component_smooth_deg = 0;
+  // A low-confidence region's max_height is read from its pixels' rays
+  // (low_confidence.h RayHeight) instead of its displaced points: a glass
+  // bottle's region and a glass's then differ in height as the objects do.
+  bool low_confidence_ray_height = true;
 
   absl::Status Validate() const;
 };
@@ -123,6 +141,10 @@ struct Component {
 struct ObjectCandidate {
   std::vector<uint32_t> indices;  // Cloud indices, sorted.
   std::vector<Component> components;
+  // A low-confidence region's height read from its rays (low_confidence.h
+  // RayHeight; with low_confidence_ray_height), metres; NaN otherwise. The
+  // features take it as max_height: the region's points are displaced.
+  float ray_height = std::numeric_limits<float>::quiet_NaN();
 };
 
 struct Segmentation {
@@ -135,6 +157,9 @@ struct Segmentation {
   std::vector<PointRole> roles;         // One per cloud point.
   std::vector<ObjectCandidate> objects;
   AmplitudeStats amplitude;
+  // One per cloud point with amplitude region growing: the point's region
+  // id, -1 none; empty without it.
+  std::vector<int32_t> amplitude_region;
 
   float Height(const Eigen::Vector3f& p) const { return normal.dot(p) + d; }
 };

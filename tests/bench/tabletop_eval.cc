@@ -7,6 +7,8 @@
 //   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
 //                         [--dump FILE]   (every candidate's features, JSON)
 //                         [--laplace X] [--max-clusters N] [--low-confidence X]
+//                         [--amplitude-components 0|1] [--ray-height 0|1]
+//                         [--smooth-deg X] [--max-relations N]
 //                                          (options to compare, on --validation)
 //   percept_tabletop_eval --image SEED FILE   (a view's candidates and ellipses)
 //
@@ -298,8 +300,14 @@ int DrawView(uint64_t seed, const std::string& file) {
 }
 
 int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
-        const std::string& dump, double laplace, int max_clusters, double low_confidence) {
+        const std::string& dump, double laplace, int max_clusters, double low_confidence,
+        int amplitude_components, int ray_height, double smooth_deg, int max_relations) {
   CategorizerOptions options = testing::SimOptions();
+  if (smooth_deg >= 0) options.segmentation.component_smooth_deg = smooth_deg;
+  if (max_relations >= 0) options.features.max_relations = max_relations;
+  if (amplitude_components >= 0)
+    options.segmentation.amplitude_components = amplitude_components != 0;
+  if (ray_height >= 0) options.segmentation.low_confidence_ray_height = ray_height != 0;
   if (low_confidence >= 0) options.segmentation.low_confidence_share = low_confidence;
   if (laplace >= 0) options.laplace = laplace;
   if (max_clusters > 0) options.discretizer.max_clusters = max_clusters;
@@ -357,8 +365,8 @@ int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
   uint64_t test_seed = 100001;
   std::string dump;
-  double laplace = -1, low_confidence = -1;
-  int max_clusters = 0;
+  double laplace = -1, low_confidence = -1, smooth_deg = -1;
+  int max_clusters = 0, amplitude_components = -1, ray_height = -1, max_relations = -1;
   for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--validation") {
@@ -374,6 +382,22 @@ int main(int argc, char** argv) {
     }
     if (flag == "--low-confidence" && i + 1 < argc) {
       low_confidence = std::atof(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--max-relations" && i + 1 < argc) {
+      max_relations = std::atoi(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--smooth-deg" && i + 1 < argc) {
+      smooth_deg = std::atof(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--ray-height" && i + 1 < argc) {
+      ray_height = std::atoi(argv[i + 1]);
+      continue;
+    }
+    if (flag == "--amplitude-components" && i + 1 < argc) {
+      amplitude_components = std::atoi(argv[i + 1]);
       continue;
     }
     if (flag == "--max-clusters" && i + 1 < argc) {
@@ -393,5 +417,6 @@ int main(int argc, char** argv) {
     *target = std::atoi(argv[i + 1]);
   }
   return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters,
-                                low_confidence);
+                                low_confidence, amplitude_components, ray_height, smooth_deg,
+                                max_relations);
 }

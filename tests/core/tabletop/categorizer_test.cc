@@ -164,7 +164,8 @@ TEST(Categorizer, OnlySegmentationOptionsChangePerRequest) {
             "'laplace' cannot be set per request (known: up, plane_distance, near_height, "
             "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
             "range_compensated_amplitude, flying_pixel_jump, low_confidence_share, "
-            "low_confidence_depth; the others are fixed by "
+            "low_confidence_depth, amplitude_components, low_confidence_ray_height, "
+            "component_smooth_deg; the others are fixed by "
             "training)");
   EXPECT_EQ(trained->SegmentationFor({{"plane_distance", "-1"}}).status().code(),
             absl::StatusCode::kInvalidArgument);
