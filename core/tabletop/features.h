@@ -75,7 +75,10 @@ struct FeatureOptions {
   // largest (0: to all). Each relation is one more factor of the same
   // object's evidence: an object split into many small parts (a textured
   // box's stripes, a noisy plate) would otherwise outvote its attributes.
-  int max_relations = 0;
+  // 3 chosen on the validation scenes with 25-degree smooth components
+  // (full model overall / objects; ray height on: all 0.767 / 0.836, 1
+  // 0.780 / 0.856, 2 0.784 / 0.862; off: 2 0.798 / 0.862, 3 0.801 / 0.867).
+  int max_relations = 3;
   absl::Status Validate() const;
 };
 

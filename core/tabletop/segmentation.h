@@ -105,23 +105,33 @@ struct SegmentationOptions {
   // the 2-sigma tests of section V separate nothing and flat objects with
   // their own amplitude (silverware) are merged into the table.
   bool range_compensated_amplitude = true;
-  // Components (section V, Fig. 5 left) are the candidate's amplitude
-  // regions: points of one role and one amplitude region, connected, of at
-  // least min_component_points, the smaller regions' points joining the
-  // component they touch (components.h). So a box's faces, a mug's handle,
-  // a bottle's neck become components of their own and the relations of
-  // VI-A describe the object's parts. False (and always without amplitude,
-  // e.g. Kinect): connected points of one role (3D clusters).
-  bool amplitude_components = true;
-  // With amplitude region growing (TOF): > 0 makes components smooth too
-  // (components.h PartOptions::smooth_deg, degrees between neighbouring
-  // points' normals), splitting an object's parts by shape: a box's faces,
-  // a plate's rim from its bottom. 0: no shape split.
-  double component_smooth_deg = 0;
-  // A low-confidence region's max_height is read from its pixels' rays
-  // (low_confidence.h RayHeight) instead of its displaced points: a glass
-  // bottle's region and a glass's then differ in height as the objects do.
-  bool low_confidence_ray_height = true;
+  // Components (section V, Fig. 5 left) from the amplitude region growing
+  // (TOF only; components.h): a candidate's points of one role, connected,
+  // split into parts; parts of at least min_component_points are
+  // components, the smaller parts' points join the component they touch.
+  // amplitude_components: a part lies in one amplitude region.
+  // component_smooth_deg > 0: a part is smooth, neighbouring points' normals
+  // within this angle (degrees), so a box's faces, a plate's rim and bottom,
+  // a mug's body and handle become components of their own and the
+  // relations of VI-A describe the object's parts.
+  // Defaults chosen on the validation scenes (seeds 200001-30, 40 training
+  // scenes; full model overall / objects): role + 3D only 0.784 / 0.836;
+  // amplitude regions 0.784 / 0.831 (a textured box's stripes become
+  // components; with smooth parts too 0.784 / 0.846); smooth 25 deg with
+  // max_relations 3 0.801 / 0.867 (20 deg 0.791 / 0.851 with max_relations
+  // 2; 35 deg 0.777 / 0.836 with max_relations 2 and the ray height on). Both off
+  // (and always without amplitude, e.g. Kinect): connected points of one
+  // role (3D clusters).
+  bool amplitude_components = false;
+  double component_smooth_deg = 25;
+  // A low-confidence region's max_height read from its pixels' rays
+  // (low_confidence.h RayHeight) instead of its displaced points. It
+  // separates glass bottles (0.16-0.26 m) from glasses (0.10-0.16 m) on the
+  // validation scenes, but flips no decision there (the BLN's other
+  // attributes outvote it) and cost 4 candidates overall (smooth 25 deg,
+  // max_relations 2: 0.784 / 0.862 with it, 0.798 / 0.862 without), so it
+  // is off by default.
+  bool low_confidence_ray_height = false;
 
   absl::Status Validate() const;
 };
