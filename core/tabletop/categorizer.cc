@@ -345,6 +345,12 @@ bln::World Categorizer::MakeWorld(const std::vector<ObjectFeatures>& objects) co
     for (const auto& [name, value] : f.attributes) {
       if (auto b = bin(name, value)) w.evidence[bln::GroundKey(name, {o})] = *b;
     }
+    // Discrete attributes (appearance): evidence as they are, where the
+    // model has their function (one without it ignores them).
+    for (const auto& [name, value] : f.labels) {
+      if (!network_ || network_->declarations().FindFunction(name) >= 0)
+        w.evidence[bln::GroundKey(name, {o})] = value;
+    }
     std::vector<std::string> comps;
     for (size_t j = 0; j < f.components.size(); ++j) {
       comps.push_back(absl::StrCat(o, "c", j));

@@ -430,6 +430,7 @@ ObjectFeatures Describe(const SceneData& s, const cloud::PointCloud& cloud, cons
   auto& a = f.attributes;
   a["normal_angle"] = NormalAngle(s.points, object.indices, seg.normal, o.normal_neighbours);
   Heights(s.points, object, seg, &a);
+  f.labels["appearance"] = object.low_confidence_region ? "low_confidence" : "opaque";
   Footprint(s.points, object.indices, seg, o.octree_leaf, &a);
   Shape(s.points, object.indices, &a);
   if (s.confidence)

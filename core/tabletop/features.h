@@ -107,6 +107,11 @@ struct ComponentRelation {
 
 struct ObjectFeatures {
   std::map<std::string, double> attributes;
+  // Discrete attributes, name -> value (the model's listed domains, no EM):
+  //   appearance   "low_confidence" for a low-confidence region (an object
+  //                seen through pass-through and displaced returns: glass,
+  //                a glass bottle), else "opaque" (also without confidence)
+  std::map<std::string, std::string> labels;
   std::vector<ComponentFeatures> components;  // Order of ObjectCandidate::components.
   std::vector<ComponentRelation> relations;
   std::vector<Ellipse> ellipses;

@@ -638,11 +638,14 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
     MergeAroundOccluders(cloud, *points, o, &clusters);
   }
   if (o.fragment_share > 0) MergeFragments(*points, o, &clusters);
-  std::unordered_map<uint32_t, float> ray_height;  // First cloud index -> height.
+  // First cloud index of each low-confidence region -> its ray height (NaN
+  // without low_confidence_ray_height).
+  std::unordered_map<uint32_t, float> ray_height;
   for (auto& region : low_regions) {
     if (region.empty()) continue;
-    if (o.low_confidence_ray_height)
-      ray_height[region.front()] = RayHeight(*points, region, seg, viewpoint);
+    ray_height[region.front()] = o.low_confidence_ray_height
+                                     ? RayHeight(*points, region, seg, viewpoint)
+                                     : std::numeric_limits<float>::quiet_NaN();
     clusters.push_back(std::move(region));
   }
   std::stable_sort(clusters.begin(), clusters.end(),
@@ -650,10 +653,13 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
   std::vector<uint32_t> position(cloud.size(), 0);
   for (size_t i = 0; i < f.index.size(); ++i) position[f.index[i]] = static_cast<uint32_t>(i);
   std::vector<float> cluster_height(clusters.size(), std::numeric_limits<float>::quiet_NaN());
+  std::vector<char> cluster_low(clusters.size(), 0);
   for (size_t k = 0; k < clusters.size(); ++k) {
     if (clusters[k].empty()) continue;
-    if (auto it = ray_height.find(clusters[k].front()); it != ray_height.end())
+    if (auto it = ray_height.find(clusters[k].front()); it != ray_height.end()) {
       cluster_height[k] = it->second;
+      cluster_low[k] = 1;
+    }
     for (uint32_t& i : clusters[k]) i = position[i];
   }
   const RegionImage region_image{cloud.width, cloud.height, &*points, &seg.roles,
@@ -663,6 +669,7 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
     const auto& cluster = clusters[k];
     seg.objects.push_back(MakeObject(f, cluster, seg.roles, o, regions, position));
     seg.objects.back().ray_height = cluster_height[k];
+    seg.objects.back().low_confidence_region = cluster_low[k] != 0;
     for (uint32_t i : seg.objects.back().indices) clustered[i] = 1;
   }
   for (size_t i = 0; i < cloud.size(); ++i) {

@@ -155,6 +155,10 @@ struct ObjectCandidate {
   // RayHeight; with low_confidence_ray_height), metres; NaN otherwise. The
   // features take it as max_height: the region's points are displaced.
   float ray_height = std::numeric_limits<float>::quiet_NaN();
+  // Whether the candidate is a low-confidence region (low_confidence.h):
+  // an object seen through its pass-through and displaced returns (glass)
+  // rather than as a surface. The features' `appearance` (VI-A).
+  bool low_confidence_region = false;
 };
 
 struct Segmentation {

@@ -9,6 +9,8 @@
 //                         [--laplace X] [--max-clusters N] [--low-confidence X]
 //                         [--amplitude-components 0|1] [--ray-height 0|1]
 //                         [--smooth-deg X] [--max-relations N]
+//                         [--declarations FILE]  (a model file instead of
+//                                                 data/bln/tabletop.bln)
 //                                          (options to compare, on --validation)
 //   percept_tabletop_eval --image SEED FILE   (a view's candidates and ellipses)
 //
@@ -24,6 +26,7 @@
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <map>
 #include <set>
 #include <string>
@@ -88,7 +91,8 @@ eval::ConfusionMatrix Score(const Categorizer& c, const Extracted& test) {
 }
 
 // The decision tree's feature vector: every attribute (0 when absent), the
-// ellipse parameters' means and the relation counts.
+// ellipse parameters' means, the relation counts and the appearance (1 for
+// a low-confidence region).
 std::vector<float> TreeFeatures(const ObjectFeatures& f, const std::vector<std::string>& names) {
   std::vector<float> x;
   for (const auto& n : names) {
@@ -104,6 +108,8 @@ std::vector<float> TreeFeatures(const ObjectFeatures& f, const std::vector<std::
   for (const auto& r : f.relations) above += r.level != "same", front += r.depth != "same";
   x.push_back(static_cast<float>(above));
   x.push_back(static_cast<float>(front));
+  const auto appearance = f.labels.find("appearance");
+  x.push_back(appearance != f.labels.end() && appearance->second == "low_confidence" ? 1.f : 0.f);
   return x;
 }
 
@@ -214,8 +220,10 @@ nlohmann::json DumpObjects(const Extracted& e, const Categorizer* c) {
     }
     for (size_t k = 0; k < e.views[v].size(); ++k) {
       const LabeledObject& o = e.views[v][k];
-      nlohmann::json j = {
-          {"view", v}, {"category", kClasses[o.category]}, {"attributes", o.features.attributes}};
+      nlohmann::json j = {{"view", v},
+                          {"category", kClasses[o.category]},
+                          {"attributes", o.features.attributes},
+                          {"labels", o.features.labels}};
       if (k < predicted.size()) {
         j["predicted"] = kClasses[predicted[k].category];
         j["posterior"] = predicted[k].posterior;
@@ -301,7 +309,14 @@ int DrawView(uint64_t seed, const std::string& file) {
 
 int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
         const std::string& dump, double laplace, int max_clusters, double low_confidence,
-        int amplitude_components, int ray_height, double smooth_deg, int max_relations) {
+        int amplitude_components, int ray_height, double smooth_deg, int max_relations,
+        const std::string& declarations_file) {
+  std::string declarations = DefaultDeclarations();
+  if (!declarations_file.empty()) {
+    std::ifstream in(declarations_file);
+    if (!in) return std::fprintf(stderr, "cannot read %s\n", declarations_file.c_str()), 1;
+    declarations.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
   CategorizerOptions options = testing::SimOptions();
   if (smooth_deg >= 0) options.segmentation.component_smooth_deg = smooth_deg;
   if (max_relations >= 0) options.features.max_relations = max_relations;
@@ -326,7 +341,7 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
     CategorizerOptions o = options;
     o.without = without;
     const auto start = Clock::now();
-    auto c = Categorizer::TrainOnObjects(train->views, kClasses, DefaultDeclarations(), o);
+    auto c = Categorizer::TrainOnObjects(train->views, kClasses, declarations, o);
     if (!c.ok()) return std::fprintf(stderr, "%s\n", c.status().ToString().c_str()), 1;
     if (without.empty()) full_train_s = Since(start);
     if (without.empty() && !dump.empty()) {
@@ -364,7 +379,7 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
 int main(int argc, char** argv) {
   int train = 40, test = 15, objects = 12;
   uint64_t test_seed = 100001;
-  std::string dump;
+  std::string dump, declarations;
   double laplace = -1, low_confidence = -1, smooth_deg = -1;
   int max_clusters = 0, amplitude_components = -1, ray_height = -1, max_relations = -1;
   for (int i = 1; i < argc; i += 2) {
@@ -404,6 +419,10 @@ int main(int argc, char** argv) {
       max_clusters = std::atoi(argv[i + 1]);
       continue;
     }
+    if (flag == "--declarations" && i + 1 < argc) {
+      declarations = argv[i + 1];
+      continue;
+    }
     if (flag == "--dump" && i + 1 < argc) {
       dump = argv[i + 1];
       continue;
@@ -418,5 +437,5 @@ int main(int argc, char** argv) {
   }
   return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters,
                                 low_confidence, amplitude_components, ray_height, smooth_deg,
-                                max_relations);
+                                max_relations, declarations);
 }

@@ -112,6 +112,77 @@ TEST(Categorizer, LearnsFlatAgainstTallBoxesAndRoundTripsThroughProto) {
   }
 }
 
+// A class with two appearance modes (opaque and glass bottles) against one
+// with one (glasses): with the observed `appearance` as a parent of the
+// attribute (data/bln/tabletop.bln's 3D fragments), each mode has its own
+// height distribution. Counts with Laplace 1, exact:
+//   bottle: 4 opaque tall, 2 low-confidence short; glass: 1 opaque short,
+//   3 low-confidence short.
+//   P(bottle) = 7/12, P(glass) = 5/12
+//   P(low | bottle) = 3/8, P(low | glass) = 4/6
+//   P(short | bottle, low) = 3/4, P(short | glass, low) = 4/5
+//   P(tall | bottle, opaque) = 5/6, P(tall | glass, opaque) = 1/3
+TEST(Categorizer, AppearanceIsAParentOfTheAttributes) {
+  const std::string declarations = R"(type object component ellipse
+function objectT(object) : classes
+query objectT
+function max_height(object) : learned
+function appearance(object) : {opaque, low_confidence}
+fragment objectT(O)
+fragment appearance(O) | objectT(O)
+fragment max_height(O) | objectT(O), appearance(O)
+)";
+  const auto object = [](int category, double height, bool low) {
+    LabeledObject o;
+    o.category = category;
+    o.features.attributes["max_height"] = height;
+    o.features.labels["appearance"] = low ? "low_confidence" : "opaque";
+    return o;
+  };
+  std::vector<std::vector<LabeledObject>> views(1);
+  for (double h : {0.30, 0.31, 0.32, 0.33}) views[0].push_back(object(0, h, false));
+  for (double h : {0.10, 0.11}) views[0].push_back(object(0, h, true));
+  views[0].push_back(object(1, 0.12, false));
+  for (double h : {0.10, 0.11, 0.12}) views[0].push_back(object(1, h, true));
+  CategorizerOptions options;
+  options.ambiguous_class = "";
+  options.discretizer.max_clusters = 2;
+  auto c = Categorizer::TrainOnObjects(views, {"bottle", "glass"}, declarations, options);
+  ASSERT_TRUE(c.ok()) << c.status();
+  const auto posterior = [&](double height, bool low) {
+    ObjectFeatures f = object(0, height, low).features;
+    auto r = c->Infer({f});
+    EXPECT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ((*r)[0].evidence.at("appearance(o0)"), low ? "low_confidence" : "opaque");
+    return (*r)[0].posterior[0];  // P(bottle).
+  };
+  const double low_short_bottle = 7.0 / 12 * 3.0 / 8 * 3.0 / 4;
+  const double low_short_glass = 5.0 / 12 * 4.0 / 6 * 4.0 / 5;
+  EXPECT_NEAR(posterior(0.105, true), low_short_bottle / (low_short_bottle + low_short_glass),
+              1e-12);
+  const double opaque_tall_bottle = 7.0 / 12 * 5.0 / 8 * 5.0 / 6;
+  const double opaque_tall_glass = 5.0 / 12 * 2.0 / 6 * 1.0 / 3;
+  EXPECT_NEAR(posterior(0.315, false),
+              opaque_tall_bottle / (opaque_tall_bottle + opaque_tall_glass), 1e-12);
+  // A model file without `appearance` grounds no node for it: the label is
+  // ignored and the height alone decides (P(short | bottle) = 3/8,
+  // P(short | glass) = 5/6).
+  const std::string plain = R"(type object component ellipse
+function objectT(object) : classes
+query objectT
+function max_height(object) : learned
+fragment objectT(O)
+fragment max_height(O) | objectT(O)
+)";
+  auto naive = Categorizer::TrainOnObjects(views, {"bottle", "glass"}, plain, options);
+  ASSERT_TRUE(naive.ok()) << naive.status();
+  auto r = naive->Infer({object(0, 0.105, true).features});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ((*r)[0].evidence.count("appearance(o0)"), 0u);
+  EXPECT_NEAR((*r)[0].posterior[0], 7.0 / 12 * 3.0 / 8 / (7.0 / 12 * 3.0 / 8 + 5.0 / 12 * 5.0 / 6),
+              1e-12);
+}
+
 TEST(Categorizer, ASceneWithoutATableHasNoObjects) {
   const Data train = TrainingData(4);
   auto c = Categorizer::Train(train.views, {"flat", "tall"}, DefaultDeclarations(), {});

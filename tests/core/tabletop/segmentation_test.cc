@@ -7,6 +7,7 @@
 #include <random>
 
 #include "core/cloud/point_cloud.h"
+#include "core/tabletop/features.h"
 #include "core/tabletop/scoring.h"
 #include "tests/core/tabletop/synthetic_scene.h"
 
@@ -30,7 +31,11 @@ TEST(Segmentation, FindsTheTableAndEachBoxOnIt) {
   for (const auto& o : seg->objects) {
     ASSERT_FALSE(o.components.empty());
     EXPECT_EQ(o.components.front().role, PointRole::kOutside);
+    EXPECT_FALSE(o.low_confidence_region);  // No confidence field: surfaces.
   }
+  auto features = ComputeFeatures(scene.cloud, *seg, {}, {});
+  ASSERT_TRUE(features.ok()) << features.status();
+  for (const auto& f : *features) EXPECT_EQ(f.labels.at("appearance"), "opaque");
   EXPECT_EQ(seg->amplitude.used, false);  // No amplitude field: geometry only.
 }
 
@@ -201,6 +206,11 @@ TEST(Segmentation, ALowConfidenceGlassPatchBecomesACandidate) {
   EXPECT_EQ(in_glass, pixels);                        // Every displaced return ...
   EXPECT_EQ(seg->objects[0].indices.size(), pixels);  // ... and nothing else.
   EXPECT_EQ(seg->roles[seg->objects[0].indices[0]], PointRole::kOutside);  // ~6 cm below.
+  EXPECT_TRUE(seg->objects[0].low_confidence_region);
+  // Its features say how it was seen: the categorizer's `appearance`.
+  auto features = ComputeFeatures(cloud, *seg, {}, {});
+  ASSERT_TRUE(features.ok()) << features.status();
+  EXPECT_EQ((*features)[0].labels.at("appearance"), "low_confidence");
 
   // Without it the glass is lost: its returns lie below the prism.
   o.low_confidence_share = 0;
