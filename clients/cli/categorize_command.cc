@@ -239,7 +239,8 @@ void AddCategorizeCommand(CLI::App& app, const Globals& globals, Action& action)
                   "Segmentation override KEY=VALUE (repeatable): up, plane_distance, near_height, "
                   "cluster_tolerance, min_cluster_points, min_component_points, use_amplitude, "
                   "range_compensated_amplitude, flying_pixel_jump, low_confidence_share, "
-                  "low_confidence_depth");
+                  "low_confidence_depth, amplitude_components, low_confidence_ray_height, "
+                  "component_smooth_deg");
   cmd->add_flag("--json", o->json, "Print one JSON object");
   cmd->callback(
       [&globals, o, &action] { action = [&globals, o] { return Categorize(globals, *o); }; });
