@@ -108,8 +108,9 @@ void Heights(const cloud::Points& points, const ObjectCandidate& object, const S
     shadow += seg.roles[i] == PointRole::kShadow;
   }
   const double n = static_cast<double>(object.indices.size());
+  (*a)["max_height"] = max_h;
   // A low-confidence region's points are displaced: its rays give the height.
-  (*a)["max_height"] = std::isfinite(object.ray_height) ? object.ray_height : max_h;
+  if (std::isfinite(object.ray_height)) (*a)["ray_height"] = object.ray_height;
   (*a)["mean_height"] = sum / n;
   (*a)["above_share"] = above / n;
   (*a)["below_share"] = below / n;

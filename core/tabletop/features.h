@@ -7,8 +7,8 @@
 // degrees, shares in [0, 1]):
 //   normal_angle        mean angle of the point normals to the table normal
 //   max_height, mean_height   distance of the points from the table plane
-//                       (max_height of a low-confidence region: its
-//                       ObjectCandidate::ray_height, read from its rays)
+//   ray_height          a low-confidence region's height read from its rays
+//                       (ObjectCandidate::ray_height; absent otherwise)
 //   base_area           m^2: occupied leaves of an octree (octree_leaf) over the
 //                       points projected onto the table
 //   volume              m^3: sum over those cells of the highest point above them

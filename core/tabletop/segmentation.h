@@ -124,14 +124,14 @@ struct SegmentationOptions {
   // role (3D clusters).
   bool amplitude_components = false;
   double component_smooth_deg = 25;
-  // A low-confidence region's max_height read from its pixels' rays
-  // (low_confidence.h RayHeight) instead of its displaced points. It
-  // separates glass bottles (0.16-0.26 m) from glasses (0.10-0.16 m) on the
-  // validation scenes, but flips no decision there (the BLN's other
-  // attributes outvote it) and cost 4 candidates overall (smooth 25 deg,
-  // max_relations 2: 0.784 / 0.862 with it, 0.798 / 0.862 without), so it
-  // is off by default.
-  bool low_confidence_ray_height = false;
+  // A low-confidence region's height read from its pixels' rays
+  // (low_confidence.h RayHeight) rather than its displaced points: the
+  // features' `ray_height` (max_height stays the points'). On the
+  // validation scenes with `appearance` in the model (full model overall /
+  // objects): 0.822 / 0.877 either way, bottles 10 of 19 with it against 8
+  // without, every Table I comparison further below the full model; on.
+  // (Taken as max_height instead, it cost 4 candidates: 0.784 / 0.862.)
+  bool low_confidence_ray_height = true;
 
   absl::Status Validate() const;
 };
@@ -153,7 +153,7 @@ struct ObjectCandidate {
   std::vector<Component> components;
   // A low-confidence region's height read from its rays (low_confidence.h
   // RayHeight; with low_confidence_ray_height), metres; NaN otherwise. The
-  // features take it as max_height: the region's points are displaced.
+  // features' ray_height: the region's points are displaced.
   float ray_height = std::numeric_limits<float>::quiet_NaN();
   // Whether the candidate is a low-confidence region (low_confidence.h):
   // an object seen through its pass-through and displaced returns (glass)

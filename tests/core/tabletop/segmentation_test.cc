@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "core/cloud/point_cloud.h"
@@ -211,6 +212,33 @@ TEST(Segmentation, ALowConfidenceGlassPatchBecomesACandidate) {
   auto features = ComputeFeatures(cloud, *seg, {}, {});
   ASSERT_TRUE(features.ok()) << features.status();
   EXPECT_EQ((*features)[0].labels.at("appearance"), "low_confidence");
+  EXPECT_TRUE(std::isfinite(seg->objects[0].ray_height));  // On by default.
+  EXPECT_EQ((*features)[0].attributes.count("ray_height"), 1u);
+
+  // The rays give the region a height as an attribute of its own;
+  // max_height stays its points' (the displaced returns, below the table).
+  auto rays = Segment(cloud, o);
+  ASSERT_TRUE(rays.ok()) << rays.status();
+  ASSERT_EQ(rays->objects.size(), 1u);
+  const ObjectCandidate& region = rays->objects[0];
+  ASSERT_TRUE(std::isfinite(region.ray_height));
+  auto with_rays = ComputeFeatures(cloud, *rays, {}, {});
+  ASSERT_TRUE(with_rays.ok()) << with_rays.status();
+  const auto& a = (*with_rays)[0].attributes;
+  EXPECT_EQ(a.at("ray_height"), region.ray_height);
+  const auto points = cloud::ReadPoints(cloud);
+  double max_height = -1e9;
+  for (uint32_t i : region.indices)
+    max_height = std::max<double>(max_height, rays->Height((*points)[i]));
+  EXPECT_EQ(a.at("max_height"), max_height);
+  EXPECT_LT(max_height, 0);  // Every return displaced below the table.
+  o.low_confidence_ray_height = false;
+  auto off = Segment(cloud, o);
+  ASSERT_TRUE(off.ok()) << off.status();
+  EXPECT_TRUE(std::isnan(off->objects[0].ray_height));
+  auto without = ComputeFeatures(cloud, *off, {}, {});
+  ASSERT_TRUE(without.ok()) << without.status();
+  EXPECT_EQ((*without)[0].attributes.count("ray_height"), 0u);
 
   // Without it the glass is lost: its returns lie below the prism.
   o.low_confidence_share = 0;
