@@ -108,8 +108,9 @@ void Heights(const cloud::Points& points, const ObjectCandidate& object, const S
     shadow += seg.roles[i] == PointRole::kShadow;
   }
   const double n = static_cast<double>(object.indices.size());
+  (*a)["max_height"] = max_h;
   // A low-confidence region's points are displaced: its rays give the height.
-  (*a)["max_height"] = std::isfinite(object.ray_height) ? object.ray_height : max_h;
+  if (std::isfinite(object.ray_height)) (*a)["ray_height"] = object.ray_height;
   (*a)["mean_height"] = sum / n;
   (*a)["above_share"] = above / n;
   (*a)["below_share"] = below / n;
@@ -430,6 +431,7 @@ ObjectFeatures Describe(const SceneData& s, const cloud::PointCloud& cloud, cons
   auto& a = f.attributes;
   a["normal_angle"] = NormalAngle(s.points, object.indices, seg.normal, o.normal_neighbours);
   Heights(s.points, object, seg, &a);
+  f.labels["appearance"] = object.low_confidence_region ? "low_confidence" : "opaque";
   Footprint(s.points, object.indices, seg, o.octree_leaf, &a);
   Shape(s.points, object.indices, &a);
   if (s.confidence)

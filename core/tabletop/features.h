@@ -7,8 +7,8 @@
 // degrees, shares in [0, 1]):
 //   normal_angle        mean angle of the point normals to the table normal
 //   max_height, mean_height   distance of the points from the table plane
-//                       (max_height of a low-confidence region: its
-//                       ObjectCandidate::ray_height, read from its rays)
+//   ray_height          a low-confidence region's height read from its rays
+//                       (ObjectCandidate::ray_height; absent otherwise)
 //   base_area           m^2: occupied leaves of an octree (octree_leaf) over the
 //                       points projected onto the table
 //   volume              m^3: sum over those cells of the highest point above them
@@ -107,6 +107,11 @@ struct ComponentRelation {
 
 struct ObjectFeatures {
   std::map<std::string, double> attributes;
+  // Discrete attributes, name -> value (the model's listed domains, no EM):
+  //   appearance   "low_confidence" for a low-confidence region (an object
+  //                seen through pass-through and displaced returns: glass,
+  //                a glass bottle), else "opaque" (also without confidence)
+  std::map<std::string, std::string> labels;
   std::vector<ComponentFeatures> components;  // Order of ObjectCandidate::components.
   std::vector<ComponentRelation> relations;
   std::vector<Ellipse> ellipses;
