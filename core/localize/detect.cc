@@ -1,7 +1,11 @@
 #include "core/localize/detect.h"
 
 #include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include <opencv2/imgproc.hpp>
@@ -19,6 +23,122 @@ absl::Status DetectOptions::Validate() const {
     return absl::InvalidArgumentError("detect threads must be in [1, 64]");
   return absl::OkStatus();
 }
+
+namespace {
+
+// A cascade laid out for one integral image size (what
+// cv::CascadeClassifier precomputes per scale): every rectangle's four
+// corners as element offsets from the window's corner, so a feature costs
+// a few loads; the arithmetic is Cascade::Run's (haar.cc), so the results
+// are identical. The three integral images share one element stride.
+class LaidOutCascade {
+ public:
+  LaidOutCascade(const Cascade& c, const IntegralImages& ii)
+      : cascade_(c),
+        stride_(static_cast<int>(ii.sum.step1())),
+        sum_(ii.sum.ptr<int>()),
+        tilted_(ii.tilted.ptr<int>()),
+        sqsum_(ii.sqsum.ptr<double>()) {
+    for (const HaarFeature& f : c.features) {
+      Feature out;
+      out.tilted = f.tilted;
+      out.three = f.rects[2].weight != 0.0f;
+      for (int k = 0; k < 3; ++k) {
+        const HaarRect& r = f.rects[k];
+        out.weight[k] = r.weight;
+        if (f.tilted) {
+          out.corner[k] = {At(r.x, r.y), At(r.x - r.h, r.y + r.h), At(r.x + r.w, r.y + r.w),
+                           At(r.x + r.w - r.h, r.y + r.w + r.h)};
+        } else {
+          out.corner[k] = {At(r.x, r.y), At(r.x + r.w, r.y), At(r.x, r.y + r.h),
+                           At(r.x + r.w, r.y + r.h)};
+        }
+      }
+      features_.push_back(out);
+    }
+    const int w = c.width - 2, h = c.height - 2;
+    inner_ = {At(1, 1), At(1 + w, 1), At(1, 1 + h), At(1 + w, 1 + h)};
+    inner_area_ = static_cast<double>(w) * h;
+  }
+
+  // Cascade::Run at (ox, oy).
+  int Run(int ox, int oy) const {
+    const int base = oy * stride_ + ox;
+    bool contrast = false;
+    const float norm = Norm(base, &contrast);
+    if (!contrast) return -1;
+    for (size_t s = 0; s < cascade_.stages.size(); ++s) {
+      const Stage& stage = cascade_.stages[s];
+      double sum = 0;
+      for (const Tree& tree : stage.trees) sum += Evaluate(tree, base, norm);
+      if (sum < stage.threshold) return -static_cast<int>(s);
+    }
+    return 1;
+  }
+  bool Detects(int ox, int oy) const { return Run(ox, oy) == 1; }
+
+ private:
+  using Corners = std::array<int, 4>;
+  struct Feature {
+    std::array<Corners, 3> corner;
+    std::array<float, 3> weight;
+    bool tilted = false, three = false;
+  };
+
+  int At(int x, int y) const { return y * stride_ + x; }
+
+  static int Sum(const int* p, const Corners& c) {
+    // Modular like haar.cc's int64 sums cast to int.
+    return static_cast<int>(static_cast<uint32_t>(p[c[0]]) - static_cast<uint32_t>(p[c[1]]) -
+                            static_cast<uint32_t>(p[c[2]]) + static_cast<uint32_t>(p[c[3]]));
+  }
+
+  // VarianceNormFactor of haar.cc.
+  float Norm(int base, bool* contrast_ok) const {
+    const int valsum = Sum(sum_ + base, inner_);
+    const double* q = sqsum_ + base;
+    const double sq = q[inner_[0]] - q[inner_[1]] - q[inner_[2]] + q[inner_[3]];
+    const unsigned valsqsum = static_cast<unsigned>(sq);
+    double nf = inner_area_ * valsqsum - static_cast<double>(valsum) * valsum;
+    if (nf > 0.) {
+      nf = std::sqrt(nf);
+      const float factor = static_cast<float>(1. / nf);
+      *contrast_ok = inner_area_ * factor < 1e-1;
+      return factor;
+    }
+    *contrast_ok = false;
+    return 1.f;
+  }
+
+  // RawFeatureValue of haar.cc.
+  float Value(const Feature& f, int base) const {
+    const int* p = (f.tilted ? tilted_ : sum_) + base;
+    float value = f.weight[0] * Sum(p, f.corner[0]) + f.weight[1] * Sum(p, f.corner[1]);
+    if (f.three) value += f.weight[2] * Sum(p, f.corner[2]);
+    return value;
+  }
+
+  // Tree::Evaluate of cascade.cc.
+  float Evaluate(const Tree& tree, int base, float norm) const {
+    int idx = 0;
+    do {
+      const TreeNode& node = tree.nodes[idx];
+      const float value = Value(features_[node.feature], base) * norm;
+      idx = value < node.threshold ? node.left : node.right;
+    } while (idx > 0);
+    return tree.leaves[-idx];
+  }
+
+  const Cascade& cascade_;
+  int stride_;
+  const int *sum_, *tilted_;
+  const double* sqsum_;
+  std::vector<Feature> features_;
+  Corners inner_{};
+  double inner_area_ = 0;
+};
+
+}  // namespace
 
 absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::Mat& image_a,
                                                     const Cascade* b, const cv::Mat* image_b,
@@ -69,14 +189,17 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::
         const IntegralImages ia = IntegralImages::Of(sa);
         IntegralImages ib;
         if (b) ib = IntegralImages::Of(sb);
+        const LaidOutCascade fa(a, ia);
+        std::optional<LaidOutCascade> fb;
+        if (b) fb.emplace(*b, ib);
         const int step = f >= 2 ? 1 : 2;
         const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
         for (int y = 0; y + a.height < size.height + 1; y += step)
           for (int x = 0; x + a.width < size.width + 1; x += step) {
-            const int result = a.Run(ia, x, y);
+            const int result = fa.Run(x, y);
             if (result == 0) x += step;  // Rejected by stage 0: OpenCV skips a position.
             if (result != 1) continue;
-            if (b && !b->Detects(ib, x, y)) continue;
+            if (fb && !fb->Detects(x, y)) continue;
             local.emplace_back(cvRound(x * f), cvRound(y * f), window.width, window.height);
           }
       }

@@ -1,11 +1,18 @@
+// GCC 12 reports a false -Wstringop-overread inside Eigen::umeyama on
+// 2 x N matrices (a packet store into the 3 x 3 result) depending on how the
+// ICP loop is inlined; the access is within the object.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wstringop-overread"
+#endif
 #include "core/localize/icp.h"
 #include "core/localize/icp_target.h"
 
 #include <cmath>
+#include <limits>
 
-#define PCL_NO_PRECOMPILE
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
+#include <flann/algorithms/dist.h>
+#include <flann/algorithms/kdtree_single_index.h>
+#include <flann/util/result_set.h>
 #include <Eigen/Geometry>
 
 #include "absl/strings/str_cat.h"
@@ -25,11 +32,43 @@ absl::Status IcpOptions::Validate() const {
   return absl::OkStatus();
 }
 
+// FLANN's single kd-tree (what pcl::KdTreeFLANN builds, same leaf size),
+// used directly so that a search can start with the ICP's distance limit
+// as its bound (NearestWithin).
 struct IcpTarget::Tree {
-  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud{new pcl::PointCloud<pcl::PointXYZ>};
-  pcl::KdTreeFLANN<pcl::PointXYZ> index{false};
-  std::vector<Eigen::Vector3d> normals;  // Per cloud point, or empty.
+  std::vector<float> xyz;  // 3 per point.
+  std::vector<Eigen::Vector3d> points;
+  std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index;
+  std::vector<Eigen::Vector3d> normals;  // Per point, or empty.
 };
+
+namespace {
+
+// FLANN result set for the nearest point with a squared distance of at
+// most `limit_sq`: the search prunes every branch farther than the bound
+// from the start, so a query far from the target costs a few nodes instead
+// of a descent to its nearest point (which ICP would reject anyway).
+class NearestWithin : public flann::ResultSet<float> {
+ public:
+  explicit NearestWithin(double limit_sq)
+      : limit_sq_(limit_sq),
+        worst_(std::nextafter(static_cast<float>(limit_sq), std::numeric_limits<float>::max())) {}
+  bool full() const override { return true; }
+  void addPoint(float dist, size_t index) override {
+    if (dist < worst_) worst_ = dist, index_ = static_cast<int>(index);
+  }
+  float worstDist() const override { return worst_; }
+  // The point's index, -1 when none lies within the limit.
+  int found() const { return index_ >= 0 && worst_ <= limit_sq_ ? index_ : -1; }
+  float squared_distance() const { return worst_; }
+
+ private:
+  double limit_sq_;
+  float worst_;
+  int index_ = -1;
+};
+
+}  // namespace
 
 IcpTarget::IcpTarget(const cloud::Points& data) : IcpTarget(data, {}) {}
 
@@ -39,19 +78,24 @@ IcpTarget::IcpTarget(const cloud::Points& data, const cloud::Points& normals)
   for (size_t i = 0; i < data.size(); ++i) {
     const auto& p = data[i];
     if (!p.allFinite()) continue;
-    tree_->cloud->push_back({p.x(), p.y(), p.z()});
+    tree_->xyz.insert(tree_->xyz.end(), {p.x(), p.y(), p.z()});
+    tree_->points.push_back(p.cast<double>());
     if (with_normals)
       tree_->normals.push_back(normals[i].allFinite() ? Eigen::Vector3d(normals[i].cast<double>())
                                                       : Eigen::Vector3d::Zero());
   }
-  if (!tree_->cloud->empty()) tree_->index.setInputCloud(tree_->cloud);
+  if (tree_->points.empty()) return;
+  tree_->index = std::make_unique<flann::KDTreeSingleIndex<flann::L2_Simple<float>>>(
+      flann::Matrix<float>(tree_->xyz.data(), tree_->points.size(), 3),
+      flann::KDTreeSingleIndexParams(15));
+  tree_->index->buildIndex();
 }
 
 bool IcpTarget::has_normals() const { return !tree_->normals.empty(); }
 
 IcpTarget::~IcpTarget() = default;
 
-size_t IcpTarget::size() const { return tree_->cloud->size(); }
+size_t IcpTarget::size() const { return tree_->points.size(); }
 
 namespace {
 
@@ -94,22 +138,20 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
                               const Eigen::Isometry3d& initial, const IcpOptions& o,
                               const CancelToken& cancel) {
   if (absl::Status s = o.Validate(); !s.ok()) return s;
-  const pcl::PointCloud<pcl::PointXYZ>::Ptr& target = prepared.tree().cloud;
-  const pcl::KdTreeFLANN<pcl::PointXYZ>& tree = prepared.tree().index;
+  const IcpTarget::Tree& tree = prepared.tree();
   std::vector<Eigen::Vector3d> source;
   for (const auto& p : model)
     if (p.allFinite()) source.push_back(p.cast<double>());
-  if (static_cast<int>(target->size()) < o.min_pairs ||
+  if (static_cast<int>(tree.points.size()) < o.min_pairs ||
       static_cast<int>(source.size()) < o.min_pairs)
-    return absl::InvalidArgumentError(absl::StrCat("icp needs at least ", o.min_pairs,
-                                                   " finite model and data points (model ",
-                                                   source.size(), ", data ", target->size(), ")"));
+    return absl::InvalidArgumentError(
+        absl::StrCat("icp needs at least ", o.min_pairs, " finite model and data points (model ",
+                     source.size(), ", data ", tree.points.size(), ")"));
   IcpResult r;
   r.pose = initial;
   double limit = o.max_distance;
   const bool plane = o.point_to_plane && !o.upright && prepared.has_normals();
-  std::vector<int> index(1);
-  std::vector<float> sq(1);
+  const flann::SearchParams search(-1, 0, false);
   for (int it = 0; it < o.iterations; ++it) {
     if (cancel.Cancelled()) return absl::CancelledError("icp cancelled");
     Eigen::Matrix3Xd from(3, source.size()), to(3, source.size()), normal(3, source.size());
@@ -117,13 +159,16 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
     double sum_sq = 0;
     for (const auto& m : source) {
       const Eigen::Vector3d p = r.pose * m;
-      const pcl::PointXYZ q(static_cast<float>(p.x()), static_cast<float>(p.y()),
-                            static_cast<float>(p.z()));
-      if (tree.nearestKSearch(q, 1, index, sq) < 1 || sq[0] > limit * limit) continue;
+      const float q[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()),
+                          static_cast<float>(p.z())};
+      NearestWithin nearest(limit * limit);
+      tree.index->findNeighbors(nearest, q, search);
+      const int found = nearest.found();
+      if (found < 0) continue;
       from.col(pairs) = p;
-      to.col(pairs) = (*target)[index[0]].getVector3fMap().cast<double>();
-      if (plane) normal.col(pairs) = prepared.tree().normals[index[0]];
-      sum_sq += sq[0];
+      to.col(pairs) = tree.points[found];
+      if (plane) normal.col(pairs) = tree.normals[found];
+      sum_sq += nearest.squared_distance();
       ++pairs;
     }
     r.iterations = it + 1;

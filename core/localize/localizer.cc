@@ -1,10 +1,12 @@
 #include "core/localize/localizer.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <map>
 #include <numbers>
+#include <thread>
 
 #define PCL_NO_PRECOMPILE
 #include <pcl/features/normal_3d.h>
@@ -70,6 +72,8 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize free_space_window must be in [0, 8]");
   if (!(free_space_margin > 0))
     return absl::InvalidArgumentError("localize free_space_margin must be > 0");
+  if (threads < 1 || threads > 64)
+    return absl::InvalidArgumentError("localize threads must be in [1, 64]");
   if (!(merge_distance >= 0))
     return absl::InvalidArgumentError("localize merge_distance must be >= 0");
   return absl::OkStatus();
@@ -434,14 +438,32 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
   }
   result.timings.detect_ms = Ms(t0);
   if (o.localize) {
-    for (Localized& l : result.objects) {
-      const ClassModel* model = nullptr;
-      for (const ClassModel& m : models)
-        if (m.object.label == l.label) model = &m;
-      if (absl::Status s =
-              LocalizeBox(*model, *points, result.views[l.view], o, cancel, &l, &result.timings);
-          !s.ok())
-        return s;
+    // Detections are independent: `threads` workers take them in turn;
+    // each keeps its own timings (summed below, so the stage figures are
+    // the work done, not the wall time).
+    const size_t count = result.objects.size();
+    std::vector<absl::Status> status(count);
+    std::vector<LocalizeTimings> spent(count);
+    std::atomic<size_t> next{0};
+    const auto work = [&] {
+      for (size_t k = next++; k < count; k = next++) {
+        Localized& l = result.objects[k];
+        const ClassModel* model = nullptr;
+        for (const ClassModel& m : models)
+          if (m.object.label == l.label) model = &m;
+        status[k] = LocalizeBox(*model, *points, result.views[l.view], o, cancel, &l, &spent[k]);
+      }
+    };
+    std::vector<std::thread> pool;
+    for (int t = 1; t < std::min<int>(o.threads, static_cast<int>(count)); ++t)
+      pool.emplace_back(work);
+    work();
+    for (std::thread& t : pool) t.join();
+    for (size_t k = 0; k < count; ++k) {
+      if (!status[k].ok()) return status[k];
+      result.timings.raycast_ms += spent[k].raycast_ms;
+      result.timings.match_ms += spent[k].match_ms;
+      result.timings.evaluate_ms += spent[k].evaluate_ms;
     }
     // One object seen in two views: keep the better match.
     std::vector<Localized> merged;

@@ -142,6 +142,9 @@ struct LocalizeOptions {
   int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.
+  // Detections localized at once (ray casting, ICP, D), [1, 64]; the
+  // results do not depend on it.
+  int threads = 2;
   LocalizeOptions();
   absl::Status Validate() const;
 };
@@ -161,6 +164,9 @@ struct Localized {
   std::vector<int> indices;  // Their indices in the cloud.
 };
 
+// Per stage: render and detect are wall times; ray cast, match and
+// evaluate are summed over the detections (which run on
+// LocalizeOptions::threads), total is the wall time of the whole call.
 struct LocalizeTimings {
   double render_ms = 0, detect_ms = 0, raycast_ms = 0, match_ms = 0, evaluate_ms = 0, total_ms = 0;
 };

@@ -8,6 +8,12 @@
 #include "absl/strings/str_cat.h"
 
 namespace percept::localize {
+namespace {
+
+// Up to this many ranks are kept by insertion (one pass over the units).
+constexpr size_t kInsertionRanks = 24;
+
+}  // namespace
 
 absl::Status NeuralGasOptions::Validate() const {
   if (samples < 1) return absl::InvalidArgumentError("neural gas samples must be >= 1");
@@ -46,11 +52,32 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
     for (size_t i = 0; i < n; ++i) dist[i] = (w[i] - xi).squaredNorm();
     // Ranks beyond 20 lambda move the vector by less than eps * 2e-9: skip them.
     const size_t ranks = std::min(n, static_cast<size_t>(std::ceil(20 * lambda)) + 1);
-    std::iota(order.begin(), order.end(), 0u);
-    std::partial_sort(order.begin(), order.begin() + ranks, order.end(),
-                      [&](uint32_t a, uint32_t b) { return dist[a] < dist[b]; });
-    for (size_t k = 0; k < ranks; ++k) {
-      const float step = static_cast<float>(eps * std::exp(-static_cast<double>(k) / lambda));
+    // The `ranks` nearest in order of distance (ties by index, so the
+    // result does not depend on the selection algorithm): few ranks (late
+    // steps, small lambda) by insertion into a short sorted list, many by
+    // selection.
+    const auto nearer = [&](uint32_t a, uint32_t b) {
+      return dist[a] < dist[b] || (dist[a] == dist[b] && a < b);
+    };
+    if (ranks <= kInsertionRanks) {
+      size_t kept = 0;
+      for (uint32_t i = 0; i < n; ++i) {
+        if (kept == ranks && !nearer(i, order[kept - 1])) continue;
+        size_t at = kept < ranks ? kept++ : kept - 1;
+        for (; at > 0 && nearer(i, order[at - 1]); --at) order[at] = order[at - 1];
+        order[at] = i;
+      }
+    } else {
+      std::iota(order.begin(), order.end(), 0u);
+      if (ranks < n)
+        std::nth_element(order.begin(), order.begin() + ranks - 1, order.end(), nearer);
+      std::sort(order.begin(), order.begin() + ranks, nearer);
+    }
+    // exp(-k / lambda) as powers of exp(-1 / lambda).
+    const double decay = std::exp(-1 / lambda);
+    double weight = eps;
+    for (size_t k = 0; k < ranks; ++k, weight *= decay) {
+      const float step = static_cast<float>(weight);
       w[order[k]] += step * (xi - w[order[k]]);
     }
   }

@@ -49,6 +49,7 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Double("joint_overlap", &o->detect.joint_overlap),
           Bool("joint_per_window", &o->detect.joint_per_window),
           Int("detect_threads", &o->detect.threads),
+          Int("localize_threads", &o->threads),
           Double("depth_margin", &o->depth_margin),
           Double("max_slide", &o->max_slide),
           Double("floor_height", &o->floor_height),
