@@ -72,6 +72,7 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize free_space_window must be in [0, 8]");
   if (!(free_space_margin > 0))
     return absl::InvalidArgumentError("localize free_space_margin must be > 0");
+  if (coarse_points < 0) return absl::InvalidArgumentError("localize coarse_points must be >= 0");
   if (threads < 1 || threads > 64)
     return absl::InvalidArgumentError("localize threads must be in [1, 64]");
   if (!(merge_distance >= 0))
@@ -332,11 +333,20 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   std::unique_ptr<IcpTarget> own_target;
   if (!model.target) own_target = std::make_unique<IcpTarget>(model.points, model.normals);
   const IcpTarget& target = model.target ? *model.target : *own_target;
+  // The coarse (upright) fits run on at most coarse_points of the data,
+  // evenly strided; the fine fits on all of them.
+  cloud::Points coarse_data;
+  if (o.coarse_points > 0 && data.size() > static_cast<size_t>(o.coarse_points)) {
+    const double stride = static_cast<double>(data.size()) / o.coarse_points;
+    for (int k = 0; k < o.coarse_points; ++k)
+      coarse_data.push_back(data[static_cast<size_t>(k * stride)]);
+  }
+  const cloud::Points& coarse_source = coarse_data.empty() ? data : coarse_data;
   std::vector<std::pair<double, IcpResult>> coarse;
   for (int k = 0; k < o.yaw_starts; ++k) {
     if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
     const Eigen::Isometry3d initial = initial_pose(2 * std::numbers::pi * k / o.yaw_starts);
-    auto r = Icp(data, target, initial.inverse(), o.coarse, cancel);
+    auto r = Icp(coarse_source, target, initial.inverse(), o.coarse, cancel);
     if (!r.ok()) {
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
       continue;

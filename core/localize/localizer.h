@@ -139,6 +139,10 @@ struct LocalizeOptions {
   // on the data's centroid; false: the model's centre half its radius
   // behind the data's centroid, whatever the yaw.
   bool start_at_visible = true;
+  // The upright fits from the yaw starts use at most this many of the
+  // ray-cast points (evenly strided in range order); 0: all. The 6-DoF
+  // refinement always uses all.
+  int coarse_points = 200;
   int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.

@@ -55,6 +55,7 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Double("floor_height", &o->floor_height),
           Int("yaw_starts", &o->yaw_starts),
           Int("refined_starts", &o->refined_starts),
+          Int("coarse_points", &o->coarse_points),
           Double("merge_distance", &o->merge_distance),
           Bool("localize", &o->localize),
           Int("coarse_iterations", &o->coarse.iterations),

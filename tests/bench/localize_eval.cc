@@ -184,6 +184,8 @@ int Run(int argc, char** argv) {
       lo.fine.point_to_plane = v != 0;
     else if (a == "--fine-iterations")
       lo.fine.iterations = v;
+    else if (a == "--coarse-points")
+      lo.coarse_points = v;
     else if (a == "--gas-t-max")
       lo.gas.t_max = v;
     else {
