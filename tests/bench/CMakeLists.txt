@@ -82,6 +82,11 @@ target_link_libraries(percept_kitchen_eval PRIVATE percept_core percept_render p
 # laser scans (for docs/benchmarks/localize.sh).
 add_executable(percept_localize_eval localize_eval.cc)
 target_link_libraries(percept_localize_eval PRIVATE percept_core percept_warnings opencv_objdetect)
+# One scan through the whole localizer, Google Benchmark
+# (PERCEPT_LOCALIZE_CASCADES=DIR of saved cascades).
+add_executable(percept_bench_localize localize_bench.cc)
+target_link_libraries(percept_bench_localize PRIVATE percept_core percept_warnings
+                      benchmark::benchmark)
 # Real data: ICP of 3DTK scan001 onto scan000 from their pose files, with D.
 add_executable(percept_localize_real localize_real.cc)
 target_link_libraries(percept_localize_real PRIVATE percept_core percept_warnings)

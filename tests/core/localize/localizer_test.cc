@@ -95,6 +95,44 @@ TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
   EXPECT_GT(l.points, 100);
 }
 
+// The upright fits from the yaw starts on 200 evenly strided points
+// (coarse_points, the default) end, after the 6-DoF refinement on all
+// points, where the fits on all points end.
+TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
+  Fixture f = MakeFixture();
+  ASSERT_GE(f.view, 0);
+  PrepareModel(&f.model);
+  LocalizeOptions o;
+  o.floor_height = 0;
+  EXPECT_EQ(o.coarse_points, 200);
+  std::vector<Localized> results;
+  for (const int coarse_points : {0, 200}) {
+    o.coarse_points = coarse_points;
+    Localized l;
+    l.box = f.box.box;
+    LocalizeTimings timings;
+    ASSERT_TRUE(LocalizeBox(f.model, f.points, f.views[f.view], o, {}, &l, &timings).ok());
+    ASSERT_TRUE(l.localized);
+    results.push_back(l);
+  }
+  ASSERT_GT(results[0].points, 200);  // The subset is a real one.
+  const Eigen::Isometry3d between = results[0].pose.inverse() * results[1].pose;
+  EXPECT_LT(between.translation().norm(), 0.001);
+  EXPECT_LT(Degrees(between.linear()), 0.1);
+  EXPECT_EQ(results[0].points, results[1].points);
+}
+
+TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
+  LocalizeOptions o;
+  o.threads = 0;
+  EXPECT_EQ(o.Validate().message(), "localize threads must be in [1, 64]");
+  o.threads = 2;
+  o.coarse_points = -1;
+  EXPECT_EQ(o.Validate().message(), "localize coarse_points must be >= 0");
+  o.coarse_points = 0;
+  EXPECT_TRUE(o.Validate().ok());
+}
+
 TEST(LocalizeBoxTest, FineIcpFromAPerturbedPoseRecoversTheTruth) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);

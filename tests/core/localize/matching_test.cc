@@ -1,10 +1,14 @@
+#include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numeric>
 #include <random>
 #include <utility>
 
 #include <gtest/gtest.h>
 
 #include "core/localize/icp.h"
+#include "core/localize/icp_target.h"
 #include "core/localize/match_quality.h"
 #include "core/localize/neural_gas.h"
 
@@ -105,6 +109,31 @@ TEST(LocalizeIcpTest, ReportsTooFewPoints) {
             absl::StatusCode::kFailedPrecondition);
 }
 
+// The search bounded by the ICP's limit (icp.cc) pairs exactly the points
+// a brute-force nearest neighbour pairs: one iteration's pairs and rms.
+TEST(LocalizeIcpTest, PairsExactlyThePointsWithinTheLimitAsBruteForce) {
+  const cloud::Points data = ChairLike(2000, 2);
+  const cloud::Points model = Transformed(ChairLike(400, 1), YawPose(0.05, {0.02, -0.01, 0.01}));
+  const IcpTarget target(data);
+  for (const double limit : {0.005, 0.01, 0.03, 0.3}) {
+    IcpOptions o;
+    o.iterations = 1;
+    o.max_distance = o.min_distance = limit;
+    o.min_pairs = 3;
+    auto r = Icp(model, target, Eigen::Isometry3d::Identity(), o);
+    ASSERT_TRUE(r.ok()) << r.status();
+    int pairs = 0;
+    double sum_sq = 0;
+    for (const auto& m : model) {
+      float best = std::numeric_limits<float>::max();
+      for (const auto& d : data) best = std::min(best, (m - d).squaredNorm());
+      if (best <= limit * limit) ++pairs, sum_sq += best;
+    }
+    EXPECT_EQ(r->pairs, pairs) << limit;
+    EXPECT_NEAR(r->rms, std::sqrt(sum_sq / pairs), 1e-6) << limit;
+  }
+}
+
 // A scan-like density: points on a 2 x 1 m plane, dense near x = 0.
 cloud::Points ScannedPlane(int n, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -132,6 +161,52 @@ TEST(LocalizeNeuralGasTest, KeepsThePointCountAndBeatsRandomSampling) {
     random_error += QuantizationError(points, pick) / 5;
   }
   EXPECT_LT(gas_error, 0.8 * random_error) << gas_error << " vs " << random_error;
+}
+
+// The paper's update over every rank, each step fully sorted: what
+// NeuralGas computes with its rank selection and truncation (neural_gas.cc).
+cloud::Points ReferenceGas(const cloud::Points& input, const NeuralGasOptions& o) {
+  std::mt19937_64 rng(o.seed);
+  std::vector<size_t> pick(input.size());
+  std::iota(pick.begin(), pick.end(), 0);
+  std::shuffle(pick.begin(), pick.end(), rng);
+  const size_t n = o.samples;
+  cloud::Points w(n);
+  for (size_t i = 0; i < n; ++i) w[i] = input[pick[i]];
+  std::uniform_int_distribution<size_t> any(0, input.size() - 1);
+  for (int t = 0; t < o.t_max; ++t) {
+    const double frac = static_cast<double>(t) / o.t_max;
+    const double lambda = o.lambda_initial * std::pow(o.lambda_final / o.lambda_initial, frac);
+    const double eps = o.epsilon_initial * std::pow(o.epsilon_final / o.epsilon_initial, frac);
+    const Eigen::Vector3f xi = input[any(rng)];
+    std::vector<float> dist(n);
+    for (size_t i = 0; i < n; ++i) dist[i] = (w[i] - xi).squaredNorm();
+    std::vector<size_t> order(n);
+    std::iota(order.begin(), order.end(), 0);
+    std::sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return dist[a] < dist[b] || (dist[a] == dist[b] && a < b);
+    });
+    for (size_t k = 0; k < n; ++k)
+      w[order[k]] +=
+          static_cast<float>(eps * std::exp(-static_cast<double>(k) / lambda)) * (xi - w[order[k]]);
+  }
+  return w;
+}
+
+TEST(LocalizeNeuralGasTest, EqualsTheFullySortedReference) {
+  const cloud::Points points = ScannedPlane(3000, 7);
+  for (const int samples : {20, 250}) {
+    NeuralGasOptions o;
+    o.samples = samples;
+    o.t_max = 3000;
+    auto gas = NeuralGas(points, o);
+    ASSERT_TRUE(gas.ok()) << gas.status();
+    const cloud::Points reference = ReferenceGas(points, o);
+    double worst = 0;
+    for (int i = 0; i < samples; ++i)
+      worst = std::max<double>(worst, ((*gas)[i] - reference[i]).norm());
+    EXPECT_LT(worst, 1e-5) << samples << " samples";
+  }
 }
 
 TEST(LocalizeNeuralGasTest, RejectsTooFewPointsAndBadOptions) {
