@@ -140,9 +140,11 @@ struct LocalizeOptions {
   // behind the data's centroid, whatever the yaw.
   bool start_at_visible = true;
   // The upright fits from the yaw starts use at most this many of the
-  // ray-cast points (evenly strided in range order); 0: all. The 6-DoF
-  // refinement always uses all.
-  int coarse_points = 200;
+  // ray-cast points (evenly strided in range order); 0 (default): all. The
+  // 6-DoF refinement always uses all. 200 cut the match time by ~40 % with
+  // the same validation count (39 of 52) but lost the Kurt of held-out
+  // scan 3 in server_cascade_kind_test (400 lost another), so it is off.
+  int coarse_points = 0;
   int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.

@@ -96,15 +96,15 @@ TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
 }
 
 // The upright fits from the yaw starts on 200 evenly strided points
-// (coarse_points, the default) end, after the 6-DoF refinement on all
-// points, where the fits on all points end.
+// (coarse_points 200; the default 0 uses all) end, after the 6-DoF
+// refinement on all points, where the fits on all points end (this Kurt).
 TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
   PrepareModel(&f.model);
   LocalizeOptions o;
   o.floor_height = 0;
-  EXPECT_EQ(o.coarse_points, 200);
+  EXPECT_EQ(o.coarse_points, 0);
   std::vector<Localized> results;
   for (const int coarse_points : {0, 200}) {
     o.coarse_points = coarse_points;
