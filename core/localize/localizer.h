@@ -139,9 +139,18 @@ struct LocalizeOptions {
   // on the data's centroid; false: the model's centre half its radius
   // behind the data's centroid, whatever the yaw.
   bool start_at_visible = true;
+  // The upright fits from the yaw starts use at most this many of the
+  // ray-cast points (evenly strided in range order); 0 (default): all. The
+  // 6-DoF refinement always uses all. 200 cut the match time by ~40 % with
+  // the same validation count (39 of 52) but lost the Kurt of held-out
+  // scan 3 in server_cascade_kind_test (400 lost another), so it is off.
+  int coarse_points = 0;
   int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.
+  // Detections localized at once (ray casting, ICP, D), [1, 64]; the
+  // results do not depend on it.
+  int threads = 2;
   LocalizeOptions();
   absl::Status Validate() const;
 };
@@ -161,6 +170,9 @@ struct Localized {
   std::vector<int> indices;  // Their indices in the cloud.
 };
 
+// Per stage: render and detect are wall times; ray cast, match and
+// evaluate are summed over the detections (which run on
+// LocalizeOptions::threads), total is the wall time of the whole call.
 struct LocalizeTimings {
   double render_ms = 0, detect_ms = 0, raycast_ms = 0, match_ms = 0, evaluate_ms = 0, total_ms = 0;
 };
