@@ -65,6 +65,17 @@ absl::Status ParseInt(const std::map<std::string, std::string>& p, const char* k
   return absl::OkStatus();
 }
 
+// "true" or "false", as the server's bool parameters are spelled.
+absl::Status ParseBool(const std::map<std::string, std::string>& p, const char* key, bool* out) {
+  const auto it = p.find(key);
+  if (it == p.end()) return absl::OkStatus();
+  if (it->second != "true" && it->second != "false") {
+    return absl::InvalidArgumentError(absl::StrCat(key, ": true or false"));
+  }
+  *out = it->second == "true";
+  return absl::OkStatus();
+}
+
 absl::Status ParseUp(const std::string& text, Eigen::Vector3f* up) {
   std::vector<std::string> parts = absl::StrSplit(text, ',');
   if (parts.size() != 3) return absl::InvalidArgumentError("up: expected x,y,z");
@@ -130,7 +141,11 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
       ParseInt(p, "min_cluster_points", &o.segmentation.min_cluster_points),
       ParseInt(p, "min_component_points", &o.segmentation.min_component_points),
       ParseInt(p, "max_clusters", &o.discretizer.max_clusters),
-      ParseInt(p, "folds", &o.discretizer.folds)};
+      ParseInt(p, "folds", &o.discretizer.folds),
+      ParseBool(p, "use_amplitude", &o.segmentation.use_amplitude),
+      ParseBool(p, "range_compensated_amplitude", &o.segmentation.range_compensated_amplitude),
+      ParseBool(p, "low_confidence_ray_height", &o.segmentation.low_confidence_ray_height),
+      ParseBool(p, "amplitude_components", &o.segmentation.amplitude_components)};
   for (const auto& s : statuses) {
     if (!s.ok()) return s;
   }
@@ -140,26 +155,6 @@ absl::StatusOr<CategorizerOptions> CategorizerOptions::FromParameters(
   }
   if (auto it = p.find("up"); it != p.end()) {
     if (auto s = ParseUp(it->second, &o.segmentation.up); !s.ok()) return s;
-  }
-  if (auto it = p.find("use_amplitude"); it != p.end()) {
-    if (it->second != "true" && it->second != "false")
-      return absl::InvalidArgumentError("use_amplitude: true or false");
-    o.segmentation.use_amplitude = it->second == "true";
-  }
-  if (auto it = p.find("range_compensated_amplitude"); it != p.end()) {
-    if (it->second != "true" && it->second != "false")
-      return absl::InvalidArgumentError("range_compensated_amplitude: true or false");
-    o.segmentation.range_compensated_amplitude = it->second == "true";
-  }
-  if (auto it = p.find("low_confidence_ray_height"); it != p.end()) {
-    if (it->second != "true" && it->second != "false")
-      return absl::InvalidArgumentError("low_confidence_ray_height: true or false");
-    o.segmentation.low_confidence_ray_height = it->second == "true";
-  }
-  if (auto it = p.find("amplitude_components"); it != p.end()) {
-    if (it->second != "true" && it->second != "false")
-      return absl::InvalidArgumentError("amplitude_components: true or false");
-    o.segmentation.amplitude_components = it->second == "true";
   }
   if (auto s = o.Validate(); !s.ok()) return s;
   return o;
