@@ -77,16 +77,23 @@ void PrepareModel(ClassModel* m) {
   m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
 }
 
+// LocalizeBox on the fixture's Kurt box; the test fails unless it localizes.
+Localized LocalizeFixtureBox(const Fixture& f, const LocalizeOptions& o) {
+  Localized l;
+  l.box = f.box.box;
+  LocalizeTimings timings;
+  EXPECT_TRUE(LocalizeBox(f.model, f.points, f.views[f.view], o, {}, &l, &timings).ok());
+  EXPECT_TRUE(l.localized);
+  return l;
+}
+
 TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
   PrepareModel(&f.model);
   LocalizeOptions o;
   o.floor_height = 0;
-  Localized l;
-  l.box = f.box.box;
-  LocalizeTimings timings;
-  ASSERT_TRUE(LocalizeBox(f.model, f.points, f.views[f.view], o, {}, &l, &timings).ok());
+  const Localized l = LocalizeFixtureBox(f, o);
   ASSERT_TRUE(l.localized);
   const Eigen::Isometry3d error = f.kurt->pose.inverse() * l.pose;
   EXPECT_LT(error.translation().norm(), 0.02);
@@ -108,12 +115,8 @@ TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
   std::vector<Localized> results;
   for (const int coarse_points : {0, 200}) {
     o.coarse_points = coarse_points;
-    Localized l;
-    l.box = f.box.box;
-    LocalizeTimings timings;
-    ASSERT_TRUE(LocalizeBox(f.model, f.points, f.views[f.view], o, {}, &l, &timings).ok());
-    ASSERT_TRUE(l.localized);
-    results.push_back(l);
+    results.push_back(LocalizeFixtureBox(f, o));
+    ASSERT_TRUE(results.back().localized);
   }
   ASSERT_GT(results[0].points, 200);  // The subset is a real one.
   const Eigen::Isometry3d between = results[0].pose.inverse() * results[1].pose;
