@@ -27,8 +27,29 @@ struct Fixture {
   int view = -1;
 };
 
-// Scan 3 of the localization family with fixed sizes, the Kurt's model
-// from its surfaces and its first valid truth box.
+void PrepareModel(ClassModel* m) {
+  // As Prepare does, without the cascade checks.
+  cloud::Points thinned;
+  std::map<std::tuple<int, int, int>, std::pair<Eigen::Vector3d, int>> cells;
+  for (const auto& p : m->points) {
+    auto& c = cells
+                  .try_emplace({static_cast<int>(std::floor(p.x() / 0.01)),
+                                static_cast<int>(std::floor(p.y() / 0.01)),
+                                static_cast<int>(std::floor(p.z() / 0.01))},
+                               Eigen::Vector3d::Zero(), 0)
+                  .first->second;
+    c.first += p.cast<double>();
+    ++c.second;
+  }
+  for (const auto& [key, c] : cells) thinned.push_back((c.first / c.second).cast<float>());
+  m->points = thinned;
+  m->radius = ModelRadius(m->points);
+  m->normals = ModelNormals(m->points, 0.03);
+  m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
+}
+
+// Scan 3 of the localization family with fixed sizes, the Kurt's prepared
+// model from its surfaces and its first valid truth box.
 Fixture MakeFixture() {
   Fixture f;
   auto sim = sim::Simulate({"localization", "laser", 3, {{"fixed_sizes", "1"}}});
@@ -53,28 +74,8 @@ Fixture MakeFixture() {
     for (const TruthBox& t : TruthBoxes(f.views[v], labels, instances, DefaultClasses(), boxes))
       if (t.instance == f.kurt->instance && t.valid) f.box = t, f.view = static_cast<int>(v);
   EXPECT_GE(f.view, 0);
+  PrepareModel(&f.model);
   return f;
-}
-
-void PrepareModel(ClassModel* m) {
-  // As Prepare does, without the cascade checks.
-  cloud::Points thinned;
-  std::map<std::tuple<int, int, int>, std::pair<Eigen::Vector3d, int>> cells;
-  for (const auto& p : m->points) {
-    auto& c = cells
-                  .try_emplace({static_cast<int>(std::floor(p.x() / 0.01)),
-                                static_cast<int>(std::floor(p.y() / 0.01)),
-                                static_cast<int>(std::floor(p.z() / 0.01))},
-                               Eigen::Vector3d::Zero(), 0)
-                  .first->second;
-    c.first += p.cast<double>();
-    ++c.second;
-  }
-  for (const auto& [key, c] : cells) thinned.push_back((c.first / c.second).cast<float>());
-  m->points = thinned;
-  m->radius = ModelRadius(m->points);
-  m->normals = ModelNormals(m->points, 0.03);
-  m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
 }
 
 // LocalizeBox on the fixture's Kurt box; the test fails unless it localizes.
@@ -90,7 +91,6 @@ Localized LocalizeFixtureBox(const Fixture& f, const LocalizeOptions& o) {
 TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
-  PrepareModel(&f.model);
   LocalizeOptions o;
   o.floor_height = 0;
   const Localized l = LocalizeFixtureBox(f, o);
@@ -108,7 +108,6 @@ TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
 TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
-  PrepareModel(&f.model);
   LocalizeOptions o;
   o.floor_height = 0;
   EXPECT_EQ(o.coarse_points, 0);
@@ -139,7 +138,6 @@ TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
 TEST(LocalizeBoxTest, FineIcpFromAPerturbedPoseRecoversTheTruth) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
-  PrepareModel(&f.model);
   cloud::Points data;
   for (const auto& p : f.points)
     if (p.allFinite() && p.z() > 0.03 && f.kurt->Contains(p.cast<double>(), 0.05))
@@ -167,7 +165,6 @@ TEST(LocalizeBoxTest, FineIcpFromAPerturbedPoseRecoversTheTruth) {
 TEST(LocalizeFreeSpaceTest, AModelBeforeTheMeasuredSurfaceViolatesFreeSpace) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
-  PrepareModel(&f.model);
   const RenderedView& view = f.views[f.view];
   const FreeSpace at_truth =
       FreeSpaceCheck(f.model.points, f.kurt->pose, view, 0.05, 2, f.model.normals);
