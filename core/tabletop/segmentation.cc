@@ -638,38 +638,35 @@ absl::StatusOr<Segmentation> Segment(const cloud::PointCloud& cloud, const Segme
     MergeAroundOccluders(cloud, *points, o, &clusters);
   }
   if (o.fragment_share > 0) MergeFragments(*points, o, &clusters);
-  // First cloud index of each low-confidence region -> its ray height (NaN
-  // without low_confidence_ray_height).
-  std::unordered_map<uint32_t, float> ray_height;
+  // Every candidate with where it came from: low-confidence regions carry
+  // their ray height (NaN without low_confidence_ray_height).
+  struct Candidate {
+    std::vector<uint32_t> indices;  // Cloud indices, then positions in f.
+    bool low_confidence = false;
+    float ray_height = std::numeric_limits<float>::quiet_NaN();
+  };
+  std::vector<Candidate> found;
+  for (auto& cluster : clusters)
+    found.push_back({std::move(cluster), false, std::numeric_limits<float>::quiet_NaN()});
   for (auto& region : low_regions) {
     if (region.empty()) continue;
-    ray_height[region.front()] = o.low_confidence_ray_height
-                                     ? RayHeight(*points, region, seg, viewpoint)
-                                     : std::numeric_limits<float>::quiet_NaN();
-    clusters.push_back(std::move(region));
+    const float height = o.low_confidence_ray_height ? RayHeight(*points, region, seg, viewpoint)
+                                                     : std::numeric_limits<float>::quiet_NaN();
+    found.push_back({std::move(region), true, height});
   }
-  std::stable_sort(clusters.begin(), clusters.end(),
-                   [](const auto& a, const auto& b) { return a.size() > b.size(); });
+  std::stable_sort(found.begin(), found.end(), [](const auto& a, const auto& b) {
+    return a.indices.size() > b.indices.size();
+  });
   std::vector<uint32_t> position(cloud.size(), 0);
   for (size_t i = 0; i < f.index.size(); ++i) position[f.index[i]] = static_cast<uint32_t>(i);
-  std::vector<float> cluster_height(clusters.size(), std::numeric_limits<float>::quiet_NaN());
-  std::vector<char> cluster_low(clusters.size(), 0);
-  for (size_t k = 0; k < clusters.size(); ++k) {
-    if (clusters[k].empty()) continue;
-    if (auto it = ray_height.find(clusters[k].front()); it != ray_height.end()) {
-      cluster_height[k] = it->second;
-      cluster_low[k] = 1;
-    }
-    for (uint32_t& i : clusters[k]) i = position[i];
-  }
   const RegionImage region_image{cloud.width, cloud.height, &*points, &seg.roles,
                                  &seg.amplitude_region};
   const RegionImage* regions = seg.amplitude_region.empty() ? nullptr : &region_image;
-  for (size_t k = 0; k < clusters.size(); ++k) {
-    const auto& cluster = clusters[k];
-    seg.objects.push_back(MakeObject(f, cluster, seg.roles, o, regions, position));
-    seg.objects.back().ray_height = cluster_height[k];
-    seg.objects.back().low_confidence_region = cluster_low[k] != 0;
+  for (Candidate& c : found) {
+    for (uint32_t& i : c.indices) i = position[i];
+    seg.objects.push_back(MakeObject(f, c.indices, seg.roles, o, regions, position));
+    seg.objects.back().ray_height = c.ray_height;
+    seg.objects.back().low_confidence_region = c.low_confidence;
     for (uint32_t i : seg.objects.back().indices) clustered[i] = 1;
   }
   for (size_t i = 0; i < cloud.size(); ++i) {
