@@ -129,7 +129,7 @@ sim::Scene WithoutTrees(const sim::Scene& scene) {
 struct Scan {
   cloud::PointCloud cloud;
   cloud::Points points;
-  std::vector<int32_t> raw, instance;
+  std::vector<int32_t> raw, instance, artifact;
 };
 
 Scan ScanScene(const sim::Scene& scene, uint64_t seed) {
@@ -140,6 +140,7 @@ Scan ScanScene(const sim::Scene& scene, uint64_t seed) {
   s.points = Check(cloud::ReadPoints(s.cloud));
   s.raw = Check(cloud::ReadIntField(s.cloud, "label"));
   s.instance = Check(cloud::ReadIntField(s.cloud, "instance"));
+  s.artifact = Check(cloud::ReadIntField(s.cloud, "artifact"));
   return s;
 }
 
@@ -154,6 +155,44 @@ completion::TriangleMesh TrueSurface(const sim::Scene& scene, int32_t instance) 
     }
   }
   return out;
+}
+
+// The diagnostic "true pose" completion of an entity: its sub-class's
+// members moved into the entity's place by their TRUE relative poses (the
+// simulator's window frames), merged, voxel-averaged and meshed as
+// core/completion does. What the method would reach with perfect poses,
+// for telling pose errors from meshing and sub-class errors.
+completion::TriangleMesh TruePoseMesh(const completion::Result& result,
+                                      const completion::Entity& target,
+                                      const std::vector<Eigen::Isometry3d>& true_pose,
+                                      const cloud::Points& points,
+                                      const completion::Options& options) {
+  cloud::Points merged;
+  for (const auto& proto : result.prototypes) {
+    if (proto.label != target.label || proto.subclass != target.subclass) continue;
+    for (int e : proto.entities) {
+      const Eigen::Isometry3f to_target =
+          (true_pose[target.id] * true_pose[e].inverse()).cast<float>();
+      for (uint32_t i : result.entities[e].indices) merged.push_back(to_target * points[i]);
+    }
+  }
+  std::map<std::array<int64_t, 3>, std::pair<Eigen::Vector3d, int>> cells;
+  for (const auto& p : merged) {
+    const double v = options.prototype_voxel;
+    auto& cell = cells
+                     .try_emplace({static_cast<int64_t>(std::floor(p.x() / v)),
+                                   static_cast<int64_t>(std::floor(p.y() / v)),
+                                   static_cast<int64_t>(std::floor(p.z() / v))},
+                                  Eigen::Vector3d::Zero(), 0)
+                     .first->second;
+    cell.first += p.cast<double>();
+    ++cell.second;
+  }
+  cloud::Points averaged;
+  for (const auto& [key, cell] : cells)
+    averaged.push_back((cell.first / cell.second).cast<float>());
+  if (averaged.empty()) return {};
+  return Check(completion::MeshPoints(averaged, options.mesh));
 }
 
 }  // namespace
@@ -207,23 +246,29 @@ int main(int argc, char** argv) {
                      {"complete_seconds", Since(start)},
                      {"stages", result.seconds}});
 
+    // The object most of an entity's points belong to.
+    const auto top_instance = [&](const completion::Entity& e) {
+      std::map<int32_t, int> instances;
+      for (uint32_t i : e.indices) ++instances[occluded.instance[i]];
+      int32_t top = -1;
+      for (const auto& [instance, n] : instances) {
+        if (top < 0 || n > instances[top]) top = instance;
+      }
+      return std::make_pair(top, static_cast<double>(instances[top]) / e.indices.size());
+    };
+    const auto object_of = [&](int32_t instance) -> const sim::Object* {
+      for (const sim::Object& object : scene.objects) {
+        if (object.instance == instance) return &object;
+      }
+      return nullptr;
+    };
+    // Every entity's true frame: the window its points mostly belong to.
+    std::vector<Eigen::Isometry3d> true_pose;
+    for (const auto& e : result.entities) {
+      const sim::Object* object = object_of(top_instance(e).first);
+      true_pose.push_back(object ? object->pose : Eigen::Isometry3d::Identity());
+    }
     if (args.entities) {
-      // The object most of an entity's points belong to.
-      const auto top_instance = [&](const completion::Entity& e) {
-        std::map<int32_t, int> instances;
-        for (uint32_t i : e.indices) ++instances[occluded.instance[i]];
-        int32_t top = -1;
-        for (const auto& [instance, n] : instances) {
-          if (top < 0 || n > instances[top]) top = instance;
-        }
-        return std::make_pair(top, static_cast<double>(instances[top]) / e.indices.size());
-      };
-      const auto object_of = [&](int32_t instance) -> const sim::Object* {
-        for (const sim::Object& object : scene.objects) {
-          if (object.instance == instance) return &object;
-        }
-        return nullptr;
-      };
       for (const auto& e : result.entities) {
         if (e.label != window) continue;
         cloud::Points pts;
@@ -266,12 +311,20 @@ int main(int argc, char** argv) {
     }
     for (const sim::Object& object : scene.objects) {
       if (object.label != facade::kWindow) continue;
-      cloud::Points seen, unoccluded;
+      // `surface_returns`: the unoccluded scan's returns from the window's
+      // surfaces; `unoccluded` also holds its mixed pixels (ranges blended
+      // across a depth edge, in the air between the glass, frame and back:
+      // a quarter to a third of a window's returns), which are no surface
+      // and which no completion should reproduce.
+      cloud::Points seen, unoccluded, surface_returns;
       for (size_t i = 0; i < occluded.points.size(); ++i) {
         if (occluded.instance[i] == object.instance) seen.push_back(occluded.points[i]);
       }
       for (size_t i = 0; i < full.points.size(); ++i) {
-        if (full.instance[i] == object.instance) unoccluded.push_back(full.points[i]);
+        if (full.instance[i] != object.instance) continue;
+        unoccluded.push_back(full.points[i]);
+        if (full.artifact[i] != static_cast<int32_t>(sim::Artifact::kMixedPixel))
+          surface_returns.push_back(full.points[i]);
       }
       if (unoccluded.size() < 50) continue;
       const double occlusion = 1 - static_cast<double>(seen.size()) / unoccluded.size();
@@ -297,27 +350,45 @@ int main(int argc, char** argv) {
                           {"kind", object.kind},
                           {"occlusion", occlusion},
                           {"found", entity != nullptr},
-                          {"completeness_observed", eval::ShareWithin(unoccluded, seen, kNear)},
-                          {"chamfer_observed", eval::ChamferDistance(unoccluded, seen)}};
+                          {"mixed_pixel_share",
+                           1 - static_cast<double>(surface_returns.size()) / unoccluded.size()}};
+      // Completeness against the surface returns (the acceptance's "true
+      // surface"), and against all returns as reported before (suffix
+      // _all_returns).
+      const auto score = [&](const std::string& suffix, const cloud::Points& result_points) {
+        w["completeness" + suffix] = eval::ShareWithin(surface_returns, result_points, kNear);
+        w["completeness" + suffix + "_all_returns"] =
+            eval::ShareWithin(unoccluded, result_points, kNear);
+      };
+      score("_observed", seen);
+      w["chamfer_observed"] = eval::ChamferDistance(surface_returns, seen);
+      w["accuracy_seen"] = eval::ShareWithin(seen, surface, kNear);
       cloud::Points entity_points = seen;
       if (entity) {
         entity_points.clear();
         for (uint32_t i : entity->indices) entity_points.push_back(occluded.points[i]);
       }
+      w["accuracy_entity_points"] = eval::ShareWithin(entity_points, surface, kNear);
       const cloud::Points interpolated =
           completion::FillHolesLinearly(entity_points, args.baseline_cell);
-      w["completeness_interpolated"] = eval::ShareWithin(unoccluded, interpolated, kNear);
+      score("_interpolated", interpolated);
       w["accuracy_interpolated"] = eval::ShareWithin(interpolated, surface, kNear);
-      w["chamfer_interpolated"] = eval::ChamferDistance(unoccluded, interpolated);
+      w["chamfer_interpolated"] = eval::ChamferDistance(surface_returns, interpolated);
       if (entity) {
         const cloud::Points mesh = result.meshes[entity->id].Sample(10000, seed);
-        w["completeness"] = eval::ShareWithin(unoccluded, mesh, kNear);
+        score("", mesh);
         w["accuracy"] = eval::ShareWithin(mesh, surface, kNear);
-        w["chamfer_completed"] = eval::ChamferDistance(unoccluded, mesh);
+        w["chamfer_completed"] = eval::ChamferDistance(surface_returns, mesh);
+        const cloud::Points oracle =
+            TruePoseMesh(result, *entity, true_pose, occluded.points, options).Sample(10000, seed);
+        score("_true_pose", oracle);
+        w["accuracy_true_pose"] = eval::ShareWithin(oracle, surface, kNear);
       } else {
-        w["completeness"] = w["completeness_observed"];
+        score("", seen);
         w["accuracy"] = 0.0;
         w["chamfer_completed"] = w["chamfer_observed"];
+        score("_true_pose", seen);
+        w["accuracy_true_pose"] = 0.0;
       }
       windows.push_back(w);
     }
@@ -351,6 +422,12 @@ int main(int argc, char** argv) {
       {"mean_completeness_interpolated", mean("completeness_interpolated")},
       {"mean_accuracy_interpolated", mean("accuracy_interpolated")},
       {"mean_completeness_observed", mean("completeness_observed")},
+      {"mean_completeness_all_returns", mean("completeness_all_returns")},
+      {"mean_completeness_interpolated_all_returns", mean("completeness_interpolated_all_returns")},
+      {"mean_completeness_observed_all_returns", mean("completeness_observed_all_returns")},
+      {"mean_mixed_pixel_share", mean("mixed_pixel_share")},
+      {"mean_completeness_true_pose", mean("completeness_true_pose")},
+      {"mean_accuracy_true_pose", mean("accuracy_true_pose")},
       {"subclass_adjusted_rand", eval::AdjustedRandIndex(true_kind, found_subclass).value_or(0.0)},
       {"windows_matched", true_kind.size()},
       {"scenes", seeds}};
