@@ -11,6 +11,9 @@
 #include "absl/strings/strip.h"
 #include "core/completion/entities.h"
 
+#include <pcl/kdtree/kdtree_flann.h>
+#include <pcl/point_types.h>
+
 namespace percept::completion {
 namespace {
 
@@ -72,12 +75,38 @@ cloud::Points VoxelAverage(const cloud::Points& points, double voxel) {
   return out;
 }
 
+// The points of `points` with points of at least `support` distinct
+// sources (entities) within `radius` metres.
+cloud::Points Supported(const cloud::Points& points, const std::vector<int>& source, int support,
+                        double radius) {
+  if (support <= 1) return points;
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  tree.setInputCloud(cloud);
+  cloud::Points kept;
+  pcl::Indices near;
+  std::vector<float> squared;
+  std::vector<int> seen;
+  for (size_t i = 0; i < points.size(); ++i) {
+    tree.radiusSearch((*cloud)[i], radius, near, squared);
+    seen.clear();
+    for (int j : near) {
+      if (std::find(seen.begin(), seen.end(), source[j]) == seen.end()) seen.push_back(source[j]);
+      if (static_cast<int>(seen.size()) >= support) break;
+    }
+    if (static_cast<int>(seen.size()) >= support) kept.push_back(points[i]);
+  }
+  return kept.empty() ? points : kept;  // No consensus at all: keep what was seen.
+}
+
 // What Complete works on: the entities and their points.
 struct Work {
   const cloud::Points& points;
   const Options& options;
   std::vector<Entity> entities;
   std::vector<cloud::Points> entity_points;
+  std::vector<std::vector<Eigen::Vector3f>> plane_normals;  // Per entity (shape.h PlaneNormals).
   std::vector<Prototype> prototypes;
 
   void AddEntity(int32_t label, std::vector<uint32_t> indices) {
@@ -86,8 +115,37 @@ struct Work {
     e.label = label;
     e.indices = std::move(indices);
     entity_points.push_back(Gather(points, e.indices));
-    e.box = FitPlaneBox(entity_points.back(), options.plane_distance);
+    plane_normals.push_back(PlaneNormals(entity_points.back(), options.plane_distance));
+    e.box = plane_normals.back().empty()
+                ? FitBox(entity_points.back())
+                : FitBoxOnPlane(entity_points.back(), plane_normals.back()[0]);
     entities.push_back(std::move(e));
+  }
+
+  // Each entity's box plane: of its planes, the orientation that the most
+  // other entities of its class also have a plane in (within 10 degrees;
+  // ties go to the larger plane). The entities of one kind share their
+  // face's orientation, while a reveal, a patch of mixed pixels or the
+  // part of the back seen through the opening outweighs it in some views.
+  void ChooseBoxPlanes() {
+    const float parallel = std::cos(10.0f * 3.14159265f / 180);
+    for (size_t e = 0; e < entities.size(); ++e) {
+      const auto& mine = plane_normals[e];
+      if (mine.size() < 2) continue;
+      size_t best = 0;
+      int best_votes = -1;
+      for (size_t c = 0; c < mine.size(); ++c) {
+        int votes = 0;
+        for (size_t f = 0; f < entities.size(); ++f) {
+          if (f == e || entities[f].label != entities[e].label) continue;
+          votes += std::any_of(
+              plane_normals[f].begin(), plane_normals[f].end(),
+              [&](const Eigen::Vector3f& n) { return std::abs(n.dot(mine[c])) > parallel; });
+        }
+        if (votes > best_votes) best_votes = votes, best = c;
+      }
+      entities[e].box = FitBoxOnPlane(entity_points[e], mine[best]);
+    }
   }
 
   // The references of one class: the medoid (in feature space) of every
@@ -120,31 +178,43 @@ struct Work {
   // members per sub-class, reference first.
   std::vector<std::vector<int>> Assign(const std::vector<int>& refs,
                                        const std::vector<std::vector<int>>& clusters) {
+    std::vector<std::vector<int>> groups;
     std::vector<MatchTarget> targets;
-    for (int r : refs) targets.emplace_back(entity_points[r], entities[r].box, options.match);
-    std::vector<std::vector<int>> groups(refs.size());
-    for (size_t s = 0; s < refs.size(); ++s) groups[s].push_back(refs[s]);
     const auto place = [&](int e, const Match& m, size_t s) {
       entities[e].prototype_to_entity = m.entity_to_reference.inverse();
       entities[e].match_error = m.rms;
       entities[e].inlier_share = m.inlier_share;
       groups[s].push_back(e);
     };
-    std::vector<std::vector<int>> singles;
-    size_t s = 0;
     for (const auto& cluster : clusters) {
       if (cluster.size() < 2) continue;
+      const int ref = refs[groups.size()];
+      std::vector<int> order = {ref};
       for (int e : cluster) {
-        if (e != refs[s]) place(e, targets[s].Align(entity_points[e], entities[e].box), s);
+        if (e != ref) order.push_back(e);
       }
-      ++s;
+      std::vector<cloud::Points> members;
+      std::vector<OrientedBox> boxes;
+      for (int e : order) members.push_back(entity_points[e]), boxes.push_back(entities[e].box);
+      const std::vector<Match> poses = RegisterMembers(members, boxes, options.match);
+      groups.push_back({ref});
+      cloud::Points model = entity_points[ref];
+      for (size_t k = 1; k < order.size(); ++k) {
+        place(order[k], poses[k], groups.size() - 1);
+        for (const auto& p : entity_points[order[k]])
+          model.push_back(poses[k].entity_to_reference * p);
+      }
+      // Entities alone in feature space are matched onto the whole
+      // registered sub-class: it shows more of the kind than any member.
+      targets.emplace_back(model, entities[ref].box, options.match);
     }
+    std::vector<std::vector<int>> singles;
     for (const auto& cluster : clusters) {
       if (cluster.size() >= 2) continue;
       const int e = cluster.front();
       int best = -1;
       Match match;
-      for (size_t r = 0; r < refs.size(); ++r) {
+      for (size_t r = 0; r < targets.size(); ++r) {
         const Match m = targets[r].Align(entity_points[e], entities[e].box);
         if (best < 0 || m.inlier_share > match.inlier_share) best = static_cast<int>(r), match = m;
       }
@@ -164,13 +234,19 @@ struct Work {
     proto.subclass = subclass;
     proto.reference = group.front();
     cloud::Points merged;
+    std::vector<int> source;  // Entity of each merged point.
     for (int e : group) {
       entities[e].subclass = subclass;
       proto.entities.push_back(e);
       const Eigen::Isometry3f to_reference = entities[e].prototype_to_entity.inverse();
-      for (const auto& p : entity_points[e]) merged.push_back(to_reference * p);
+      for (const auto& p : entity_points[e])
+        merged.push_back(to_reference * p), source.push_back(e);
     }
-    proto.points = VoxelAverage(merged, options.prototype_voxel);
+    // One entity fewer than the sub-class may miss a part (occluded there).
+    const int support = std::min<int>(options.prototype_support,
+                                      std::max<int>(1, static_cast<int>(group.size()) - 1));
+    proto.points = VoxelAverage(Supported(merged, source, support, options.support_radius),
+                                options.prototype_voxel);
     prototypes.push_back(std::move(proto));
   }
 };
@@ -197,7 +273,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
     into.indices.insert(into.indices.end(), piece.indices.begin(), piece.indices.end());
     std::sort(into.indices.begin(), into.indices.end());
     w.entity_points[*same] = Gather(w.points, into.indices);
-    into.box = FitPlaneBox(w.entity_points[*same], w.options.plane_distance);
+    into.box = FitBoxOnPlane(w.entity_points[*same], into.box.frame.linear().col(2));
     piece.indices.clear();
   }
   return kept;
@@ -221,6 +297,11 @@ absl::Status Options::Validate() const {
   if (!(min_inlier_share > 0 && min_inlier_share <= 1)) {
     return absl::InvalidArgumentError("min_inlier_share must be in (0, 1]");
   }
+  if (!(match.fine_distance > 0))
+    return absl::InvalidArgumentError("fine_distance must be > 0 metres");
+  if (match.passes < 1) return absl::InvalidArgumentError("passes must be >= 1");
+  if (prototype_support < 1) return absl::InvalidArgumentError("prototype_support must be >= 1");
+  if (!(support_radius > 0)) return absl::InvalidArgumentError("support_radius must be > 0 metres");
   if (!(prototype_voxel > 0))
     return absl::InvalidArgumentError("prototype_voxel must be > 0 metres");
   if (!(mesh.cell > 0)) return absl::InvalidArgumentError("mesh_cell must be > 0 metres");
@@ -243,8 +324,13 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"icp_iterations", &o.match.iterations},
       {"inlier_distance", &o.match.inlier_distance},
       {"refined_starts", &o.match.refined_starts},
+      {"fine_distance", &o.match.fine_distance},
+      {"passes", &o.match.passes},
+      {"fine_rotation", &o.match.fine_rotation},
       {"min_inlier_share", &o.min_inlier_share},
       {"prototype_voxel", &o.prototype_voxel},
+      {"prototype_support", &o.prototype_support},
+      {"support_radius", &o.support_radius},
       {"mesh_cell", &o.mesh.cell},
       {"mesh_sigma", &o.mesh.sigma},
       {"iso_fraction", &o.mesh.iso_fraction}};
@@ -278,8 +364,9 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}};
+  Work w{points, options, {}, {}, {}, {}};
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
+  w.ChooseBoxPlanes();
   result.seconds["entities"] = Since(start);
 
   start = Clock::now();

@@ -53,12 +53,22 @@ struct Options {
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
   double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
+  // A merged point stays in the prototype when points of at least
+  // min(prototype_support, entities in the sub-class - 1) distinct entities lie
+  // within support_radius metres of it (itself included): a surface of the
+  // kind is seen by many of its entities at one place, while spurious
+  // returns (mixed pixels blended across a depth edge, about a third of a
+  // window's returns in the facade scans; a stray point of another class)
+  // fall at a different place in each. 1 keeps every point.
+  int prototype_support = 3;
+  double support_radius = 0.03;
   MeshOptions mesh;
 
   absl::Status Validate() const;  // Names the first bad field.
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
-  // min_inlier_share, prototype_voxel, mesh_cell, mesh_sigma, iso_fraction.
+  // fine_distance, passes, min_inlier_share, prototype_voxel, prototype_support,
+  // support_radius, mesh_cell, mesh_sigma, iso_fraction.
   // Unknown keys and bad values are INVALID_ARGUMENT naming the key.
   static absl::StatusOr<Options> FromParameters(const std::map<std::string, std::string>& params);
 };

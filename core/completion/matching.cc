@@ -3,16 +3,15 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <functional>
+#include <numeric>
 
+#include <Eigen/Cholesky>
+
+#include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
-// GCC 12 flags PCL's own SVD step (transformation_estimation_svd.hpp) with a
-// false -Warray-bounds when the ICP template is instantiated here.
-#pragma GCC diagnostic push
-#pragma GCC diagnostic ignored "-Warray-bounds"
-#include <pcl/registration/icp.h>
-#pragma GCC diagnostic pop
 #include <pcl/search/kdtree.h>
 
 namespace percept::completion {
@@ -50,18 +49,24 @@ double MedianSpacing(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree, const Cloud& c
   return std::sqrt(static_cast<double>(spacing[spacing.size() / 2]));
 }
 
-// Rotations of a box frame that keep its plane of the two longest axes.
-std::array<Eigen::Matrix3f, 8> BoxSymmetries() {
-  std::array<Eigen::Matrix3f, 8> out;
-  const Eigen::Matrix3f swap = (Eigen::Matrix3f() << 0, 1, 0, 1, 0, 0, 0, 0, -1).finished();
-  const std::array<Eigen::Vector3f, 4> flips = {
-      Eigen::Vector3f(1, 1, 1), Eigen::Vector3f(1, -1, -1), Eigen::Vector3f(-1, 1, -1),
-      Eigen::Vector3f(-1, -1, 1)};
-  for (int i = 0; i < 4; ++i) {
-    out[i] = flips[i].asDiagonal();
-    out[i + 4] = swap * flips[i].asDiagonal();
+// The 24 rotations that map a box frame's axes onto its axes (signed
+// permutations of determinant 1), the 8 that keep the plane of the two
+// longest axes first: which of two near-equal edges is longer, and which
+// plane of an entity is largest (a window's back or a reveal seen
+// obliquely), are not reliable.
+std::vector<Eigen::Matrix3f> BoxSymmetries() {
+  std::vector<Eigen::Matrix3f> keep, other;
+  const int perms[6][3] = {{0, 1, 2}, {1, 0, 2}, {0, 2, 1}, {2, 1, 0}, {1, 2, 0}, {2, 0, 1}};
+  for (const auto& perm : perms) {
+    for (int signs = 0; signs < 8; ++signs) {
+      Eigen::Matrix3f r = Eigen::Matrix3f::Zero();
+      for (int k = 0; k < 3; ++k) r(k, perm[k]) = (signs >> k) & 1 ? -1.0f : 1.0f;
+      if (r.determinant() < 0) continue;
+      (perm[2] == 2 ? keep : other).push_back(r);
+    }
   }
-  return out;
+  keep.insert(keep.end(), other.begin(), other.end());
+  return keep;
 }
 
 }  // namespace
@@ -70,8 +75,11 @@ struct MatchTarget::Impl {
   MatchOptions options;
   OrientedBox box;
   Cloud::Ptr cloud, fine;  // Voxelized at voxel and at voxel / 3.
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree, fine_tree;
   pcl::search::KdTree<pcl::PointXYZ>::Ptr search, fine_search;
+  std::vector<Eigen::Vector3f> fine_normals;  // Per point of `fine` (PCA of 12 neighbours).
+  std::vector<float> depth_profile;           // Of `cloud` along the box normal, 1 cm bins.
+  float depth_low = 0;                        // Depth of bin 0, metres.
 
   // Inlier share and rms of `source` moved by `t`.
   std::pair<double, double> Score(const Cloud& source, const Eigen::Isometry3f& t) const {
@@ -96,23 +104,72 @@ struct MatchTarget::Impl {
   // `source` (searched by `source_tree`) once moved by `t`: how much of the
   // reference the entity explains. A planar part (a window's curtain)
   // keeps its inliers when the entity slides along it; this share does not.
-  double Coverage(const pcl::KdTreeFLANN<pcl::PointXYZ>& source_tree,
-                  const Eigen::Isometry3f& t) const {
+  double Coverage(const pcl::KdTreeFLANN<pcl::PointXYZ>& source_tree, const Eigen::Isometry3f& t,
+                  size_t stride = 1) const {
     pcl::Indices index(1);
     std::vector<float> distance(1);
     const double limit = options.inlier_distance * options.inlier_distance;
     const Eigen::Isometry3f back = t.inverse();
-    size_t covered = 0;
-    for (const auto& p : *cloud) {
-      const Eigen::Vector3f q = back * p.getVector3fMap();
+    size_t covered = 0, tried = 0;
+    for (size_t i = 0; i < cloud->size(); i += stride, ++tried) {
+      const Eigen::Vector3f q = back * (*cloud)[i].getVector3fMap();
       if (source_tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) > 0 &&
           distance[0] <= limit)
         ++covered;
     }
-    return cloud->empty() ? 0 : static_cast<double>(covered) / cloud->size();
+    return tried ? static_cast<double>(covered) / tried : 0;
   }
 
-  std::vector<Eigen::Isometry3f> Starts(const OrientedBox& entity) const {
+  // Depth offset along the box normal that lays the profile of `source`
+  // moved by `t` onto the reference's (the shift of the best
+  // cross-correlation of the two 1 cm histograms, within half the deeper
+  // extent); 0 when either is empty.
+  float DepthShift(const Cloud& source, const Eigen::Isometry3f& t) const {
+    const Eigen::Vector3f normal = box.frame.linear().col(2);
+    std::vector<float> depths;
+    for (const auto& p : source) depths.push_back(normal.dot(t * p.getVector3fMap()));
+    if (depths.empty() || depth_profile.empty()) return 0;
+    const float low = *std::min_element(depths.begin(), depths.end());
+    const std::vector<float> profile = Profile(depths, low);
+    const int reach = static_cast<int>(std::max(profile.size(), depth_profile.size()) / 2) + 1;
+    // profile[i] at depth low + i cm lands on depth_profile[j], j = i + k + base.
+    const int base = static_cast<int>(std::lround((low - depth_low) / kBin));
+    double best = -1;
+    int best_k = 0;
+    for (int k = -reach; k <= reach; ++k) {
+      double sum = 0;
+      for (size_t i = 0; i < profile.size(); ++i) {
+        const int j = static_cast<int>(i) + base + k;
+        if (j >= 0 && j < static_cast<int>(depth_profile.size()))
+          sum += profile[i] * depth_profile[j];
+      }
+      if (sum > best + 1e-12 || (std::abs(sum - best) <= 1e-12 && std::abs(k) < std::abs(best_k)))
+        best = sum, best_k = k;
+    }
+    return best_k * kBin + (base * kBin - (low - depth_low));
+  }
+
+  // A depth histogram in 1 cm bins from `low`, normalized to unit sum and
+  // smoothed over three bins (range noise).
+  static std::vector<float> Profile(const std::vector<float>& depths, float low) {
+    float high = low;
+    for (float d : depths) high = std::max(high, d);
+    std::vector<float> bins(static_cast<size_t>((high - low) / kBin) + 3, 0.0f);
+    for (float d : depths) bins[static_cast<size_t>((d - low) / kBin) + 1] += 1;
+    std::vector<float> smooth(bins.size(), 0.0f);
+    for (size_t i = 0; i < bins.size(); ++i) {
+      smooth[i] = bins[i] * 0.5f +
+                  0.25f * ((i > 0 ? bins[i - 1] : 0) + (i + 1 < bins.size() ? bins[i + 1] : 0));
+    }
+    const float total = std::accumulate(smooth.begin(), smooth.end(), 0.0f);
+    for (float& v : smooth) v /= total;
+    return smooth;
+  }
+  static constexpr float kBin = 0.01f;
+
+  std::vector<Eigen::Isometry3f> Starts(
+      const OrientedBox& entity,
+      const std::function<float(const Eigen::Isometry3f&)>* depth_shift = nullptr) const {
     std::vector<Eigen::Isometry3f> starts;
     const Eigen::Vector3f half_ref = box.size / 2;
     for (const Eigen::Matrix3f& s : BoxSymmetries()) {
@@ -127,6 +184,7 @@ struct MatchTarget::Impl {
           Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
           t.linear() = box.frame.linear() * s * entity.frame.linear().transpose();
           t.translation() = box.frame * shift - t.linear() * entity.frame.translation();
+          if (depth_shift) t.translation() += (*depth_shift)(t)*box.frame.linear().col(2);
           starts.push_back(t);
         }
       }
@@ -137,33 +195,67 @@ struct MatchTarget::Impl {
 
 namespace {
 
-using Icp = pcl::IterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ>;
-
-void Configure(Icp& icp, const Cloud::Ptr& target,
-               const pcl::search::KdTree<pcl::PointXYZ>::Ptr& search, double max_distance,
-               int iterations, const Cloud::Ptr& source) {
-  icp.setInputTarget(target);
-  icp.setSearchMethodTarget(search, true);
-  icp.setMaxCorrespondenceDistance(max_distance);
-  icp.setMaximumIterations(iterations);
-  icp.setTransformationEpsilon(1e-9);
-  icp.setInputSource(source);
+// Point-to-plane ICP of `source` onto the target's fine cloud from `t`:
+// per iteration, every source point within `max_distance` of its nearest
+// target point adds the residual along that point's normal; the linearized
+// least-squares step (about the target box centre, so that rotation and
+// translation are decoupled) moves the entity. With `rotate` false only
+// the translation moves. PCL's point-to-plane estimators solve the full
+// pose only; this is the same least-squares step with the rotation
+// optionally locked.
+Eigen::Isometry3f PointToPlane(const MatchTarget::Impl& m, const Cloud& source, Eigen::Isometry3f t,
+                               double max_distance, int iterations, bool rotate) {
+  const Eigen::Vector3f centre = m.box.frame.translation();
+  const float limit = static_cast<float>(max_distance * max_distance);
+  pcl::Indices index(1);
+  std::vector<float> distance(1);
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
+    Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
+    int used = 0;
+    for (const auto& p : source) {
+      const Eigen::Vector3f q = t * p.getVector3fMap();
+      if (m.fine_tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) < 1 ||
+          distance[0] > limit)
+        continue;
+      const Eigen::Vector3f& n = m.fine_normals[index[0]];
+      const double r = n.dot(q - (*m.fine)[index[0]].getVector3fMap());
+      Eigen::Matrix<double, 6, 1> j;
+      j << (q - centre).cross(n).cast<double>(), n.cast<double>();
+      a += j * j.transpose();
+      b += j * r;
+      ++used;
+    }
+    if (used < 6) break;
+    Eigen::Matrix<double, 6, 1> x = Eigen::Matrix<double, 6, 1>::Zero();
+    if (rotate) {
+      // A little damping keeps directions that no plane constrains still.
+      a.diagonal().array() += 1e-6 * a.trace();
+      x = -a.ldlt().solve(b);
+    } else {
+      Eigen::Matrix3d at = a.bottomRightCorner<3, 3>();
+      at.diagonal().array() += 1e-6 * at.trace();
+      x.tail<3>() = -at.ldlt().solve(b.tail<3>());
+    }
+    if (!x.allFinite()) break;
+    Eigen::Isometry3f step = Eigen::Isometry3f::Identity();
+    const Eigen::Vector3f omega = x.head<3>().cast<float>();
+    if (omega.norm() > 0)
+      step.linear() = Eigen::AngleAxisf(omega.norm(), omega.normalized()).matrix();
+    step.translation() = centre - step.linear() * centre + x.tail<3>().cast<float>();
+    t = step * t;
+    if (x.tail<3>().norm() < 1e-4 && omega.norm() < 1e-4) break;
+  }
+  return t;
 }
 
-// The best coarse match refined by ICP at a third of the voxel, with
-// correspondences no farther than the inlier distance; kept when it does
-// not lose inliers.
-Match Refine(const MatchTarget::Impl& m, const cloud::Points& entity, const Match& coarse) {
-  const Cloud::Ptr source = Voxelized(entity, m.options.voxel / 3);
-  Icp icp;
-  Configure(icp, m.fine, m.fine_search, m.options.inlier_distance, m.options.iterations, source);
-  Cloud aligned;
-  icp.align(aligned, coarse.entity_to_reference.matrix());
-  const Eigen::Isometry3f t(icp.getFinalTransformation());
-  const Cloud::Ptr coarse_source = Voxelized(entity, m.options.voxel);
-  const auto [share, rms] = m.Score(*coarse_source, t);
-  if (share + 1e-9 < coarse.inlier_share) return coarse;
-  return {t, share, rms};
+// The fine stages of the refinement: the full pose with correspondences up
+// to twice and then once fine_distance.
+Eigen::Isometry3f FineStages(const MatchTarget::Impl& m, const Cloud& source, Eigen::Isometry3f t) {
+  t = PointToPlane(m, source, t, 2 * m.options.fine_distance, m.options.iterations,
+                   m.options.fine_rotation != 0);
+  return PointToPlane(m, source, t, m.options.fine_distance, m.options.iterations,
+                      m.options.fine_rotation != 0);
 }
 
 }  // namespace
@@ -185,6 +277,25 @@ MatchTarget::MatchTarget(const cloud::Points& reference, const OrientedBox& box,
   impl_->fine = Voxelized(reference, options.voxel / 3);
   impl_->fine_search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   impl_->fine_search->setInputCloud(impl_->fine);
+  impl_->fine_tree.setInputCloud(impl_->fine);
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimate;
+  estimate.setInputCloud(impl_->fine);
+  estimate.setSearchMethod(impl_->fine_search);
+  estimate.setKSearch(std::min<int>(12, static_cast<int>(impl_->fine->size())));
+  pcl::PointCloud<pcl::Normal> normals;
+  if (impl_->fine->size() >= 3) estimate.compute(normals);
+  impl_->fine_normals.assign(impl_->fine->size(), Eigen::Vector3f::Zero());
+  for (size_t i = 0; i < normals.size(); ++i) {
+    const Eigen::Vector3f n = normals[i].getNormalVector3fMap();
+    if (n.allFinite()) impl_->fine_normals[i] = n;
+  }
+  const Eigen::Vector3f normal = box.frame.linear().col(2);
+  std::vector<float> depths;
+  for (const auto& p : *impl_->cloud) depths.push_back(normal.dot(p.getVector3fMap()));
+  if (!depths.empty()) {
+    impl_->depth_low = *std::min_element(depths.begin(), depths.end());
+    impl_->depth_profile = Impl::Profile(depths, impl_->depth_low);
+  }
 }
 
 MatchTarget::~MatchTarget() = default;
@@ -193,30 +304,42 @@ MatchTarget::MatchTarget(MatchTarget&&) noexcept = default;
 Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) const {
   const Impl& m = *impl_;
   const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  const Cloud::Ptr fine_source = Voxelized(entity, m.options.voxel / 3);
   pcl::KdTreeFLANN<pcl::PointXYZ> source_tree;
   source_tree.setInputCloud(source);
-  // A start's score: its inlier share plus the share of the reference it
+  // A pose's score: its inlier share plus the share of the reference it
   // covers (both in [0, 1]).
   const auto score = [&](const Eigen::Isometry3f& t) {
     const auto [share, rms] = m.Score(*source, t);
     return std::make_tuple(share + m.Coverage(source_tree, t), share, rms);
   };
+  const std::function<float(const Eigen::Isometry3f&)> depth_shift =
+      [&](const Eigen::Isometry3f& t) { return m.DepthShift(*source, t); };
+  // Starts are ranked on at most ~200 points of either cloud.
+  Cloud sparse;
+  const size_t stride = std::max<size_t>(1, source->size() / 200);
+  for (size_t i = 0; i < source->size(); i += stride) sparse.push_back((*source)[i]);
+  const size_t ref_stride = std::max<size_t>(1, m.cloud->size() / 200);
   std::vector<std::pair<double, Eigen::Isometry3f>> scored;
-  for (const auto& start : m.Starts(box)) scored.emplace_back(std::get<0>(score(start)), start);
+  for (const auto& start : m.Starts(box, &depth_shift)) {
+    scored.emplace_back(m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride),
+                        start);
+  }
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   scored.resize(std::min<size_t>(scored.size(), std::max(1, m.options.refined_starts)));
 
   Match best;
   double best_score = -1;
-  Icp icp;
-  Configure(icp, m.cloud, m.search, m.options.max_distance, m.options.iterations, source);
-  Cloud aligned;
-  for (const auto& [start_score, start] : scored) {
-    icp.align(aligned, start.matrix());
-    Eigen::Isometry3f t(icp.getFinalTransformation());
+  for (const auto& [coarse_score, start] : scored) {
+    Eigen::Isometry3f t =
+        PointToPlane(m, *source, start, m.options.max_distance, m.options.iterations, false);
+    t = FineStages(m, *fine_source, t);
     auto [refined_score, share, rms] = score(t);
-    if (refined_score < start_score) {
+    // The score's resolution is the inlier distance; ICP is finer, so its
+    // pose stays unless the score falls clearly.
+    const double start_full = std::get<0>(score(start));
+    if (refined_score < start_full - 0.05) {
       t = start;
       std::tie(refined_score, share, rms) = score(t);
     }
@@ -226,7 +349,58 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
       best = {t, share, rms};
     }
   }
-  return Refine(m, entity, best);
+  return best;
+}
+
+Match MatchTarget::Refine(const cloud::Points& entity,
+                          const Eigen::Isometry3f& entity_to_reference) const {
+  const Impl& m = *impl_;
+  const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  const Eigen::Isometry3f t =
+      FineStages(m, *Voxelized(entity, m.options.voxel / 3), entity_to_reference);
+  const auto [share, rms] = m.Score(*source, t);
+  return {t, share, rms};
+}
+
+std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
+                                   const std::vector<OrientedBox>& boxes,
+                                   const MatchOptions& options) {
+  const size_t n = members.size();
+  std::vector<Match> poses(n);
+  if (n < 2) return poses;
+  const OrientedBox& frame = boxes.front();
+  std::vector<bool> placed(n, false);
+  placed[0] = true;
+  cloud::Points model = members[0];
+  for (size_t step = 1; step < n; ++step) {
+    // The unplaced member nearest to a placed one (box centres, world).
+    size_t next = 0;
+    float nearest = INFINITY;
+    for (size_t e = 0; e < n; ++e) {
+      if (placed[e]) continue;
+      for (size_t f = 0; f < n; ++f) {
+        if (!placed[f]) continue;
+        const float d = (boxes[e].frame.translation() - boxes[f].frame.translation()).squaredNorm();
+        if (d < nearest) nearest = d, next = e;
+      }
+    }
+    const MatchTarget target(model, frame, options);
+    poses[next] = target.Align(members[next], boxes[next]);
+    for (const auto& p : members[next]) model.push_back(poses[next].entity_to_reference * p);
+    placed[next] = true;
+  }
+  for (int pass = 1; pass < options.passes; ++pass) {
+    for (size_t e = 1; e < n; ++e) {
+      cloud::Points others;
+      for (size_t f = 0; f < n; ++f) {
+        if (f == e) continue;
+        for (const auto& p : members[f]) others.push_back(poses[f].entity_to_reference * p);
+      }
+      const MatchTarget target(others, frame, options);
+      poses[e] = target.Refine(members[e], poses[e].entity_to_reference);
+    }
+  }
+  return poses;
 }
 
 }  // namespace percept::completion

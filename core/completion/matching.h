@@ -1,9 +1,29 @@
-// Entity matching (amn paper, section 3.2): ICP (PCL) of an entity onto the
+// Entity matching (amn paper, section 3.2): ICP of an entity onto the
 // reference entity of its sub-class, started from every alignment of the
-// two oriented boxes that the boxes cannot tell apart.
+// two oriented boxes that the boxes cannot tell apart, and the global
+// optimisation of all poses of a sub-class that the paper suggests
+// (RegisterMembers).
+//
+// Why not plain point-to-point ICP from the box alignment: entities of one
+// kind seen from different places show different parts (a window left of
+// the sensor shows its right reveal, one on the right its left reveal, and
+// the part of the back seen through the opening moves with the view
+// angle). Point-to-point ICP with a wide correspondence distance pulls the
+// reveal seen on one side onto the opposite reveal of the reference and
+// slides along the back until the seen patches overlap: 8-14 cm errors on
+// the facade experiment. Here the depth along the box normal comes from the
+// entities' depth profiles (view-independent: the frame and the back are
+// at fixed depths), the refinement is point-to-plane (sliding along a
+// plane costs nothing, so only structure across it - reveals, bars, the
+// frame plane - moves the entity) with rotation locked until the
+// correspondences are short, and every entity is registered onto the union
+// of the entities already registered, nearest first, and then once more
+// onto all others: the union shows both reveals, so entities on opposite
+// sides of the sensor are tied together through those in between.
 #pragma once
 
 #include <memory>
+#include <vector>
 
 #include <Eigen/Geometry>
 
@@ -21,6 +41,15 @@ struct MatchOptions {
   // sparse scans of far objects still match.
   double inlier_distance = 0;
   int refined_starts = 3;  // The best starts by inlier share get ICP.
+  // Point-to-plane refinement: translation only with correspondences up to
+  // max_distance, then the full pose with correspondences up to twice and
+  // then once fine_distance (metres).
+  double fine_distance = 0.03;
+  int fine_rotation = 1;  // 0: the fine stages move the translation only.
+  // RegisterMembers: passes over the sub-class (1: each entity onto the
+  // union of those registered before it; each further pass registers every
+  // entity again onto the union of all the others).
+  int passes = 2;
 };
 
 struct Match {
@@ -47,11 +76,25 @@ class MatchTarget {
   // best result (inlier share, then rms) returned.
   // The winner is then refined by ICP at a third of the voxel size.
   Match Align(const cloud::Points& entity, const OrientedBox& box) const;
+  // The point-to-plane refinement alone (full pose, correspondences up to
+  // twice and then once fine_distance), from `entity_to_reference`.
+  Match Refine(const cloud::Points& entity, const Eigen::Isometry3f& entity_to_reference) const;
 
   struct Impl;
 
  private:
   std::unique_ptr<Impl> impl_;
 };
+
+// The poses of the members of one sub-class in the frame of members[0] (the
+// reference; its pose is the identity): every other member is aligned
+// (MatchTarget::Align) onto the union of the members registered so far,
+// taken in the order of their box centres' distance to a registered one
+// (nearest first, as neighbours are seen from similar angles); then
+// options.passes - 1 times each member is refined onto the union of all
+// the others. Returns one Match per member.
+std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
+                                   const std::vector<OrientedBox>& boxes,
+                                   const MatchOptions& options);
 
 }  // namespace percept::completion

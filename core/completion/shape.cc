@@ -60,10 +60,10 @@ OrientedBox FitBox(const cloud::Points& points) {
 
 namespace {
 
-// The unit normal of the plane that most points lie on, or nullopt.
-std::optional<Eigen::Vector3f> DominantNormal(const cloud::Points& points, double distance) {
-  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+// The unit normal of the plane that most of `cloud` lies on and its
+// inliers, or nullopt.
+std::optional<Eigen::Vector3f> LargestPlane(const pcl::PointCloud<pcl::PointXYZ>::Ptr& cloud,
+                                            double distance, pcl::PointIndices* inliers) {
   pcl::SACSegmentation<pcl::PointXYZ> sac;
   sac.setModelType(pcl::SACMODEL_PLANE);
   sac.setMethodType(pcl::SAC_RANSAC);
@@ -71,10 +71,9 @@ std::optional<Eigen::Vector3f> DominantNormal(const cloud::Points& points, doubl
   sac.setMaxIterations(200);
   sac.setOptimizeCoefficients(true);
   sac.setInputCloud(cloud);
-  pcl::PointIndices inliers;
   pcl::ModelCoefficients plane;
-  sac.segment(inliers, plane);
-  if (plane.values.size() < 3 || 3 * inliers.indices.size() < points.size()) return std::nullopt;
+  sac.segment(*inliers, plane);
+  if (plane.values.size() < 3) return std::nullopt;
   const Eigen::Vector3f normal(plane.values[0], plane.values[1], plane.values[2]);
   if (!(normal.norm() > 0.5f)) return std::nullopt;
   return normal.normalized();
@@ -82,10 +81,37 @@ std::optional<Eigen::Vector3f> DominantNormal(const cloud::Points& points, doubl
 
 }  // namespace
 
+std::vector<Eigen::Vector3f> PlaneNormals(const cloud::Points& points, double plane_distance,
+                                          int count, double min_share) {
+  std::vector<Eigen::Vector3f> normals;
+  if (points.size() < 10) return normals;
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  for (const auto& p : points) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+  while (static_cast<int>(normals.size()) < count && cloud->size() >= 10) {
+    pcl::PointIndices inliers;
+    const auto normal = LargestPlane(cloud, plane_distance, &inliers);
+    if (!normal || inliers.indices.size() < min_share * points.size()) break;
+    normals.push_back(*normal);
+    std::vector<bool> used(cloud->size(), false);
+    for (int i : inliers.indices) used[i] = true;
+    auto rest = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (size_t i = 0; i < cloud->size(); ++i) {
+      if (!used[i]) rest->push_back((*cloud)[i]);
+    }
+    cloud = rest;
+  }
+  return normals;
+}
+
 OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
-  if (points.size() < 10) return FitBox(points);
-  const auto normal = DominantNormal(points, plane_distance);
-  if (!normal) return FitBox(points);
+  const std::vector<Eigen::Vector3f> normals = PlaneNormals(points, plane_distance, 1, 1.0 / 3);
+  if (normals.empty()) return FitBox(points);
+  return FitBoxOnPlane(points, normals.front());
+}
+
+OrientedBox FitBoxOnPlane(const cloud::Points& points, const Eigen::Vector3f& plane_normal) {
+  if (points.empty() || !(plane_normal.norm() > 0.5f)) return FitBox(points);
+  const std::optional<Eigen::Vector3f> normal = plane_normal.normalized();
   // Any two in-plane axes, then the rotation in the plane whose bounding
   // rectangle has the least area (a search in 1-degree steps, refined to
   // 0.1 degree): principal axes tilt when one side holds more points.

@@ -39,6 +39,22 @@ OrientedBox FitBox(const cloud::Points& points);
 // points or when no plane holds a third of them.
 OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance);
 
+// FitPlaneBox's box on a given plane: third axis `plane_normal` (unit),
+// the first two those of the least-area rectangle around the points
+// projected onto the plane. FitBox for no points or a zero normal.
+OrientedBox FitBoxOnPlane(const cloud::Points& points, const Eigen::Vector3f& plane_normal);
+
+// The unit normals of up to `count` planes of `points`, largest first:
+// RANSAC planes (inliers within `plane_distance` metres) found one after
+// another on the points the planes before left over, each holding at
+// least `min_share` of all the points. Empty for fewer than 10 points.
+// Why: the largest plane of an entity is not always the one its box should
+// lie in (a window seen from the side shows a reveal as large as the part
+// of the back it shows), so Complete picks, among each entity's planes,
+// the orientation its class agrees on.
+std::vector<Eigen::Vector3f> PlaneNormals(const cloud::Points& points, double plane_distance,
+                                          int count = 3, double min_share = 0.15);
+
 // The three entity features of section 3.1 on the box `box` of
 // FitPlaneBox, made scale-free so that one clustering threshold works for
 // windows and buildings alike:

@@ -237,6 +237,7 @@ int main(int argc, char** argv) {
     const amn::Labeling labeling = Check(amn::Label(model, occluded.cloud));
     const double label_s = Since(start);
     confusion.Add(truth.labels, labeling.labels);
+
     start = Clock::now();
     const completion::Result result = Check(completion::Complete(
         occluded.points, labeling.labels, {window, index_of("wall"), index_of("gutter")}, options));
@@ -284,29 +285,47 @@ int main(int argc, char** argv) {
         // Pose error: the reference's true frame moved by the found pose
         // against the entity's true frame.
         double position_error = -1, angle_error = -1;
+        Eigen::Vector3d offset = Eigen::Vector3d::Zero();
         for (const auto& proto : result.prototypes) {
           if (proto.label != window || proto.subclass != e.subclass) continue;
           const sim::Object* ref = object_of(top_instance(result.entities[proto.reference]).first);
           if (!ref || !object) continue;
           const Eigen::Isometry3d moved = e.prototype_to_entity.cast<double>() * ref->pose;
-          position_error = (moved.translation() - object->pose.translation()).norm();
+          offset = moved.translation() - object->pose.translation();
+          position_error = offset.norm();
+          // Windows but the tall ones (their transom is off centre) are the
+          // same shape turned half about their normal (the frame's y axis).
           angle_error =
               Eigen::AngleAxisd(moved.linear().transpose() * object->pose.linear()).angle();
+          if (object->kind != "tall") {
+            const Eigen::Matrix3d turned =
+                object->pose.linear() * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitY()).matrix();
+            angle_error = std::min(angle_error,
+                                   Eigen::AngleAxisd(moved.linear().transpose() * turned).angle());
+          }
         }
-        entity_rows.push_back({{"seed", seed},
-                               {"entity", e.id},
-                               {"kind", kind},
-                               {"instance", top},
-                               {"purity", purity},
-                               {"points", pts.size()},
-                               {"deep_share", static_cast<double>(deep) / pts.size()},
-                               {"box", {e.box.size[0], e.box.size[1], e.box.size[2]}},
-                               {"features", completion::EntityFeatures(pts, e.box)},
-                               {"subclass", e.subclass},
-                               {"inlier_share", e.inlier_share},
-                               {"rms", e.match_error},
-                               {"position_error", position_error},
-                               {"angle_error", angle_error}});
+        entity_rows.push_back(
+            {{"seed", seed},
+             {"entity", e.id},
+             {"kind", kind},
+             {"instance", top},
+             {"purity", purity},
+             {"points", pts.size()},
+             {"deep_share", static_cast<double>(deep) / pts.size()},
+             {"box", {e.box.size[0], e.box.size[1], e.box.size[2]}},
+             {"box_axes",
+              {{e.box.frame.linear()(0, 0), e.box.frame.linear()(1, 0), e.box.frame.linear()(2, 0)},
+               {e.box.frame.linear()(0, 2), e.box.frame.linear()(1, 2),
+                e.box.frame.linear()(2, 2)}}},
+             {"features", completion::EntityFeatures(pts, e.box)},
+             {"subclass", e.subclass},
+             {"inlier_share", e.inlier_share},
+             {"rms", e.match_error},
+             {"position_error", position_error},
+             {"angle_error", angle_error},
+             {"position_offset", {offset.x(), offset.y(), offset.z()}},
+             {"true_size", object ? std::vector<double>{object->box_size.x(), object->box_size.z()}
+                                  : std::vector<double>{}}});
       }
     }
     for (const sim::Object& object : scene.objects) {
