@@ -11,8 +11,10 @@
 #include "absl/strings/strip.h"
 #include "core/completion/entities.h"
 
+#include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
 #include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
 
 namespace percept::completion {
 namespace {
@@ -107,6 +109,29 @@ struct Work {
   std::vector<Entity> entities;
   std::vector<cloud::Points> entity_points;
   std::vector<std::vector<Eigen::Vector3f>> plane_normals;  // Per entity (shape.h PlaneNormals).
+  std::vector<cloud::Points> match_points;  // Per entity: its points but veil points.
+
+  // `entity` without its veil points (Options::viewpoint); all of it when
+  // no viewpoint is known or fewer than 10 points would remain.
+  cloud::Points WithoutVeil(const cloud::Points& entity) const {
+    if (!options.viewpoint || options.veil_angle >= 90 || entity.size() < 10) return entity;
+    auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+    for (const auto& p : entity) cloud->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimate;
+    estimate.setInputCloud(cloud);
+    estimate.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+    estimate.setKSearch(10);
+    pcl::PointCloud<pcl::Normal> normals;
+    estimate.compute(normals);
+    const float limit = std::cos(static_cast<float>(options.veil_angle) * 3.14159265f / 180);
+    cloud::Points kept;
+    for (size_t i = 0; i < entity.size(); ++i) {
+      const Eigen::Vector3f n = normals[i].getNormalVector3fMap();
+      const Eigen::Vector3f ray = (*options.viewpoint - entity[i]).normalized();
+      if (!n.allFinite() || std::abs(n.dot(ray)) >= limit) kept.push_back(entity[i]);
+    }
+    return kept.size() >= 10 ? kept : entity;
+  }
   std::vector<Prototype> prototypes;
 
   void AddEntity(int32_t label, std::vector<uint32_t> indices) {
@@ -115,6 +140,7 @@ struct Work {
     e.label = label;
     e.indices = std::move(indices);
     entity_points.push_back(Gather(points, e.indices));
+    match_points.push_back(WithoutVeil(entity_points.back()));
     plane_normals.push_back(PlaneNormals(entity_points.back(), options.plane_distance));
     e.box = plane_normals.back().empty()
                 ? FitBox(entity_points.back())
@@ -195,13 +221,13 @@ struct Work {
       }
       std::vector<cloud::Points> members;
       std::vector<OrientedBox> boxes;
-      for (int e : order) members.push_back(entity_points[e]), boxes.push_back(entities[e].box);
+      for (int e : order) members.push_back(match_points[e]), boxes.push_back(entities[e].box);
       const std::vector<Match> poses = RegisterMembers(members, boxes, options.match);
       groups.push_back({ref});
-      cloud::Points model = entity_points[ref];
+      cloud::Points model = match_points[ref];
       for (size_t k = 1; k < order.size(); ++k) {
         place(order[k], poses[k], groups.size() - 1);
-        for (const auto& p : entity_points[order[k]])
+        for (const auto& p : match_points[order[k]])
           model.push_back(poses[k].entity_to_reference * p);
       }
       // Entities alone in feature space are matched onto the whole
@@ -215,7 +241,7 @@ struct Work {
       int best = -1;
       Match match;
       for (size_t r = 0; r < targets.size(); ++r) {
-        const Match m = targets[r].Align(entity_points[e], entities[e].box);
+        const Match m = targets[r].Align(match_points[e], entities[e].box);
         if (best < 0 || m.inlier_share > match.inlier_share) best = static_cast<int>(r), match = m;
       }
       if (best >= 0 && match.inlier_share >= options.min_inlier_share) {
@@ -239,8 +265,7 @@ struct Work {
       entities[e].subclass = subclass;
       proto.entities.push_back(e);
       const Eigen::Isometry3f to_reference = entities[e].prototype_to_entity.inverse();
-      for (const auto& p : entity_points[e])
-        merged.push_back(to_reference * p), source.push_back(e);
+      for (const auto& p : match_points[e]) merged.push_back(to_reference * p), source.push_back(e);
     }
     // One entity fewer than the sub-class may miss a part (occluded there).
     const int support = std::min<int>(options.prototype_support,
@@ -273,6 +298,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
     into.indices.insert(into.indices.end(), piece.indices.begin(), piece.indices.end());
     std::sort(into.indices.begin(), into.indices.end());
     w.entity_points[*same] = Gather(w.points, into.indices);
+    w.match_points[*same] = w.WithoutVeil(w.entity_points[*same]);
     into.box = FitBoxOnPlane(w.entity_points[*same], into.box.frame.linear().col(2));
     piece.indices.clear();
   }
@@ -300,6 +326,10 @@ absl::Status Options::Validate() const {
   if (!(match.fine_distance > 0))
     return absl::InvalidArgumentError("fine_distance must be > 0 metres");
   if (match.passes < 1) return absl::InvalidArgumentError("passes must be >= 1");
+  if (!(veil_angle > 0 && veil_angle <= 90))
+    return absl::InvalidArgumentError("veil_angle must be in (0, 90] degrees");
+  if (match.fine_rotation != 0 && match.fine_rotation != 1)
+    return absl::InvalidArgumentError("fine_rotation must be 0 or 1");
   if (prototype_support < 1) return absl::InvalidArgumentError("prototype_support must be >= 1");
   if (!(support_radius > 0)) return absl::InvalidArgumentError("support_radius must be > 0 metres");
   if (!(prototype_voxel > 0))
@@ -327,6 +357,7 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"fine_distance", &o.match.fine_distance},
       {"passes", &o.match.passes},
       {"fine_rotation", &o.match.fine_rotation},
+      {"veil_angle", &o.veil_angle},
       {"min_inlier_share", &o.min_inlier_share},
       {"prototype_voxel", &o.prototype_voxel},
       {"prototype_support", &o.prototype_support},
@@ -364,7 +395,7 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}, {}};
+  Work w{points, options, {}, {}, {}, {}, {}};
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
   w.ChooseBoxPlanes();
   result.seconds["entities"] = Since(start);

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -52,6 +53,16 @@ struct Options {
   double subclass_threshold = 0.25;
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
+  // The sensor position (world), when the cloud comes from one viewpoint
+  // (the cloud's sensor origin). Then points whose surface normal (PCA of
+  // their 10 nearest entity points) is more than veil_angle degrees from
+  // the ray to the viewpoint are veil points - mixed pixels, ranges blended
+  // across a depth edge, which lie on sheets along the rays, so their
+  // position and orientation change with the view - and are left out of
+  // matching and prototypes (they stay in entities, boxes and features).
+  // Not set or veil_angle 90: every point is used.
+  std::optional<Eigen::Vector3f> viewpoint;
+  double veil_angle = 80;
   double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
   // A merged point stays in the prototype when points of at least
   // min(prototype_support, entities in the sub-class - 1) distinct entities lie
@@ -59,17 +70,20 @@ struct Options {
   // kind is seen by many of its entities at one place, while spurious
   // returns (mixed pixels blended across a depth edge, about a third of a
   // window's returns in the facade scans; a stray point of another class)
-  // fall at a different place in each. 1 keeps every point.
-  int prototype_support = 3;
+  // fall at a different place in each. 1 keeps every point (the default:
+  // with entity poses still 3-6 cm apart on the facade scans, support 2 / 3
+  // raised accuracy to 0.57 but cut completeness to 0.40 / 0.29 on the
+  // development seeds).
+  int prototype_support = 1;
   double support_radius = 0.03;
   MeshOptions mesh;
 
   absl::Status Validate() const;  // Names the first bad field.
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
-  // fine_distance, passes, min_inlier_share, prototype_voxel, prototype_support,
-  // support_radius, mesh_cell, mesh_sigma, iso_fraction.
-  // Unknown keys and bad values are INVALID_ARGUMENT naming the key.
+  // fine_distance, passes, fine_rotation, veil_angle, min_inlier_share, prototype_voxel,
+  // prototype_support, support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad
+  // values are INVALID_ARGUMENT naming the key.
   static absl::StatusOr<Options> FromParameters(const std::map<std::string, std::string>& params);
 };
 

@@ -8,7 +8,7 @@
 // the median of E over the cells that hold a point, so it follows the
 // cloud's sampling density. On a thin surface the contour is a closed
 // shell at about sigma * sqrt(2 ln(1 / iso_fraction)) either side of it
-// (0.6: 1.01 sigma; with the defaults, 1.5 cm). sigma should be at least
+// (0.5: 1.18 sigma; with the defaults, 1.4 cm). sigma should be at least
 // half the point spacing, or the shell breaks into blobs.
 #pragma once
 
@@ -35,8 +35,14 @@ struct TriangleMesh {
 };
 
 struct MeshOptions {
-  double cell = 0.02;         // Grid cell edge, metres.
-  double sigma = 0.02;        // Of the Gaussian, metres.
+  // Grid cell edge and Gaussian sigma, metres. A prototype merges many
+  // entities, so it is several times denser than one scan (5 cm spacing in
+  // the facade scans, about 1-2 cm merged): 1.2 cm keeps the shell within
+  // 1.4 cm of the surface and gave completeness 0.53 / accuracy 0.43 on the
+  // development facades against 0.45 / 0.39 for 2 cm cells and sigma
+  // (docs/benchmarks/completion.sh).
+  double cell = 0.01;
+  double sigma = 0.012;
   double iso_fraction = 0.5;  // In (0, 1).
   // Larger grids get coarser cells (x 1.25 until they fit): a 50 x 11 m
   // wall gets cells of about 3.5 cm, a window keeps `cell`.

@@ -158,6 +158,11 @@ absl::Status CompleteOcclusions(const Services& s, const v1::CompleteOcclusionsR
   if (!classes.ok()) return classes.status();
   auto options = completion::Options::FromParameters(params);
   if (!options.ok()) return Annotate(options.status(), "options");
+  // The cloud's sensor origin is the viewpoint for the veil filter
+  // (completion.h); the identity is PCD's default, taken as "not known".
+  if (!(*cloud)->sensor_origin.isApprox(Eigen::Isometry3d::Identity())) {
+    options->viewpoint = (*cloud)->sensor_origin.translation().cast<float>();
+  }
   auto result = completion::Complete(*points, labeled->labels, *classes, *options, call.cancel());
   if (!result.ok()) return result.status();
 

@@ -239,8 +239,12 @@ int main(int argc, char** argv) {
     confusion.Add(truth.labels, labeling.labels);
 
     start = Clock::now();
+    completion::Options scene_options_for_completion = options;
+    scene_options_for_completion.viewpoint =
+        occluded.cloud.sensor_origin.translation().cast<float>();
     const completion::Result result = Check(completion::Complete(
-        occluded.points, labeling.labels, {window, index_of("wall"), index_of("gutter")}, options));
+        occluded.points, labeling.labels, {window, index_of("wall"), index_of("gutter")},
+        scene_options_for_completion));
     seeds.push_back({{"seed", seed},
                      {"points", occluded.points.size()},
                      {"label_seconds", label_s},
