@@ -106,7 +106,11 @@ def main():
              f"**{ev['wall_window_gutter_accuracy']:.3f}** (the paper: 0.938); all classes:", ""]
     lines += labeling(ev["labeling"]) + [""]
     lines += [f"Windows occluded by 20-60 % ({len(ev['occluded_windows'])}): completeness = share "
-              "of the unoccluded scan's window points within 3 cm of the result, accuracy = "
+              "of the unoccluded scan's returns from the window's surfaces within 3 cm of the "
+              "result (its mixed pixels - ranges blended across a depth edge, in the air inside "
+              f"the niche, {ev.get('mean_mixed_pixel_share', 0) * 100:.0f} % of a window's "
+              "returns - are no surface and are left out; against all returns: completed "
+              f"{ev.get('mean_completeness_all_returns', 0):.3f}), accuracy = "
               "share of the result within 3 cm of the true surface; *completed* is the placed "
               "prototype mesh, *interpolated* the baseline (hole filling by linear interpolation "
               f"of the window's entity on {ev['baseline_cell'] * 100:.0f} cm cells, "
@@ -126,7 +130,10 @@ def main():
               "(target 0.9; sub-classes are found per scene, so the true kinds are keyed per "
               "scene as well). Mean Chamfer distance (m): seen "
               f"{mean('chamfer_observed'):.3f}, completed {mean('chamfer_completed'):.3f}, "
-              f"interpolated {mean('chamfer_interpolated'):.3f}.", ""]
+              f"interpolated {mean('chamfer_interpolated'):.3f}. Diagnostic, the same "
+              "sub-classes and meshing with the true entity poses: completeness "
+              f"{ev.get('mean_completeness_true_pose', 0):.3f}, accuracy "
+              f"{ev.get('mean_accuracy_true_pose', 0):.3f}.", ""]
     if a.dev:
         lines += ["Sub-class threshold on the development seeds 1-6 (amn trained on 1-3; the test "
                   "seeds 101-106 are not used to choose it; the default is 0.25). The features "

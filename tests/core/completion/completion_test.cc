@@ -134,6 +134,49 @@ TEST(Complete, CutNichesAreCompletedByTheirKindsPrototype) {
   }
 }
 
+// Veil points: with a viewpoint, the points of a sheet along the rays
+// (mixed pixels) are left out of the prototype, the niches' own points stay.
+TEST(Complete, VeilPointsStayOutOfThePrototypes) {
+  Scene s = MakeScene();
+  const size_t niche_points = s.points.size();
+  const Eigen::Vector3f eye(-2, -8, -4);
+  // A sheet along the rays into each single niche's opening, from the
+  // opening to the back (so it joins the niche's entity).
+  for (const Niche& n : s.niches) {
+    if (n.width > 1.5f) continue;
+    for (float v = -0.6f; v <= 0.6f; v += 0.03f) {
+      const Eigen::Vector3f entry(n.x - 0.2f, 0, n.z + v);
+      const Eigen::Vector3f ray = (entry - eye).normalized();
+      for (float t = 0.0f; t <= 0.49f; t += 0.02f) {
+        s.points.push_back(entry + t / ray.y() * ray);
+        s.labels.push_back(kWindow);
+      }
+    }
+  }
+  Options with_view;
+  with_view.viewpoint = eye;
+  for (const bool view : {false, true}) {
+    auto result = Complete(s.points, s.labels, {kWindow}, view ? with_view : Options());
+    ASSERT_TRUE(result.ok()) << result.status();
+    // Completed points farther than 3 cm from every niche surface.
+    cloud::Points truth;
+    for (const Niche& n : s.niches) {
+      for (const auto& p : NichePoints(n, 0.01f, true)) truth.push_back(p);
+    }
+    cloud::Points completed;
+    for (size_t i = 0; i < result->points.size(); ++i) {
+      if (result->entity[i] >= 0) completed.push_back(result->points[i]);
+    }
+    const double stray = 1 - eval::ShareWithin(completed, truth, 0.03f);
+    if (view) {
+      EXPECT_LT(stray, 0.01) << "veil points left in the prototypes";
+    } else {
+      EXPECT_GT(stray, 0.02) << "the sheet should show without a viewpoint";
+    }
+  }
+  EXPECT_GT(s.points.size(), niche_points);
+}
+
 TEST(Complete, AClassOfOneEntityKeepsItsOwnShape) {
   const Scene s = MakeScene();
   auto result = Complete(s.points, s.labels, {kWall}, Options());
@@ -168,6 +211,13 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
               ::testing::HasSubstr("iso_fraction"));
   EXPECT_THAT(Options::FromParameters({{"nosuch", "1"}}).status().message(),
               ::testing::HasSubstr("nosuch"));
+  for (const char* key : {"veil_angle", "fine_rotation", "passes", "prototype_support",
+                          "support_radius", "fine_distance"}) {
+    EXPECT_THAT(Options::FromParameters({{key, "-1"}}).status().message(),
+                ::testing::HasSubstr(key));
+  }
+  EXPECT_FALSE(Options::FromParameters({{"veil_angle", "91"}}).ok());
+  EXPECT_FALSE(Options::FromParameters({{"fine_rotation", "2"}}).ok());
   auto parsed = Options::FromParameters({{"min_points", "12"}, {"mesh_cell", "0.03"}});
   ASSERT_TRUE(parsed.ok()) << parsed.status();
   EXPECT_EQ(parsed->min_points, 12);
