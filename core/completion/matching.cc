@@ -32,6 +32,8 @@ Cloud::Ptr Voxelized(const cloud::Points& points, double voxel) {
 }
 
 constexpr double kAutoInlierSpacings = 1.5;
+// Cosine of 10 degrees: box normals this close are parallel.
+constexpr float kParallel = 0.985f;
 // An entity's box edge under this share of the reference's is occluded.
 constexpr float kShorter = 0.9f;
 
@@ -172,7 +174,14 @@ struct MatchTarget::Impl {
       const std::function<float(const Eigen::Isometry3f&)>* depth_shift = nullptr) const {
     std::vector<Eigen::Isometry3f> starts;
     const Eigen::Vector3f half_ref = box.size / 2;
-    for (const Eigen::Matrix3f& s : BoxSymmetries()) {
+    // Boxes whose planes are parallel (the entities of one sub-class, whose
+    // box planes Complete chose by class consensus) need only the 8
+    // rotations that keep the plane; otherwise all 24.
+    const bool parallel =
+        std::abs(box.frame.linear().col(2).dot(entity.frame.linear().col(2))) > kParallel;
+    const std::vector<Eigen::Matrix3f> rotations = BoxSymmetries();
+    for (size_t r = 0; r < (parallel ? 8 : rotations.size()); ++r) {
+      const Eigen::Matrix3f& s = rotations[r];
       const Eigen::Vector3f half = (s * entity.size).cwiseAbs() / 2;  // Entity extents, ref axes.
       // A side anchor only along an axis where the entity is shorter (occluded).
       const int r0 = half[0] < kShorter * half_ref[0] ? 1 : 0;
@@ -362,6 +371,38 @@ Match MatchTarget::Refine(const cloud::Points& entity,
   return {t, share, rms};
 }
 
+namespace {
+
+// Up to kUnionMembers of the members marked in `among`, nearest to member
+// `e` by box centre: the target a member is registered onto (neighbours are
+// seen from similar angles, and the cost stays linear in the sub-class).
+constexpr size_t kUnionMembers = 4;
+std::vector<size_t> Nearest(const std::vector<OrientedBox>& boxes, size_t e,
+                            const std::vector<bool>& among) {
+  std::vector<std::pair<float, size_t>> near;
+  for (size_t f = 0; f < boxes.size(); ++f) {
+    if (among[f] && f != e) {
+      near.emplace_back((boxes[f].frame.translation() - boxes[e].frame.translation()).squaredNorm(),
+                        f);
+    }
+  }
+  std::sort(near.begin(), near.end());
+  std::vector<size_t> out;
+  for (size_t i = 0; i < std::min(near.size(), kUnionMembers); ++i) out.push_back(near[i].second);
+  return out;
+}
+
+cloud::Points Union(const std::vector<cloud::Points>& members, const std::vector<Match>& poses,
+                    const std::vector<size_t>& which) {
+  cloud::Points out;
+  for (size_t f : which) {
+    for (const auto& p : members[f]) out.push_back(poses[f].entity_to_reference * p);
+  }
+  return out;
+}
+
+}  // namespace
+
 std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
                                    const std::vector<OrientedBox>& boxes,
                                    const MatchOptions& options) {
@@ -371,7 +412,6 @@ std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
   const OrientedBox& frame = boxes.front();
   std::vector<bool> placed(n, false);
   placed[0] = true;
-  cloud::Points model = members[0];
   for (size_t step = 1; step < n; ++step) {
     // The unplaced member nearest to a placed one (box centres, world).
     size_t next = 0;
@@ -384,19 +424,16 @@ std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
         if (d < nearest) nearest = d, next = e;
       }
     }
-    const MatchTarget target(model, frame, options);
+    const MatchTarget target(Union(members, poses, Nearest(boxes, next, placed)), frame, options);
     poses[next] = target.Align(members[next], boxes[next]);
-    for (const auto& p : members[next]) model.push_back(poses[next].entity_to_reference * p);
     placed[next] = true;
   }
+  std::vector<bool> all(n, true);
   for (int pass = 1; pass < options.passes; ++pass) {
     for (size_t e = 1; e < n; ++e) {
-      cloud::Points others;
-      for (size_t f = 0; f < n; ++f) {
-        if (f == e) continue;
-        for (const auto& p : members[f]) others.push_back(poses[f].entity_to_reference * p);
-      }
-      const MatchTarget target(others, frame, options);
+      all[e] = false;
+      const MatchTarget target(Union(members, poses, Nearest(boxes, e, all)), frame, options);
+      all[e] = true;
       poses[e] = target.Refine(members[e], poses[e].entity_to_reference);
     }
   }

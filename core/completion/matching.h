@@ -17,9 +17,9 @@
 // plane costs nothing, so only structure across it - reveals, bars, the
 // frame plane - moves the entity) with rotation locked until the
 // correspondences are short, and every entity is registered onto the union
-// of the entities already registered, nearest first, and then once more
-// onto all others: the union shows both reveals, so entities on opposite
-// sides of the sensor are tied together through those in between.
+// of its nearest entities already registered, nearest first, and then once
+// more onto its nearest others: entities on opposite sides of the sensor
+// are tied together through those in between.
 #pragma once
 
 #include <memory>
@@ -88,11 +88,12 @@ class MatchTarget {
 
 // The poses of the members of one sub-class in the frame of members[0] (the
 // reference; its pose is the identity): every other member is aligned
-// (MatchTarget::Align) onto the union of the members registered so far,
-// taken in the order of their box centres' distance to a registered one
-// (nearest first, as neighbours are seen from similar angles); then
-// options.passes - 1 times each member is refined onto the union of all
-// the others. Returns one Match per member.
+// (MatchTarget::Align) onto the union of the (up to 4, by box centre)
+// nearest members registered so far, taken in the order of their box
+// centres' distance to a registered one (nearest first, as neighbours are
+// seen from similar angles; 4 keeps the cost linear in the sub-class);
+// then options.passes - 1 times each member is refined onto the union of
+// its 4 nearest others. Returns one Match per member.
 std::vector<Match> RegisterMembers(const std::vector<cloud::Points>& members,
                                    const std::vector<OrientedBox>& boxes,
                                    const MatchOptions& options);

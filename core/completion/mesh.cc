@@ -33,8 +33,13 @@ Grid Splat(const cloud::Points& local, const Eigen::Vector3f& low, const Eigen::
   const float reach = static_cast<float>(3 * options.sigma);
   Grid grid;
   grid.cell = static_cast<float>(options.cell);
-  const Eigen::Vector3f extent = high - low + Eigen::Vector3f::Constant(2 * reach + 2 * grid.cell);
-  while ((extent / grid.cell).prod() > static_cast<float>(options.max_cells)) grid.cell *= 1.25f;
+  // The margin is one cell either side, so it grows with the cell.
+  const auto extent_for = [&](float cell) {
+    return Eigen::Vector3f(high - low + Eigen::Vector3f::Constant(2 * reach + 2 * cell));
+  };
+  while ((extent_for(grid.cell) / grid.cell).prod() > static_cast<float>(options.max_cells))
+    grid.cell *= 1.25f;
+  const Eigen::Vector3f extent = extent_for(grid.cell);
   grid.dims = (extent / grid.cell).array().ceil().cast<int>().max(2);
   grid.origin = low - Eigen::Vector3f::Constant(reach + grid.cell);
   grid.values.assign(static_cast<size_t>(grid.dims.prod()), 0.0f);
@@ -59,7 +64,12 @@ float IsoLevel(const Grid& grid, const cloud::Points& local, double fraction) {
   std::vector<float> at_points;
   at_points.reserve(local.size());
   for (const auto& p : local) {
-    const Eigen::Vector3i c = ((p - grid.origin) / grid.cell).array().round().cast<int>();
+    const Eigen::Vector3i c = ((p - grid.origin) / grid.cell)
+                                  .array()
+                                  .round()
+                                  .cast<int>()
+                                  .max(0)
+                                  .min(grid.dims.array() - 1);
     at_points.push_back(grid.values[grid.Index(c.x(), c.y(), c.z())]);
   }
   std::nth_element(at_points.begin(), at_points.begin() + at_points.size() / 2, at_points.end());

@@ -224,6 +224,19 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
   EXPECT_DOUBLE_EQ(parsed->mesh.cell, 0.03);
 }
 
+// A long wall on a capped grid: the cells grow far beyond sigma and the
+// grid must still hold every point (this read past the grid before).
+TEST(MeshPoints, ALargeCloudOnACappedGridStaysInside) {
+  cloud::Points wall;
+  for (float x = 0; x <= 60; x += 0.05f) {
+    for (float z = 0; z <= 10; z += 0.05f) wall.emplace_back(x, 0.3f * std::sin(x), z);
+  }
+  MeshOptions options;
+  options.max_cells = 1 << 16;  // Cells of about 0.5 m.
+  auto mesh = MeshPoints(wall, options);
+  ASSERT_TRUE(mesh.ok()) << mesh.status();
+}
+
 TEST(MeshPoints, APlaneBecomesAThinShellAroundIt) {
   cloud::Points plane;
   for (float x = 0; x <= 1; x += 0.02f) {
