@@ -21,6 +21,7 @@ absl::Status DetectOptions::Validate() const {
   if (!(group_eps > 0)) return absl::InvalidArgumentError("detect group_eps must be > 0");
   if (threads < 1 || threads > 64)
     return absl::InvalidArgumentError("detect threads must be in [1, 64]");
+  if (max_stages < 0) return absl::InvalidArgumentError("detect max_stages must be >= 0");
   return absl::OkStatus();
 }
 
@@ -138,12 +139,26 @@ class LaidOutCascade {
   double inner_area_ = 0;
 };
 
+// The first max_stages stages of `c` (all when 0 or more than it has).
+const Cascade& Truncated(const Cascade& c, int max_stages, Cascade* storage) {
+  if (max_stages <= 0 || max_stages >= static_cast<int>(c.stages.size())) return c;
+  storage->name = c.name;
+  storage->width = c.width;
+  storage->height = c.height;
+  storage->features = c.features;
+  storage->stages.assign(c.stages.begin(), c.stages.begin() + max_stages);
+  return *storage;
+}
+
 }  // namespace
 
-absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::Mat& image_a,
-                                                    const Cascade* b, const cv::Mat* image_b,
+absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const cv::Mat& image_a,
+                                                    const Cascade* full_b, const cv::Mat* image_b,
                                                     const DetectOptions& o) {
   if (absl::Status s = o.Validate(); !s.ok()) return s;
+  Cascade storage_a, storage_b;
+  const Cascade& a = Truncated(full_a, o.max_stages, &storage_a);
+  const Cascade* b = full_b ? &Truncated(*full_b, o.max_stages, &storage_b) : nullptr;
   if (absl::Status s = a.Validate(); !s.ok()) return s;
   if (image_a.empty() || image_a.type() != CV_8UC1)
     return absl::InvalidArgumentError("detect: the image must be a non-empty 8-bit grey image");
@@ -216,7 +231,55 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::
 
 namespace {
 
-std::vector<Detection> Group(std::vector<cv::Rect> rects, const DetectOptions& o) {
+// cv::groupRectangles' clustering and filtering with each window weighted
+// by its area in the average (Grouping::kArea).
+std::vector<Detection> GroupByArea(const std::vector<cv::Rect>& rects, const DetectOptions& o) {
+  std::vector<int> labels;
+  const int n = cv::partition(rects, labels, cv::SimilarRects(o.group_eps));
+  struct Cluster {
+    double weight = 0, x = 0, y = 0, w = 0, h = 0;
+    int count = 0;
+  };
+  std::vector<Cluster> clusters(n);
+  for (size_t i = 0; i < rects.size(); ++i) {
+    const cv::Rect& r = rects[i];
+    Cluster& c = clusters[labels[i]];
+    const double a = r.area();
+    c.weight += a;
+    c.x += a * r.x, c.y += a * r.y, c.w += a * r.width, c.h += a * r.height;
+    ++c.count;
+  }
+  std::vector<Detection> averaged;
+  for (const Cluster& c : clusters) {
+    if (c.weight <= 0) continue;
+    averaged.push_back({cv::Rect(cvRound(c.x / c.weight), cvRound(c.y / c.weight),
+                                 cvRound(c.w / c.weight), cvRound(c.h / c.weight)),
+                        c.count});
+  }
+  std::vector<Detection> out;
+  for (size_t i = 0; i < averaged.size(); ++i) {
+    const Detection& d1 = averaged[i];
+    if (d1.neighbors <= o.min_neighbors) continue;
+    bool inside = false;
+    for (size_t j = 0; j < averaged.size() && !inside; ++j) {
+      const Detection& d2 = averaged[j];
+      if (j == i || d2.neighbors <= o.min_neighbors) continue;
+      const cv::Rect &r1 = d1.box, &r2 = d2.box;
+      const int dx = cv::saturate_cast<int>(r2.width * o.group_eps);
+      const int dy = cv::saturate_cast<int>(r2.height * o.group_eps);
+      inside = r1.x >= r2.x - dx && r1.y >= r2.y - dy && r1.x + r1.width <= r2.x + r2.width + dx &&
+               r1.y + r1.height <= r2.y + r2.height + dy &&
+               (d2.neighbors > std::max(3, d1.neighbors) || d1.neighbors < 3);
+    }
+    if (!inside) out.push_back(d1);
+  }
+  return out;
+}
+
+}  // namespace
+
+std::vector<Detection> GroupWindows(std::vector<cv::Rect> rects, const DetectOptions& o) {
+  if (o.grouping == Grouping::kArea) return GroupByArea(rects, o);
   std::vector<Detection> out;
   if (o.min_neighbors == 0) {
     for (const auto& r : rects) out.push_back({r, 1});
@@ -228,25 +291,41 @@ std::vector<Detection> Group(std::vector<cv::Rect> rects, const DetectOptions& o
   return out;
 }
 
-}  // namespace
-
 absl::StatusOr<std::vector<Detection>> Detect(const Cascade& cascade, const cv::Mat& image,
                                               const DetectOptions& options) {
   auto windows = DetectWindows(cascade, image, nullptr, nullptr, options);
   if (!windows.ok()) return windows.status();
-  return Group(std::move(*windows), options);
+  return GroupWindows(std::move(*windows), options);
 }
 
 absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::Mat& image_a,
                                                    const Cascade& b, const cv::Mat& image_b,
                                                    const DetectOptions& options) {
+  if (image_b.size() != image_a.size())
+    return absl::InvalidArgumentError("detect: the joint cascade's images must have the same size");
+  if (options.joint_per_window && options.joint_similar) {
+    auto first = DetectWindows(a, image_a, nullptr, nullptr, options);
+    if (!first.ok()) return first.status();
+    auto second = DetectWindows(b, image_b, nullptr, nullptr, options);
+    if (!second.ok()) return second.status();
+    const cv::SimilarRects similar(options.group_eps);
+    const auto paired = [&](const std::vector<cv::Rect>& mine, const std::vector<cv::Rect>& theirs,
+                            std::vector<cv::Rect>* out) {
+      for (const cv::Rect& r : mine)
+        if (std::any_of(theirs.begin(), theirs.end(),
+                        [&](const cv::Rect& t) { return similar(r, t); }))
+          out->push_back(r);
+    };
+    std::vector<cv::Rect> windows;
+    paired(*first, *second, &windows);
+    paired(*second, *first, &windows);
+    return GroupWindows(std::move(windows), options);
+  }
   if (options.joint_per_window) {
     auto windows = DetectWindows(a, image_a, &b, &image_b, options);
     if (!windows.ok()) return windows.status();
-    return Group(std::move(*windows), options);
+    return GroupWindows(std::move(*windows), options);
   }
-  if (image_b.size() != image_a.size())
-    return absl::InvalidArgumentError("detect: the joint cascade's images must have the same size");
   auto first = Detect(a, image_a, options);
   if (!first.ok()) return first.status();
   auto second = Detect(b, image_b, options);

@@ -8,12 +8,29 @@
 // (cv::groupRectangles: clusters of at least min_neighbors + 1 similar
 // rects become their average).
 //
+// Grouping (`grouping`): kOpenCv is cv::groupRectangles: clusters of
+// similar rects (cv::SimilarRects with group_eps, joined transitively by
+// cv::partition) of more than min_neighbors windows become the average of
+// their rects, and a cluster lying inside another (within group_eps of its
+// size) is dropped when the other has more windows (> max(3, its count))
+// or it has fewer than 3; min_neighbors 0 keeps every window ungrouped, as
+// OpenCV. kArea: the same clusters and rules, but the average weighs each
+// window by its area: the detector tests windows on a grid whose spacing
+// grows with the scale, so a cluster spanning scales holds far more small
+// windows (often parts of the object, such as a chair's legs and seat)
+// than large ones, and the plain average comes out too small; weighting by
+// area gives each scale its share of the image instead of its window
+// count. With kArea, min_neighbors 0 keeps clusters of one window (grouped,
+// not raw).
+//
 // Depth and reflectance cascades of one class are combined as a logical
 // AND, either serially (default): a detection of the first cascade counts
 // when one of the second overlaps it (intersection over union >=
 // joint_overlap; the box is their average), or interleaved per window
 // (joint_per_window): a window counts when both cascades accept it in their
-// images; the paper names both.
+// images (or, joint_similar, when the other cascade accepts a similar
+// window: the two cascades seldom fire on the very same window of the
+// pyramid); the paper names both.
 #pragma once
 
 #include <vector>
@@ -26,14 +43,25 @@
 
 namespace percept::localize {
 
+enum class Grouping { kOpenCv, kArea };
+
 struct DetectOptions {
   double scale_factor = 1.1;  // > 1.
   int min_neighbors = 2;      // >= 0; 0 keeps every window (no grouping).
   double group_eps = 0.2;     // cv::groupRectangles' eps (OpenCV's value).
-  cv::Size min_size{0, 0};    // Detections smaller than this are not searched.
-  cv::Size max_size{0, 0};    // {0, 0}: the image size.
-  int threads = 2;            // [1, 64].
+  Grouping grouping = Grouping::kOpenCv;
+  // Stages of each cascade used (the paper's Table I reports the "number
+  // of stages used for classification"): the first max_stages; 0: all.
+  int max_stages = 0;
+  cv::Size min_size{0, 0};  // Detections smaller than this are not searched.
+  cv::Size max_size{0, 0};  // {0, 0}: the image size.
+  int threads = 2;          // [1, 64].
   bool joint_per_window = false;
+  // With joint_per_window: windows of the two cascades pair when similar
+  // (cv::SimilarRects at group_eps: every side within group_eps of the
+  // window's size) instead of identical; the windows of both cascades
+  // that have a partner are grouped together.
+  bool joint_similar = false;
   double joint_overlap = 0.4;  // (0, 1].
   absl::Status Validate() const;
 };
@@ -52,6 +80,9 @@ absl::StatusOr<std::vector<Detection>> Detect(const Cascade& cascade, const cv::
 absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::Mat& image_a,
                                                    const Cascade& b, const cv::Mat& image_b,
                                                    const DetectOptions& options);
+
+// Groups accepted windows as Detect does (see `grouping` above).
+std::vector<Detection> GroupWindows(std::vector<cv::Rect> windows, const DetectOptions& options);
 
 // The accepted windows before grouping (what tests compare with OpenCV's
 // detectMultiScale at min_neighbors 0).

@@ -44,10 +44,21 @@ Entry Bool(const std::string& key, bool* field) {
 }
 
 std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
+  DetectOptions* d = &o->detect;
+  Entry grouping{"grouping",
+                 [d](const std::string& v) {
+                   if (v == "opencv") return d->grouping = Grouping::kOpenCv, true;
+                   if (v == "area") return d->grouping = Grouping::kArea, true;
+                   return false;
+                 },
+                 [d] { return std::string(d->grouping == Grouping::kArea ? "area" : "opencv"); }};
   return {Double("scale_factor", &o->detect.scale_factor),
           Int("min_neighbors", &o->detect.min_neighbors),
+          grouping,
+          Int("max_stages", &o->detect.max_stages),
           Double("joint_overlap", &o->detect.joint_overlap),
           Bool("joint_per_window", &o->detect.joint_per_window),
+          Bool("joint_similar", &o->detect.joint_similar),
           Int("detect_threads", &o->detect.threads),
           Int("localize_threads", &o->threads),
           Double("depth_margin", &o->depth_margin),

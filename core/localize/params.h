@@ -3,8 +3,9 @@
 // CLI's --param. Keys and their fields (defaults in cascade.h, detect.h,
 // localizer.h and training.h):
 //   detection and matching (LocalizeOptions; stored with the model, a
-//   request may override them): scale_factor min_neighbors joint_overlap
-//   joint_per_window detect_threads depth_margin max_slide floor_height
+//   request may override them): scale_factor min_neighbors grouping
+//   (opencv | area) max_stages joint_overlap joint_per_window joint_similar
+//   detect_threads depth_margin max_slide floor_height
 //   (nan: unknown) yaw_starts refined_starts merge_distance localize
 //   coarse_iterations fine_iterations gas_samples gas_t_max layer_gap
 //   start_at_visible free_space_weight free_space_margin free_space_window

@@ -37,10 +37,12 @@
 #include <iostream>
 #include <map>
 #include <numbers>
+#include <set>
 #include <string>
 
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
 #include "absl/strings/str_format.h"
@@ -96,11 +98,14 @@ absl::StatusOr<Scan> MakeScan(uint64_t seed, bool train, bool fixed_sizes,
 
 struct Counts {
   int truth = 0, hits = 0, false_alarms = 0;
+  // Per object of the scan (the instances with a valid box in some view):
+  // found in at least one view.
+  int objects = 0, objects_found = 0;
 };
 
-// Scores detections of class c in one view.
+// Scores detections of class c in one view; the instances hit go to `hit_instances`.
 void Score(const std::vector<Detection>& found, const std::vector<TruthBox>& truth, int c,
-           Counts* counts) {
+           Counts* counts, std::set<int32_t>* hit_instances) {
   std::vector<bool> hit(truth.size(), false);
   for (size_t t = 0; t < truth.size(); ++t)
     counts->truth += truth[t].class_index == c && truth[t].valid;
@@ -120,7 +125,59 @@ void Score(const std::vector<Detection>& found, const std::vector<TruthBox>& tru
       ++counts->false_alarms;
     }
   }
-  for (bool h : hit) counts->hits += h;
+  for (size_t t = 0; t < truth.size(); ++t) {
+    counts->hits += hit[t];
+    if (hit[t]) hit_instances->insert(truth[t].instance);
+  }
+}
+
+// --diagnose: why a valid truth box is missed. Per cascade, the most
+// stages any window of the detector's pyramid reaches among the windows
+// overlapping the box by IoU >= 0.4 (the detector's positions and steps),
+// and whether the box's own patch (resized as a training positive) passes.
+struct MissProbe {
+  int best_stages = 0;      // Max over windows with IoU >= 0.4.
+  int windows_passing = 0;  // Such windows accepted by the whole cascade.
+  int patch_stages = 0;     // Stages the truth box's patch passes.
+};
+
+MissProbe ProbeBox(const Cascade& cascade, const cv::Mat& image, const cv::Rect& box,
+                   double scale_factor) {
+  MissProbe p;
+  const cv::Mat patch = Patch(image, box, cascade.width, cascade.height);
+  p.patch_stages = cascade.Passes(IntegralImages::Of(patch), 0, 0);
+  for (double factor = 1;; factor *= scale_factor) {
+    const float f = static_cast<float>(factor);
+    const cv::Size window(cvRound(cascade.width * factor), cvRound(cascade.height * factor));
+    if (window.width > image.cols || window.height > image.rows) break;
+    const cv::Size size(cvRound(image.cols / f), cvRound(image.rows / f));
+    if (size.width < cascade.width + 1 || size.height < cascade.height + 1) break;
+    const double ratio = static_cast<double>(window.area()) / box.area();
+    if (ratio < 0.4 || ratio > 2.5) continue;
+    cv::Mat scaled;
+    if (size == image.size()) {
+      scaled = image;
+    } else {
+      cv::resize(image, scaled, size, 0, 0, cv::INTER_LINEAR_EXACT);
+    }
+    const IntegralImages ii = IntegralImages::Of(scaled);
+    const int step = f >= 2 ? 1 : 2;
+    for (int y = 0; y + cascade.height < size.height + 1; y += step)
+      for (int x = 0; x + cascade.width < size.width + 1; x += step) {
+        const cv::Rect w(cvRound(x * f), cvRound(y * f), window.width, window.height);
+        if (Overlap(w, box) < 0.4) continue;
+        const int s = cascade.Passes(ii, x, y);
+        p.best_stages = std::max(p.best_stages, s);
+        p.windows_passing += s == static_cast<int>(cascade.stages.size());
+      }
+  }
+  return p;
+}
+
+double BestOverlap(const std::vector<Detection>& found, const cv::Rect& box) {
+  double best = 0;
+  for (const Detection& d : found) best = std::max(best, Overlap(d.box, box));
+  return best;
 }
 
 double RotationDeg(const Eigen::Matrix3d& r) {
@@ -136,6 +193,9 @@ int Run(int argc, char** argv) {
   // 1 / 0 / 1 / 0, 3 gave 0.75 / 0.89 / 0.75 / 0.76 at 0 / 0 / 0 / 0.
   int min_neighbors = 1, test_seed = 1;
   bool joint_per_window = false, fixed_sizes = true, surface_models = true;
+  int diagnose = 0;
+  double min_hit_rate = TrainOptions{}.min_hit_rate;
+  std::string grouping = "opencv";
   LocalizeOptions lo;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i];
@@ -160,6 +220,16 @@ int Run(int argc, char** argv) {
       min_neighbors = v;
     else if (a == "--joint-per-window")
       joint_per_window = v != 0;
+    else if (a == "--grouping")
+      grouping = std::string(argv[i + 1]);
+    else if (a == "--joint-similar")
+      lo.detect.joint_similar = v != 0;
+    else if (a == "--min-hit-rate")
+      min_hit_rate = std::atof(argv[i + 1]);
+    else if (a == "--max-stages")
+      lo.detect.max_stages = v;
+    else if (a == "--diagnose")
+      diagnose = v;
     else if (a == "--test-seed")
       test_seed = v;
     else if (a == "--fixed-sizes")
@@ -266,6 +336,7 @@ int Run(int argc, char** argv) {
       o.features_per_stage = features;
       o.splits = splits;
       o.max_stages = stages;
+      o.min_hit_rate = min_hit_rate;
       o.threads = threads;
       o.seed = 17 + c * 2 + m;
       TrainReport report;
@@ -333,6 +404,10 @@ int Run(int argc, char** argv) {
   }
   lo.detect.min_neighbors = min_neighbors;
   lo.detect.joint_per_window = joint_per_window;
+  lo.detect.grouping = grouping == "area" ? Grouping::kArea : Grouping::kOpenCv;
+  out["grouping"] = grouping;
+  out["max_stages"] = lo.detect.max_stages;
+  out["joint_similar"] = lo.detect.joint_similar;
   out["min_neighbors"] = min_neighbors;
   out["joint_per_window"] = joint_per_window;
   std::vector<std::array<Counts, 3>> counts(classes.size());  // joint, depth, reflectance
@@ -346,6 +421,8 @@ int Run(int argc, char** argv) {
     if (!scan.ok()) return 1;
     for (const RenderedView& v : scan->views) depth_images.push_back(v.depth8);
     images += static_cast<int>(scan->views.size());
+    // Per class and cascade (joint, depth, reflectance): the instances hit in some view.
+    std::vector<std::array<std::set<int32_t>, 3>> hit_instances(classes.size());
     for (size_t v = 0; v < scan->views.size(); ++v)
       for (size_t c = 0; c < classes.size(); ++c) {
         const RenderedView& view = scan->views[v];
@@ -353,10 +430,60 @@ int Run(int argc, char** argv) {
                                  view.reflectance8, lo.detect);
         auto depth = Detect(models[c].depth, view.depth8, lo.detect);
         auto refl = Detect(models[c].reflectance, view.reflectance8, lo.detect);
-        Score(*joint, scan->truth[v], static_cast<int>(c), &counts[c][0]);
-        Score(*depth, scan->truth[v], static_cast<int>(c), &counts[c][1]);
-        Score(*refl, scan->truth[v], static_cast<int>(c), &counts[c][2]);
+        Score(*joint, scan->truth[v], static_cast<int>(c), &counts[c][0], &hit_instances[c][0]);
+        Score(*depth, scan->truth[v], static_cast<int>(c), &counts[c][1], &hit_instances[c][1]);
+        Score(*refl, scan->truth[v], static_cast<int>(c), &counts[c][2], &hit_instances[c][2]);
+        if (!diagnose) continue;
+        DetectOptions per_window = lo.detect;
+        per_window.joint_per_window = true;
+        auto windowed = DetectJoint(models[c].depth, view.depth8, models[c].reflectance,
+                                    view.reflectance8, per_window);
+        per_window.min_neighbors = 0;
+        auto raw = DetectJoint(models[c].depth, view.depth8, models[c].reflectance,
+                               view.reflectance8, per_window);
+        for (const TruthBox& t : scan->truth[v]) {
+          if (t.class_index != static_cast<int>(c)) continue;
+          const MissProbe pd =
+              ProbeBox(models[c].depth, view.depth8, t.box, lo.detect.scale_factor);
+          const MissProbe pr =
+              ProbeBox(models[c].reflectance, view.reflectance8, t.box, lo.detect.scale_factor);
+          std::fprintf(stderr,
+                       "diag scan %d view %zu %-8s %s box %dx%d px %d | joint %.2f win %.2f "
+                       "raw %.2f depth %.2f refl %.2f | depth best %d/%zu win %d patch %d | refl "
+                       "best %d/%zu win %d patch %d\n",
+                       test_seed + s, v, classes[c].name.c_str(), t.valid ? "valid" : "other",
+                       t.box.width, t.box.height, t.pixels, BestOverlap(*joint, t.box),
+                       BestOverlap(*windowed, t.box), BestOverlap(*raw, t.box),
+                       BestOverlap(*depth, t.box), BestOverlap(*refl, t.box), pd.best_stages,
+                       models[c].depth.stages.size(), pd.windows_passing, pd.patch_stages,
+                       pr.best_stages, models[c].reflectance.stages.size(), pr.windows_passing,
+                       pr.patch_stages);
+          if (diagnose < 2 || !t.valid) continue;
+          const auto show = [&](const char* what, const std::vector<Detection>& found) {
+            for (const Detection& d : found)
+              if (Overlap(d.box, t.box) > 0.1)
+                std::fprintf(stderr, "    %s %d,%d %dx%d n %d iou %.2f\n", what, d.box.x, d.box.y,
+                             d.box.width, d.box.height, d.neighbors, Overlap(d.box, t.box));
+          };
+          std::fprintf(stderr, "    truth %d,%d %dx%d\n", t.box.x, t.box.y, t.box.width,
+                       t.box.height);
+          show("joint", *joint);
+          show("window", *windowed);
+          show("depth", *depth);
+          show("refl", *refl);
+          show("raw", *raw);
+        }
       }
+    for (size_t c = 0; c < classes.size(); ++c) {
+      std::set<int32_t> objects;
+      for (const auto& view_truth : scan->truth)
+        for (const TruthBox& t : view_truth)
+          if (t.valid && t.class_index == static_cast<int>(c)) objects.insert(t.instance);
+      for (int k = 0; k < 3; ++k) {
+        counts[c][k].objects += static_cast<int>(objects.size());
+        counts[c][k].objects_found += static_cast<int>(hit_instances[c][k].size());
+      }
+    }
     // Localization from the truth boxes alone (no detector): the pose
     // accuracy the matching reaches.
     for (size_t v = 0; v < scan->views.size(); ++v)
@@ -429,21 +556,38 @@ int Run(int argc, char** argv) {
   out["test_images"] = images;
   nlohmann::json table = nlohmann::json::array();
   std::fprintf(stderr, "\nTable I: %d test images from %d scans\n", images, test_scans);
-  std::fprintf(stderr, "%-9s %7s %6s %-26s %-22s\n", "object", "stages", "truth",
-               "detection (refl / depth)", "false alarms (refl / depth)");
+  std::fprintf(stderr, "%-9s %7s %6s %-26s %-22s %s\n", "object", "stages", "truth",
+               "detection (refl / depth)", "false alarms (refl / depth)",
+               "per object: found in some view (refl / depth)");
   for (size_t c = 0; c < classes.size(); ++c) {
     const auto rate = [](const Counts& k) {
       return k.truth ? static_cast<double>(k.hits) / k.truth : 0.0;
     };
-    const std::string st = absl::StrFormat("%d/%d", models[c].reflectance.stages.size(),
-                                           models[c].depth.stages.size());
-    std::fprintf(stderr, "%-9s %7s %6d %.3f (%.3f / %.3f)      %d (%d / %d)\n",
+    const auto object_rate = [](const Counts& k) {
+      return k.objects ? static_cast<double>(k.objects_found) / k.objects : 0.0;
+    };
+    const auto used = [&](const Cascade& cascade) {
+      const int n = static_cast<int>(cascade.stages.size());
+      return lo.detect.max_stages > 0 ? std::min(n, lo.detect.max_stages) : n;
+    };
+    const std::string st =
+        absl::StrFormat("%d/%d", used(models[c].reflectance), used(models[c].depth));
+    std::fprintf(stderr,
+                 "%-9s %7s %6d %.3f (%.3f / %.3f)      %d (%d / %d)            %d/%d = %.3f "
+                 "(%.3f / %.3f)\n",
                  classes[c].name.c_str(), st.c_str(), counts[c][0].truth, rate(counts[c][0]),
                  rate(counts[c][2]), rate(counts[c][1]), counts[c][0].false_alarms,
-                 counts[c][2].false_alarms, counts[c][1].false_alarms);
+                 counts[c][2].false_alarms, counts[c][1].false_alarms, counts[c][0].objects_found,
+                 counts[c][0].objects, object_rate(counts[c][0]), object_rate(counts[c][2]),
+                 object_rate(counts[c][1]));
     table.push_back({{"class", classes[c].name},
-                     {"stages_reflectance", models[c].reflectance.stages.size()},
-                     {"stages_depth", models[c].depth.stages.size()},
+                     {"stages_reflectance", used(models[c].reflectance)},
+                     {"stages_depth", used(models[c].depth)},
+                     {"objects", counts[c][0].objects},
+                     {"objects_found", counts[c][0].objects_found},
+                     {"object_detection_rate", object_rate(counts[c][0])},
+                     {"object_detection_rate_reflectance", object_rate(counts[c][2])},
+                     {"object_detection_rate_depth", object_rate(counts[c][1])},
                      {"truth", counts[c][0].truth},
                      {"detection_rate", rate(counts[c][0])},
                      {"detection_rate_reflectance", rate(counts[c][2])},
@@ -476,9 +620,11 @@ int Run(int argc, char** argv) {
     if (!theirs.load(path)) continue;
     size_t same = 0, ours_total = 0, theirs_total = 0;
     double ours_ms = 0, theirs_ms = 0;
+    DetectOptions as_opencv = lo.detect;  // cv::CascadeClassifier groups as kOpenCv.
+    as_opencv.grouping = Grouping::kOpenCv;
     for (const cv::Mat& image : depth_images) {
       auto t = Clock::now();
-      auto mine = Detect(models[c].depth, image, lo.detect);
+      auto mine = Detect(models[c].depth, image, as_opencv);
       ours_ms += Since(t) * 1e3;
       t = Clock::now();
       std::vector<cv::Rect> found;
