@@ -7,6 +7,14 @@
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
 //                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
+//                         [--grouping opencv|area] [--joint-similar 0|1] [--max-stages K]
+//                         [--min-hit-rate R] [--diagnose 1|2]
+//
+// --grouping, --joint-similar, --max-stages: DetectOptions (detect.h).
+// --min-hit-rate: per training stage. --diagnose: per truth box of the
+// test views, the best IoU of each detector's output and, per cascade, the
+// most stages a pyramid window overlapping it by IoU >= 0.4 passes (and
+// how many pass all), and the stages its own patch passes (2: the boxes).
 //
 // --test-seed moves the test scans to seeds S.. (a validation split, e.g.
 // 2001, to choose detection options without looking at the test scans).
@@ -23,10 +31,14 @@
 // their objects' frames (ground-truth poses), voxel-averaged.
 //
 // Table I per class: detections (joint, and each cascade alone) per test
-// view against the valid truth boxes (IoU >= 0.4 is a hit); detections
-// overlapping an instance of the class that is not a valid box (occluded,
-// cut, smaller than the base window) are neither hits nor false alarms;
-// the rest are false alarms. Pose errors: each localized joint detection
+// view against the valid truth boxes (IoU >= 0.4 is a hit; several hits
+// of one box count once); a detection that hits nothing but overlaps an
+// instance of the class by IoU >= 0.2 (a valid box, or one not valid:
+// occluded, cut by the border, smaller than the base window) is neither a
+// hit nor a false alarm; the rest are false alarms. Per object: an instance with a valid box in at
+// least one view of its scan counts once and is found when some view's
+// detections hit it (the paper renders several views "to avoid the
+// reduction of the hit rate"). Pose errors: each localized joint detection
 // against the nearest ground-truth object of its class.
 #include <algorithm>
 #include <chrono>
