@@ -8,9 +8,9 @@
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
 //                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
 //                         [--grouping opencv|area] [--joint-similar 0|1] [--max-stages K]
-//                         [--min-hit-rate R] [--diagnose 1|2]
+//                         [--min-hit-rate R] [--scale-factor F] [--diagnose 1|2]
 //
-// --grouping, --joint-similar, --max-stages: DetectOptions (detect.h).
+// --grouping, --joint-similar, --max-stages, --scale-factor: DetectOptions (detect.h).
 // --min-hit-rate: per training stage. --diagnose: per truth box of the
 // test views, the best IoU of each detector's output and, per cascade, the
 // most stages a pyramid window overlapping it by IoU >= 0.4 passes (and
@@ -234,6 +234,8 @@ int Run(int argc, char** argv) {
       joint_per_window = v != 0;
     else if (a == "--grouping")
       grouping = std::string(argv[i + 1]);
+    else if (a == "--scale-factor")
+      lo.detect.scale_factor = std::atof(argv[i + 1]);
     else if (a == "--joint-similar")
       lo.detect.joint_similar = v != 0;
     else if (a == "--min-hit-rate")
@@ -420,6 +422,7 @@ int Run(int argc, char** argv) {
   out["grouping"] = grouping;
   out["max_stages"] = lo.detect.max_stages;
   out["joint_similar"] = lo.detect.joint_similar;
+  out["scale_factor"] = lo.detect.scale_factor;
   out["min_neighbors"] = min_neighbors;
   out["joint_per_window"] = joint_per_window;
   std::vector<std::array<Counts, 3>> counts(classes.size());  // joint, depth, reflectance
