@@ -4,6 +4,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <optional>
 #include <utility>
 
 #include <opencv2/imgproc.hpp>
@@ -156,8 +157,30 @@ void AttachLowConfidenceRegions(uint32_t width, uint32_t height,
       clusters->end());
 }
 
+namespace {
+
+// The cut of the ray from `viewpoint` through `p` with the upright plane
+// `w . x = distance` (w horizontal, unit); nullopt when the ray does not face it.
+std::optional<Eigen::Vector3f> CutUpright(const Eigen::Vector3f& viewpoint,
+                                          const Eigen::Vector3f& p, const Eigen::Vector3f& w,
+                                          float distance) {
+  const Eigen::Vector3f dir = p - viewpoint;
+  const float facing = w.dot(dir);
+  if (!(facing > 0)) return std::nullopt;
+  return viewpoint + (distance / facing) * dir;
+}
+
+float Percentile(std::vector<float> values, int percent) {
+  const size_t k = std::min(values.size() - 1, values.size() * static_cast<size_t>(percent) / 100);
+  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(k), values.end());
+  return values[k];
+}
+
+}  // namespace
+
 float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region,
                 const Segmentation& seg, const Eigen::Vector3f& viewpoint) {
+  constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
   const Eigen::Vector3f& n = seg.normal;
   const auto horizontal = [&](const Eigen::Vector3f& v) -> Eigen::Vector3f {
     return v - n.dot(v) * n;
@@ -174,7 +197,7 @@ float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region
     crossings.emplace_back(horizontal(q - viewpoint).norm(), i);
     at.push_back(q);
   }
-  if (crossings.size() < 3) return std::numeric_limits<float>::quiet_NaN();
+  if (crossings.size() < 3) return kNaN;
   std::vector<size_t> order(crossings.size());
   for (size_t k = 0; k < order.size(); ++k) order[k] = k;
   const size_t foot_rank = crossings.size() / 10;
@@ -183,21 +206,26 @@ float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region
                    [&](size_t a, size_t b) { return crossings[a].first < crossings[b].first; });
   const Eigen::Vector3f foot = at[order[foot_rank]];
   Eigen::Vector3f w = horizontal(foot - viewpoint);
-  if (!(w.norm() > 1e-6f)) return std::numeric_limits<float>::quiet_NaN();
+  if (!(w.norm() > 1e-6f)) return kNaN;
   w.normalize();
+  const Eigen::Vector3f across = n.cross(w);
+  const float front = w.dot(foot - viewpoint);
+  std::vector<float> lateral;
+  for (const auto& c : crossings) {
+    if (auto x = CutUpright(viewpoint, points[c.second], w, front)) {
+      lateral.push_back(across.dot(*x - foot));
+    }
+  }
+  if (lateral.size() < 3) return kNaN;
+  const float width = Percentile(lateral, 95) - Percentile(lateral, 5);
   std::vector<float> heights;
   for (const auto& c : crossings) {
-    const Eigen::Vector3f dir = points[c.second] - viewpoint;
-    const float facing = w.dot(dir);
-    if (!(facing > 0)) continue;
-    const Eigen::Vector3f x = viewpoint + (w.dot(foot - viewpoint) / facing) * dir;
-    heights.push_back(std::max(0.f, seg.Height(x)));
+    if (auto x = CutUpright(viewpoint, points[c.second], w, front + width / 2)) {
+      heights.push_back(std::max(0.f, seg.Height(*x)));
+    }
   }
-  if (heights.size() < 3) return std::numeric_limits<float>::quiet_NaN();
-  const size_t top = std::min(heights.size() - 1, heights.size() * 9 / 10);
-  std::nth_element(heights.begin(), heights.begin() + static_cast<std::ptrdiff_t>(top),
-                   heights.end());
-  return heights[top];
+  if (heights.size() < 3) return kNaN;
+  return Percentile(std::move(heights), 98);
 }
 
 }  // namespace percept::tabletop

@@ -51,11 +51,19 @@ void AttachLowConfidenceRegions(uint32_t width, uint32_t height,
 // The height of a low-confidence region's object read from its rays rather
 // than its points (section V: the points of glasses and bottles "will be
 // estimated and sampled somewhere else in space", but the pixels they fill
-// are the object's silhouette): each pixel's ray is cut with the upright
-// plane facing the sensor through the region's foot (the 10th percentile,
-// nearest the sensor, of the rays' table crossings), and the height is the
-// 90th percentile of the cuts' heights above the table (>= 0). NaN when
-// fewer than 3 rays go down to the table.
+// are the object's silhouette). The foot is the 10th percentile, nearest the
+// sensor, of the rays' table crossings; the object's width is the 5-95th
+// percentile spread of the rays across the view in the upright plane through
+// the foot; each ray is cut with the upright plane half that width behind the
+// foot (the axis of a round object: the back rim that tops a glass's
+// silhouette seen from above is then counted half its depth too high rather
+// than its whole depth), and the height is the 98th percentile of the cuts'
+// heights above the table (>= 0; high enough to keep a bottle's neck). NaN
+// when fewer than 3 rays go down to the table. On the validation scenes
+// against the front plane and the 90th percentile: glass median 0.146 ->
+// 0.128 m, low-confidence bottles 0.186 -> 0.192 m (true 0.09-0.15 and
+// 0.22-0.32), full model 237 -> 240 of 287 candidates, 171 -> 173 of 195
+// objects.
 float RayHeight(const cloud::Points& points, const std::vector<uint32_t>& region,
                 const Segmentation& seg, const Eigen::Vector3f& viewpoint);
 

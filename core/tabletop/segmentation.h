@@ -131,6 +131,8 @@ struct SegmentationOptions {
   // objects): 0.822 / 0.877 either way, bottles 10 of 19 with it against 8
   // without, every Table I comparison further below the full model; on.
   // (Taken as max_height instead, it cost 4 candidates: 0.784 / 0.862.)
+  // Cut at the object's axis and read at the 98th percentile (RayHeight's
+  // header): 0.836 / 0.887.
   bool low_confidence_ray_height = true;
 
   absl::Status Validate() const;

@@ -120,13 +120,39 @@ TEST(LowConfidence, RayHeightReadsTheSilhouetteNotTheDisplacedPoints) {
     region.push_back(static_cast<uint32_t>(k));
   }
   // Foot: the third-nearest crossing (rank 21 / 10 = 2), the ray through
-  // height 0.02, which meets the table at y = 1 / 0.98 - 1. The cut of the
-  // ray through height z with the plane y = foot is 1 - (1 / 0.98)(1 - z);
-  // the 90th percentile is rank 18, z = 0.18.
-  EXPECT_NEAR(RayHeight(points, region, seg, viewpoint), 1 - 0.82 / 0.98, 1e-5);
+  // height 0.02, which meets the table at y = 1 / 0.98 - 1. The column has
+  // no width, so the cut plane is y = foot; the cut of the ray through
+  // height z is 1 - (1 / 0.98)(1 - z), and the 98th percentile is rank 20,
+  // z = 0.20.
+  EXPECT_NEAR(RayHeight(points, region, seg, viewpoint), 1 - 0.80 / 0.98, 1e-5);
   // The displaced top point itself lies 6 cm lower: 0.2 - 0.1 * 0.8 / |(0, 1, -0.8)|.
   EXPECT_NEAR(points.back().z(), 0.2 - 0.08 / std::sqrt(1.64), 1e-5);
   EXPECT_TRUE(std::isnan(RayHeight(points, {0, 1}, seg, viewpoint)));  // Too few rays.
+}
+
+TEST(LowConfidence, RayHeightCutsAtTheAxisHalfTheWidthBehindTheFoot) {
+  // The same table and viewpoint; a 10 cm wide silhouette: 11 columns
+  // x = -0.05 .. 0.05 of 21 pixels each, every pixel on the plane y = 0,
+  // heights 0 .. 0.20 m. The foot (rank 231 / 10 = 23) is a crossing of the
+  // row z = 0.02, at y = 1 / 0.98 - 1 (ignoring its 0.6 degree turn off the
+  // y axis). Cut there, the outer columns (the 5th and 95th percentiles) lie
+  // 0.1 / 0.98 apart, so the rays are cut 0.05 / 0.98 behind the foot, at a
+  // distance 1.05 / 0.98 from the viewpoint along y; the top row z = 0.2
+  // gives 1 - 0.8 (1.05 / 0.98).
+  Segmentation seg;
+  seg.table_found = true;
+  seg.normal = Eigen::Vector3f::UnitZ();
+  seg.d = 0;
+  const Eigen::Vector3f viewpoint(0, -1, 1);
+  cloud::Points points;
+  std::vector<uint32_t> region;
+  for (int c = -5; c <= 5; ++c) {
+    for (int k = 0; k <= 20; ++k) {
+      points.emplace_back(0.01f * c, 0, 0.01f * k);
+      region.push_back(static_cast<uint32_t>(points.size() - 1));
+    }
+  }
+  EXPECT_NEAR(RayHeight(points, region, seg, viewpoint), 1 - 0.8 * 1.05 / 0.98, 1e-4);
 }
 
 TEST(Features, MaxRelationsKeepsTheLargestOtherComponents) {
