@@ -103,14 +103,20 @@ TEST(Components, ASmoothSplitSeparatesTheFacesOfACorner) {
   EXPECT_TRUE(rest.empty());
 }
 
-TEST(LowConfidence, RayHeightReadsTheSilhouetteNotTheDisplacedPoints) {
-  // A table z = 0 seen from (0, -1, 1); a 21-pixel column silhouette of an
-  // object standing at y = 0, heights 0 .. 0.20 m, every return displaced
-  // 10 cm farther along its ray (below the table, as a glass's).
+// A found table, the plane z = 0.
+Segmentation TableAtZeroZ() {
   Segmentation seg;
   seg.table_found = true;
   seg.normal = Eigen::Vector3f::UnitZ();
   seg.d = 0;
+  return seg;
+}
+
+TEST(LowConfidence, RayHeightReadsTheSilhouetteNotTheDisplacedPoints) {
+  // A table z = 0 seen from (0, -1, 1); a 21-pixel column silhouette of an
+  // object standing at y = 0, heights 0 .. 0.20 m, every return displaced
+  // 10 cm farther along its ray (below the table, as a glass's).
+  const Segmentation seg = TableAtZeroZ();
   const Eigen::Vector3f viewpoint(0, -1, 1);
   cloud::Points points;
   std::vector<uint32_t> region;
@@ -139,10 +145,7 @@ TEST(LowConfidence, RayHeightCutsAtTheAxisHalfTheWidthBehindTheFoot) {
   // 0.1 / 0.98 apart, so the rays are cut 0.05 / 0.98 behind the foot, at a
   // distance 1.05 / 0.98 from the viewpoint along y; the top row z = 0.2
   // gives 1 - 0.8 (1.05 / 0.98).
-  Segmentation seg;
-  seg.table_found = true;
-  seg.normal = Eigen::Vector3f::UnitZ();
-  seg.d = 0;
+  const Segmentation seg = TableAtZeroZ();
   const Eigen::Vector3f viewpoint(0, -1, 1);
   cloud::Points points;
   std::vector<uint32_t> region;
