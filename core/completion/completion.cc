@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <variant>
 
@@ -123,7 +124,8 @@ struct Work {
     estimate.setKSearch(10);
     pcl::PointCloud<pcl::Normal> normals;
     estimate.compute(normals);
-    const float limit = std::cos(static_cast<float>(options.veil_angle) * 3.14159265f / 180);
+    const float limit =
+        std::cos(static_cast<float>(options.veil_angle) * std::numbers::pi_v<float> / 180);
     cloud::Points kept;
     for (size_t i = 0; i < entity.size(); ++i) {
       const Eigen::Vector3f n = normals[i].getNormalVector3fMap();
@@ -154,7 +156,7 @@ struct Work {
   // face's orientation, while a reveal, a patch of mixed pixels or the
   // part of the back seen through the opening outweighs it in some views.
   void ChooseBoxPlanes() {
-    const float parallel = std::cos(10.0f * 3.14159265f / 180);
+    const float parallel = std::cos(10.0f * std::numbers::pi_v<float> / 180);
     for (size_t e = 0; e < entities.size(); ++e) {
       const auto& mine = plane_normals[e];
       if (mine.size() < 2) continue;

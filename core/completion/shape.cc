@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <numeric>
 #include <optional>
 
@@ -111,11 +112,11 @@ OrientedBox FitPlaneBox(const cloud::Points& points, double plane_distance) {
 
 OrientedBox FitBoxOnPlane(const cloud::Points& points, const Eigen::Vector3f& plane_normal) {
   if (points.empty() || !(plane_normal.norm() > 0.5f)) return FitBox(points);
-  const std::optional<Eigen::Vector3f> normal = plane_normal.normalized();
+  const Eigen::Vector3f normal = plane_normal.normalized();
   // Any two in-plane axes, then the rotation in the plane whose bounding
   // rectangle has the least area (a search in 1-degree steps, refined to
   // 0.1 degree): principal axes tilt when one side holds more points.
-  const Eigen::Vector3f u = normal->unitOrthogonal(), v = normal->cross(u);
+  const Eigen::Vector3f u = normal.unitOrthogonal(), v = normal.cross(u);
   std::vector<Eigen::Vector2f> flat;
   flat.reserve(points.size());
   for (const auto& p : points) flat.emplace_back(u.dot(p), v.dot(p));
@@ -128,7 +129,7 @@ OrientedBox FitBoxOnPlane(const cloud::Points& points, const Eigen::Vector3f& pl
     }
     return (hi_a - lo_a) * (hi_b - lo_b);
   };
-  constexpr float kDegree = 3.14159265f / 180;
+  constexpr float kDegree = std::numbers::pi_v<float> / 180;
   float best = 0;
   for (int d = 1; d < 90; ++d) {
     if (area(d * kDegree) < area(best)) best = d * kDegree;
@@ -140,7 +141,7 @@ OrientedBox FitBoxOnPlane(const cloud::Points& points, const Eigen::Vector3f& pl
   }
   const Eigen::Vector3f a = std::cos(best) * u + std::sin(best) * v;
   Eigen::Matrix3f axes;
-  axes << a, normal->cross(a), *normal;
+  axes << a, normal.cross(a), normal;
   Eigen::Vector3f low, high;
   Extents(points, axes, &low, &high);
   Eigen::Vector3f size = high - low;
