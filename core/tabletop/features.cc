@@ -19,16 +19,21 @@ namespace {
 constexpr double kDegree = M_PI / 180.0;
 using PclCloud = pcl::PointCloud<pcl::PointXYZ>;
 
-// Mean angle (degrees) of the normals of the points to the table normal.
-double NormalAngle(const cloud::Points& points, const std::vector<uint32_t>& indices,
-                   const Eigen::Vector3f& table_normal, int k) {
+// Point normals on at most 3000 of an object's points (every stride-th).
+struct SurfaceNormals {
+  std::vector<Eigen::Vector3f> points, normals;  // Normals unit, or empty: too few points.
+};
+
+SurfaceNormals EstimateNormals(const cloud::Points& points, const std::vector<uint32_t>& indices,
+                               int k) {
   const size_t stride = std::max<size_t>(1, indices.size() / 3000);
   PclCloud::Ptr thin(new PclCloud);
   for (size_t i = 0; i < indices.size(); i += stride) {
     const auto& p = points[indices[i]];
     thin->push_back(pcl::PointXYZ(p.x(), p.y(), p.z()));
   }
-  if (static_cast<int>(thin->size()) <= k) return 0;
+  SurfaceNormals out;
+  if (static_cast<int>(thin->size()) <= k) return out;
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
   ne.setInputCloud(thin);
   ne.setSearchMethod(
@@ -36,15 +41,22 @@ double NormalAngle(const cloud::Points& points, const std::vector<uint32_t>& ind
   ne.setKSearch(k);
   pcl::PointCloud<pcl::Normal> normals;
   ne.compute(normals);
-  double sum = 0;
-  int n = 0;
-  for (const auto& normal : normals) {
-    const Eigen::Vector3f v = normal.getNormalVector3fMap();
-    if (!v.allFinite()) continue;
-    sum += std::acos(std::min(1.0f, std::abs(v.normalized().dot(table_normal)))) / kDegree;
-    ++n;
+  for (size_t j = 0; j < thin->size(); ++j) {
+    const Eigen::Vector3f n = normals[j].getNormalVector3fMap();
+    if (!n.allFinite() || !(n.norm() > 0)) continue;
+    out.points.push_back((*thin)[j].getVector3fMap());
+    out.normals.push_back(n.normalized());
   }
-  return n ? sum / n : 0;
+  return out;
+}
+
+// Mean angle (degrees) of the normals to the table normal.
+double NormalAngle(const SurfaceNormals& s, const Eigen::Vector3f& table_normal) {
+  double sum = 0;
+  for (const auto& n : s.normals) {
+    sum += std::acos(std::min(1.0f, std::abs(n.dot(table_normal)))) / kDegree;
+  }
+  return s.normals.empty() ? 0 : sum / static_cast<double>(s.normals.size());
 }
 
 // Base area and volume from the octree leaves over the table projection.
@@ -121,6 +133,79 @@ void Heights(const cloud::Points& points, const ObjectCandidate& object, const S
   (*a)["outside_components"] = counts[static_cast<int>(PointRole::kOutside)];
   (*a)["near_components"] = counts[static_cast<int>(PointRole::kNear)];
   (*a)["shadow_components"] = counts[static_cast<int>(PointRole::kShadow)];
+}
+
+// Share of the side points (heights between a quarter and 0.6 of the
+// object's top; normals within 45 degrees of horizontal) whose normal's
+// azimuth lies within 15 degrees of one of two perpendicular directions,
+// those chosen (3-degree steps) to cover the most: a box's faces give about
+// 0.9, a cylinder's curved side (mug, bottle) about 0.45.
+void FacetShare(const SurfaceNormals& s, const Segmentation& seg,
+                std::map<std::string, double>* a) {
+  float top = 0;
+  for (const auto& p : s.points) top = std::max(top, seg.Height(p));
+  if (!(top > 0.03f)) return;
+  const Eigen::Vector3f u = seg.normal.unitOrthogonal(), v = seg.normal.cross(u);
+  std::vector<float> azimuths;  // Degrees modulo 90.
+  for (size_t j = 0; j < s.points.size(); ++j) {
+    const float h = seg.Height(s.points[j]);
+    if (h < 0.25f * top || h > 0.6f * top) continue;
+    const float x = u.dot(s.normals[j]), y = v.dot(s.normals[j]);
+    if (std::hypot(x, y) < std::sqrt(0.5f)) continue;
+    azimuths.push_back(std::fmod(std::atan2(y, x) / static_cast<float>(kDegree) + 360.f, 90.f));
+  }
+  if (azimuths.size() < 10) return;
+  size_t best = 0;
+  for (int centre = 0; centre < 90; centre += 3) {
+    const auto near = [&](float az) {
+      const float d = std::abs(az - static_cast<float>(centre));
+      return std::min(d, 90.f - d) <= 15.f;
+    };
+    best = std::max(best, static_cast<size_t>(std::count_if(azimuths.begin(), azimuths.end(), near)));
+  }
+  (*a)["facet_share"] = static_cast<double>(best) / static_cast<double>(azimuths.size());
+}
+
+// The 5-95th percentile range.
+float Spread(std::vector<float> v) {
+  const auto at = [&](double q) {
+    const size_t k = static_cast<size_t>(q * static_cast<double>(v.size() - 1));
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
+    return v[k];
+  };
+  return at(0.95) - at(0.05);
+}
+
+// Width across the view of the points in the top quarter of the object's
+// height (98th percentile) over that of the points between a quarter and
+// 0.6 of it: a box or mug about 0.9, a bottle's neck over its body about 0.45.
+void TopWidthRatio(const cloud::Points& points, const std::vector<uint32_t>& indices,
+                   const Segmentation& seg, const Eigen::Vector3f& viewpoint,
+                   std::map<std::string, double>* a) {
+  Eigen::Vector3f centre = Eigen::Vector3f::Zero();
+  std::vector<float> heights;
+  for (uint32_t i : indices) {
+    centre += points[i];
+    heights.push_back(seg.Height(points[i]));
+  }
+  centre /= static_cast<float>(indices.size());
+  Eigen::Vector3f view = centre - viewpoint;
+  view -= seg.normal.dot(view) * seg.normal;
+  if (!(view.norm() > 1e-6f)) return;
+  const Eigen::Vector3f across = seg.normal.cross(view.normalized());
+  std::vector<float> sorted = heights;
+  std::sort(sorted.begin(), sorted.end());
+  const float top = sorted[sorted.size() * 98 / 100];
+  if (!(top > 0.03f)) return;
+  std::vector<float> upper, lower;
+  for (size_t k = 0; k < indices.size(); ++k) {
+    const float x = across.dot(points[indices[k]]);
+    if (heights[k] >= 0.75f * top) upper.push_back(x);
+    else if (heights[k] >= 0.25f * top && heights[k] <= 0.6f * top) lower.push_back(x);
+  }
+  if (upper.size() < 5 || lower.size() < 5) return;
+  const float base = Spread(std::move(lower));
+  if (base > 1e-4f) (*a)["top_width_ratio"] = Spread(std::move(upper)) / base;
 }
 
 void Confidence(const std::vector<float>& confidence, float max_confidence,
@@ -429,11 +514,17 @@ ObjectFeatures Describe(const SceneData& s, const cloud::PointCloud& cloud, cons
                         const ObjectCandidate& object, const FeatureOptions& o) {
   ObjectFeatures f;
   auto& a = f.attributes;
-  a["normal_angle"] = NormalAngle(s.points, object.indices, seg.normal, o.normal_neighbours);
+  const SurfaceNormals normals = EstimateNormals(s.points, object.indices, o.normal_neighbours);
+  a["normal_angle"] = NormalAngle(normals, seg.normal);
   Heights(s.points, object, seg, &a);
   f.labels["appearance"] = object.low_confidence_region ? "low_confidence" : "opaque";
   Footprint(s.points, object.indices, seg, o.octree_leaf, &a);
   Shape(s.points, object.indices, &a);
+  if (!object.low_confidence_region) {
+    FacetShare(normals, seg, &a);
+    TopWidthRatio(s.points, object.indices, seg, cloud.sensor_origin.translation().cast<float>(),
+                  &a);
+  }
   if (s.confidence)
     Confidence(*s.confidence, s.max_confidence, object.indices, o.low_confidence, &a);
   Components(s.points, object, seg, cloud.sensor_origin.translation().cast<float>(), o, &f);

@@ -15,6 +15,13 @@
 //   density             points per litre of volume
 //   longness, wideness, thickness   principal standard deviations, each over
 //                       their sum (largest first)
+//   facet_share         share of the side points (a quarter to 0.6 of the
+//                       height) whose normal azimuth lies within 15 degrees of
+//                       two perpendicular directions: a box's faces ~0.9, a
+//                       cylinder's side ~0.45 (opaque objects over 3 cm only)
+//   top_width_ratio     width across the view of the top quarter over that of
+//                       the side band: a bottle's neck ~0.45, a box or mug ~0.9
+//                       (opaque objects over 3 cm only)
 //   above_share, below_share  points with positive / negative height
 //   near_share, shadow_share  points labeled near / shadow
 //   zero_confidence_share, low_confidence_share   confidence 0 / below 1 % of

@@ -2,6 +2,10 @@
 // tall narrow ones, features, the stored form, and bad input.
 #include "core/tabletop/categorizer.h"
 
+#include <cmath>
+#include <map>
+#include <string>
+
 #include <gtest/gtest.h>
 
 #include "core/tabletop/scoring.h"
@@ -56,6 +60,72 @@ TEST(Features, DescribeABoxStandingOnTheTable) {
   EXPECT_EQ(a.count("temperature_difference"), 0u);  // No thermal data.
   EXPECT_EQ(a.count("zero_confidence_share"), 0u);   // No confidence field.
   EXPECT_GT(a.at("longness"), a.at("thickness"));
+}
+
+// A table (1 m, 5 mm grid) with a round object standing at the origin: the
+// half of its side facing the sensor (at -y) sampled on 5 mm rings, its
+// radius at height z given by `radius`.
+template <typename Radius>
+cloud::PointCloud RoundObjectScene(float height, Radius radius) {
+  cloud::Points points;
+  for (float x = -0.5f; x <= 0.5f; x += 0.005f) {
+    for (float y = -0.5f; y <= 0.5f; y += 0.005f) points.push_back({x, y, 0});
+  }
+  for (float z = 0.003f; z <= height; z += 0.005f) {
+    const float r = radius(z);
+    const int steps = static_cast<int>(M_PI * r / 0.005f);
+    for (int k = 0; k <= steps; ++k) {
+      const float a = static_cast<float>(M_PI) * (1 + static_cast<float>(k) / steps);
+      points.push_back({r * std::cos(a), r * std::sin(a), z});
+    }
+  }
+  cloud::PointCloud cloud = cloud::FromPoints(points);
+  cloud.sensor_origin.translation() = Eigen::Vector3d(0, -0.8, 0.9);
+  return cloud;
+}
+
+absl::StatusOr<std::map<std::string, double>> OnlyObjectAttributes(const cloud::PointCloud& cloud) {
+  auto seg = Segment(cloud, {});
+  if (!seg.ok()) return seg.status();
+  if (seg->objects.size() != 1) return absl::InternalError("not one object");
+  auto f = ComputeFeatures(cloud, *seg, {}, {});
+  if (!f.ok()) return f.status();
+  return (*f)[0].attributes;
+}
+
+TEST(Features, FacetShareTellsABoxsFacesFromACylindersSide) {
+  const auto box = MakeScene(1.0f, {{{0, 0, 0}, {0.08f, 0.06f, 0.1f}}});
+  auto flat = OnlyObjectAttributes(box.cloud);
+  ASSERT_TRUE(flat.ok()) << flat.status();
+  EXPECT_GT(flat->at("facet_share"), 0.9);
+  auto round = OnlyObjectAttributes(RoundObjectScene(0.1f, [](float) { return 0.04f; }));
+  ASSERT_TRUE(round.ok()) << round.status();
+  // Azimuths spread evenly over 180 degrees: two 30-degree windows 90
+  // degrees apart hold a third of them.
+  EXPECT_NEAR(round->at("facet_share"), 1.0 / 3, 0.1);
+}
+
+TEST(Features, TopWidthRatioSeesABottlesNeck) {
+  auto mug = OnlyObjectAttributes(RoundObjectScene(0.1f, [](float) { return 0.04f; }));
+  ASSERT_TRUE(mug.ok()) << mug.status();
+  EXPECT_NEAR(mug->at("top_width_ratio"), 1.0, 0.1);
+  const float h = 0.28f;
+  auto bottle = OnlyObjectAttributes(RoundObjectScene(h, [h](float z) {
+    if (z < 0.6f * h) return 0.04f;
+    if (z < 0.8f * h) return 0.04f * (1 - 0.6f * (z / h - 0.6f) / 0.2f);
+    return 0.016f;
+  }));
+  ASSERT_TRUE(bottle.ok()) << bottle.status();
+  // The top quarter is the neck (0.4 of the body's radius) and the taper.
+  EXPECT_LT(bottle->at("top_width_ratio"), 0.6);
+  EXPECT_GT(bottle->at("top_width_ratio"), 0.3);
+}
+
+TEST(Features, NoSideShapeForAnObjectUnderThreeCentimetres) {
+  auto flat = OnlyObjectAttributes(MakeScene(1.0f, {{{0, 0, 0}, {0.1f, 0.1f, 0.025f}}}).cloud);
+  ASSERT_TRUE(flat.ok()) << flat.status();
+  EXPECT_EQ(flat->count("top_width_ratio"), 0u);
+  EXPECT_EQ(flat->count("facet_share"), 0u);
 }
 
 TEST(Features, RelationsGoFromTheMainComponentToEachOther) {
