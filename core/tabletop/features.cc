@@ -161,7 +161,8 @@ void FacetShare(const SurfaceNormals& s, const Segmentation& seg,
       const float d = std::abs(az - static_cast<float>(centre));
       return std::min(d, 90.f - d) <= 15.f;
     };
-    best = std::max(best, static_cast<size_t>(std::count_if(azimuths.begin(), azimuths.end(), near)));
+    best =
+        std::max(best, static_cast<size_t>(std::count_if(azimuths.begin(), azimuths.end(), near)));
   }
   (*a)["facet_share"] = static_cast<double>(best) / static_cast<double>(azimuths.size());
 }
@@ -200,8 +201,10 @@ void TopWidthRatio(const cloud::Points& points, const std::vector<uint32_t>& ind
   std::vector<float> upper, lower;
   for (size_t k = 0; k < indices.size(); ++k) {
     const float x = across.dot(points[indices[k]]);
-    if (heights[k] >= 0.75f * top) upper.push_back(x);
-    else if (heights[k] >= 0.25f * top && heights[k] <= 0.6f * top) lower.push_back(x);
+    if (heights[k] >= 0.75f * top)
+      upper.push_back(x);
+    else if (heights[k] >= 0.25f * top && heights[k] <= 0.6f * top)
+      lower.push_back(x);
   }
   if (upper.size() < 5 || lower.size() < 5) return;
   const float base = Spread(std::move(lower));
