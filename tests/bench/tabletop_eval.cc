@@ -209,6 +209,19 @@ nlohmann::json SegmentationByCategory(uint64_t first_seed, int count, int object
 }
 
 // Every candidate's features and truth (for looking at the data: --dump).
+// Each learned feature's EM bins: means, sigmas, weights (--dump).
+nlohmann::json DumpDiscretizers(const Categorizer& c) {
+  v1::BlnParams params;
+  c.ToProto(&params);
+  nlohmann::json out = nlohmann::json::object();
+  for (const auto& d : params.discretizers()) {
+    out[d.feature()] = {{"mean", std::vector<double>(d.mean().begin(), d.mean().end())},
+                        {"sigma", std::vector<double>(d.sigma().begin(), d.sigma().end())},
+                        {"weight", std::vector<double>(d.weight().begin(), d.weight().end())}};
+  }
+  return out;
+}
+
 nlohmann::json DumpObjects(const Extracted& e, const Categorizer* c) {
   nlohmann::json out = nlohmann::json::array();
   for (size_t v = 0; v < e.views.size(); ++v) {
@@ -345,9 +358,11 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
     if (!c.ok()) return std::fprintf(stderr, "%s\n", c.status().ToString().c_str()), 1;
     if (without.empty()) full_train_s = Since(start);
     if (without.empty() && !dump.empty()) {
-      std::ofstream(dump) << nlohmann::json{{"train", DumpObjects(*train, &*c)},
-                                            {"test", DumpObjects(*test, &*c)}}
-                                 .dump();
+      std::ofstream(dump) << nlohmann::json{
+          {"train", DumpObjects(*train, &*c)},
+          {"test", DumpObjects(*test, &*c)},
+          {"discretizers",
+           DumpDiscretizers(*c)}}.dump();
     }
     rows.push_back(Row(name, Score(*c, *test)));
   }
