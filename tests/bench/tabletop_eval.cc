@@ -5,6 +5,7 @@
 // one JSON object (for docs/benchmarks/tabletop.sh) and the tables on stderr.
 //
 //   percept_tabletop_eval [--train N] [--test M] [--test-objects K] [--validation]
+//                         [--test-seed S]
 //                         [--dump FILE]   (every candidate's features, JSON)
 //                         [--laplace X] [--max-clusters N] [--low-confidence X]
 //                         [--amplitude-components 0|1] [--ray-height 0|1]
@@ -17,7 +18,8 @@
 // Training scenes use seeds 1..N (8 objects each), test scenes seeds
 // 100001.. (K objects, more touching: the paper's cluttered test scene).
 // --validation uses seeds 200001.. instead: options are chosen there, never
-// on the test seeds.
+// on the test seeds. --test-seed S: seeds S.. (a second validation range,
+// e.g. 300001, to check a choice made on the first).
 // Rows: the full model, no relations between components, no 2D data, no
 // 3D data (2D and thermal only), and a decision tree (cv::ml::DTrees) on
 // the same features.
@@ -402,6 +404,10 @@ int main(int argc, char** argv) {
     if (flag == "--validation") {
       test_seed = 200001;
       --i;
+      continue;
+    }
+    if (flag == "--test-seed" && i + 1 < argc) {
+      test_seed = std::strtoull(argv[i + 1], nullptr, 10);
       continue;
     }
     if (flag == "--image" && i + 2 < argc)
