@@ -7,8 +7,10 @@
 #include "core/localize/icp.h"
 #include "core/localize/icp_target.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <vector>
 
 #include <flann/algorithms/dist.h>
 #include <flann/algorithms/kdtree_single_index.h>
@@ -50,9 +52,12 @@ namespace {
 // of a descent to its nearest point (which ICP would reject anyway).
 class NearestWithin : public flann::ResultSet<float> {
  public:
-  explicit NearestWithin(double limit_sq)
+  // `bound_sq`: a squared distance known to be reached (the previous
+  // match's), a tighter start than the limit; the result is the same.
+  NearestWithin(double limit_sq, float bound_sq)
       : limit_sq_(limit_sq),
-        worst_(std::nextafter(static_cast<float>(limit_sq), std::numeric_limits<float>::max())) {}
+        worst_(std::nextafter(std::min(static_cast<float>(limit_sq), bound_sq),
+                              std::numeric_limits<float>::max())) {}
   bool full() const override { return true; }
   void addPoint(float dist, size_t index) override {
     if (dist < worst_) worst_ = dist, index_ = static_cast<int>(index);
@@ -67,6 +72,16 @@ class NearestWithin : public flann::ResultSet<float> {
   float worst_;
   int index_ = -1;
 };
+
+// The squared distance as flann::L2_Simple sums it (the same float).
+float SquaredDistance(const float* a, const float* b) {
+  float sum = 0;
+  for (int i = 0; i < 3; ++i) {
+    const float diff = a[i] - b[i];
+    sum += diff * diff;
+  }
+  return sum;
+}
 
 }  // namespace
 
@@ -152,18 +167,24 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
   double limit = o.max_distance;
   const bool plane = o.point_to_plane && !o.upright && prepared.has_normals();
   const flann::SearchParams search(-1, 0, false);
+  // Per model point its match in the previous iteration (-1: none): the
+  // distance to it bounds the search for the new nearest point.
+  std::vector<int> previous(source.size(), -1);
+  Eigen::Matrix3Xd from(3, source.size()), to(3, source.size()), normal(3, source.size());
   for (int it = 0; it < o.iterations; ++it) {
     if (cancel.Cancelled()) return absl::CancelledError("icp cancelled");
-    Eigen::Matrix3Xd from(3, source.size()), to(3, source.size()), normal(3, source.size());
     int pairs = 0;
     double sum_sq = 0;
-    for (const auto& m : source) {
-      const Eigen::Vector3d p = r.pose * m;
+    for (size_t k = 0; k < source.size(); ++k) {
+      const Eigen::Vector3d p = r.pose * source[k];
       const float q[3] = {static_cast<float>(p.x()), static_cast<float>(p.y()),
                           static_cast<float>(p.z())};
-      NearestWithin nearest(limit * limit);
+      const float bound = previous[k] >= 0 ? SquaredDistance(q, &tree.xyz[3 * previous[k]])
+                                           : std::numeric_limits<float>::max();
+      NearestWithin nearest(limit * limit, bound);
       tree.index->findNeighbors(nearest, q, search);
       const int found = nearest.found();
+      previous[k] = found;
       if (found < 0) continue;
       from.col(pairs) = p;
       to.col(pairs) = tree.points[found];

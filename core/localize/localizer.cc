@@ -258,22 +258,35 @@ Eigen::Vector3d VisibleCentroid(const cloud::Points& model, double yaw,
   constexpr double kCell = 0.02;
   const Eigen::Matrix3d r = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   const Eigen::Vector3d across = Eigen::Vector3d::UnitZ().cross(ray);
-  std::map<std::pair<int, int>, double> front;
-  std::vector<std::tuple<std::pair<int, int>, double, Eigen::Vector3d>> turned;
+  struct Turned {
+    int column, row;
+    double depth;
+    Eigen::Vector3d q;
+  };
+  std::vector<Turned> turned;
   turned.reserve(model.size());
+  int left = std::numeric_limits<int>::max(), right = std::numeric_limits<int>::min();
+  int bottom = left, top = right;
   for (const auto& m : model) {
     const Eigen::Vector3d q = r * m.cast<double>();
-    const std::pair<int, int> cell(static_cast<int>(std::floor(q.dot(across) / kCell)),
-                                   static_cast<int>(std::floor(q.z() / kCell)));
-    const double depth = q.dot(ray);
-    auto [it, added] = front.try_emplace(cell, depth);
-    if (!added) it->second = std::min(it->second, depth);
-    turned.emplace_back(cell, depth, q);
+    const Turned t{static_cast<int>(std::floor(q.dot(across) / kCell)),
+                   static_cast<int>(std::floor(q.z() / kCell)), q.dot(ray), q};
+    left = std::min(left, t.column), right = std::max(right, t.column);
+    bottom = std::min(bottom, t.row), top = std::max(top, t.row);
+    turned.push_back(t);
   }
+  if (turned.empty()) return Eigen::Vector3d::Zero();
+  const size_t columns = static_cast<size_t>(right - left) + 1;
+  std::vector<double> front(columns * (static_cast<size_t>(top - bottom) + 1),
+                            std::numeric_limits<double>::infinity());
+  const auto cell = [&](const Turned& t) -> double& {
+    return front[static_cast<size_t>(t.row - bottom) * columns + (t.column - left)];
+  };
+  for (const Turned& t : turned) cell(t) = std::min(cell(t), t.depth);
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
   int count = 0;
-  for (const auto& [cell, depth, q] : turned)
-    if (depth <= front[cell] + kCell) sum += q, ++count;
+  for (const Turned& t : turned)
+    if (t.depth <= cell(t) + kCell) sum += t.q, ++count;
   return count ? Eigen::Vector3d(sum / count) : Eigen::Vector3d::Zero();
 }
 

@@ -1,7 +1,9 @@
 #include "core/localize/neural_gas.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <random>
 
@@ -12,6 +14,12 @@ namespace {
 
 // Up to this many ranks are kept by insertion (one pass over the units).
 constexpr size_t kInsertionRanks = 24;
+
+// A unit's squared distance (>= 0: its bits order as the values) above its
+// index: keys order by distance, ties by index.
+uint64_t RankKey(float squared_distance, uint32_t index) {
+  return static_cast<uint64_t>(std::bit_cast<uint32_t>(squared_distance)) << 32 | index;
+}
 
 }  // namespace
 
@@ -39,48 +47,57 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
   std::iota(pick.begin(), pick.end(), 0);
   std::shuffle(pick.begin(), pick.end(), rng);
   const size_t n = o.samples;
-  std::vector<Eigen::Vector3f> w(n);
-  for (size_t i = 0; i < n; ++i) w[i] = input[pick[i]];
+  std::vector<float> wx(n), wy(n), wz(n);
+  for (size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3f& p = input[pick[i]];
+    wx[i] = p.x(), wy[i] = p.y(), wz[i] = p.z();
+  }
   std::uniform_int_distribution<size_t> any(0, input.size() - 1);
-  std::vector<float> dist(n);
-  std::vector<uint32_t> order(n);
+  std::vector<uint64_t> keys(n), nearest(kInsertionRanks);
   for (int t = 0; t < o.t_max; ++t) {
     const double frac = static_cast<double>(t) / o.t_max;
     const double lambda = o.lambda_initial * std::pow(o.lambda_final / o.lambda_initial, frac);
     const double eps = o.epsilon_initial * std::pow(o.epsilon_final / o.epsilon_initial, frac);
     const Eigen::Vector3f xi = input[any(rng)];
-    for (size_t i = 0; i < n; ++i) dist[i] = (w[i] - xi).squaredNorm();
+    const float x = xi.x(), y = xi.y(), z = xi.z();
+    for (size_t i = 0; i < n; ++i) {
+      const float dx = wx[i] - x, dy = wy[i] - y, dz = wz[i] - z;
+      // Summed as Eigen's squaredNorm() (x + (y + z)).
+      keys[i] = RankKey(dx * dx + (dy * dy + dz * dz), static_cast<uint32_t>(i));
+    }
     // Ranks beyond 20 lambda move the vector by less than eps * 2e-9: skip them.
     const size_t ranks = std::min(n, static_cast<size_t>(std::ceil(20 * lambda)) + 1);
-    // The `ranks` nearest in order of distance (ties by index, so the
-    // result does not depend on the selection algorithm): few ranks (late
-    // steps, small lambda) by insertion into a short sorted list, many by
-    // selection.
-    const auto nearer = [&](uint32_t a, uint32_t b) {
-      return dist[a] < dist[b] || (dist[a] == dist[b] && a < b);
-    };
+    // The `ranks` nearest in order of distance (ties by index: the keys'
+    // order, so the result does not depend on the selection algorithm):
+    // few ranks (late steps, small lambda) by insertion into a short
+    // sorted list, many by selection.
+    const uint64_t* order = keys.data();
     if (ranks <= kInsertionRanks) {
       size_t kept = 0;
-      for (uint32_t i = 0; i < n; ++i) {
-        if (kept == ranks && !nearer(i, order[kept - 1])) continue;
+      for (const uint64_t key : keys) {
+        if (kept == ranks && key >= nearest[kept - 1]) continue;
         size_t at = kept < ranks ? kept++ : kept - 1;
-        for (; at > 0 && nearer(i, order[at - 1]); --at) order[at] = order[at - 1];
-        order[at] = i;
+        for (; at > 0 && key < nearest[at - 1]; --at) nearest[at] = nearest[at - 1];
+        nearest[at] = key;
       }
+      order = nearest.data();
     } else {
-      std::iota(order.begin(), order.end(), 0u);
-      if (ranks < n)
-        std::nth_element(order.begin(), order.begin() + ranks - 1, order.end(), nearer);
-      std::sort(order.begin(), order.begin() + ranks, nearer);
+      if (ranks < n) std::nth_element(keys.begin(), keys.begin() + ranks - 1, keys.end());
+      std::sort(keys.begin(), keys.begin() + ranks);
     }
     // exp(-k / lambda) as powers of exp(-1 / lambda).
     const double decay = std::exp(-1 / lambda);
     double weight = eps;
     for (size_t k = 0; k < ranks; ++k, weight *= decay) {
       const float step = static_cast<float>(weight);
-      w[order[k]] += step * (xi - w[order[k]]);
+      const uint32_t i = static_cast<uint32_t>(order[k]);
+      wx[i] += step * (x - wx[i]);
+      wy[i] += step * (y - wy[i]);
+      wz[i] += step * (z - wz[i]);
     }
   }
+  cloud::Points w(n);
+  for (size_t i = 0; i < n; ++i) w[i] = {wx[i], wy[i], wz[i]};
   return w;
 }
 
