@@ -1,6 +1,7 @@
 #include "core/localize/neural_gas.h"
 
 #include <algorithm>
+#include <array>
 #include <bit>
 #include <cmath>
 #include <cstdint>
@@ -19,6 +20,21 @@ constexpr size_t kInsertionRanks = 24;
 // index: keys order by distance, ties by index.
 uint64_t RankKey(float squared_distance, uint32_t index) {
   return static_cast<uint64_t>(std::bit_cast<uint32_t>(squared_distance)) << 32 | index;
+}
+
+// Sorts keys made in index order by their distance bits: a stable
+// least-significant-digit radix sort, one pass per byte (without the
+// mispredicted branches of a comparison sort), so ties keep index order.
+void RadixSort(std::vector<uint64_t>* keys, std::vector<uint64_t>* scratch) {
+  for (int shift = 32; shift < 64; shift += 8) {
+    std::array<uint32_t, 257> start{};
+    for (const uint64_t k : *keys) ++start[((k >> shift) & 0xff) + 1];
+    // A byte all keys share leaves the order as it is.
+    if (std::find(start.begin(), start.end(), keys->size()) != start.end()) continue;
+    for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
+    for (const uint64_t k : *keys) (*scratch)[start[(k >> shift) & 0xff]++] = k;
+    keys->swap(*scratch);
+  }
 }
 
 }  // namespace
@@ -53,7 +69,7 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
     wx[i] = p.x(), wy[i] = p.y(), wz[i] = p.z();
   }
   std::uniform_int_distribution<size_t> any(0, input.size() - 1);
-  std::vector<uint64_t> keys(n), nearest(kInsertionRanks);
+  std::vector<uint64_t> keys(n), scratch(n), nearest(kInsertionRanks);
   for (int t = 0; t < o.t_max; ++t) {
     const double frac = static_cast<double>(t) / o.t_max;
     const double lambda = o.lambda_initial * std::pow(o.lambda_final / o.lambda_initial, frac);
@@ -70,7 +86,7 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
     // The `ranks` nearest in order of distance (ties by index: the keys'
     // order, so the result does not depend on the selection algorithm):
     // few ranks (late steps, small lambda) by insertion into a short
-    // sorted list, many by selection.
+    // sorted list, many by sorting all.
     const uint64_t* order = keys.data();
     if (ranks <= kInsertionRanks) {
       size_t kept = 0;
@@ -82,8 +98,8 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
       }
       order = nearest.data();
     } else {
-      if (ranks < n) std::nth_element(keys.begin(), keys.begin() + ranks - 1, keys.end());
-      std::sort(keys.begin(), keys.begin() + ranks);
+      RadixSort(&keys, &scratch);
+      order = keys.data();
     }
     // exp(-k / lambda) as powers of exp(-1 / lambda).
     const double decay = std::exp(-1 / lambda);

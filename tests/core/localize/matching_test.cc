@@ -209,6 +209,25 @@ TEST(LocalizeNeuralGasTest, EqualsTheFullySortedReference) {
   }
 }
 
+// Points on a 1/16 m grid: many units at equal distances (ties go by
+// index) and distances whose low bits are all zero (the rank sort skips
+// digits every key shares) until the units move off the grid.
+TEST(LocalizeNeuralGasTest, EqualsTheFullySortedReferenceOnAGrid) {
+  cloud::Points points;
+  for (int x = 0; x < 20; ++x)
+    for (int y = 0; y < 20; ++y)
+      for (int z = 0; z < 3; ++z) points.push_back(0.0625f * Eigen::Vector3f(x, y, z));
+  NeuralGasOptions o;
+  o.t_max = 400;
+  auto gas = NeuralGas(points, o);
+  ASSERT_TRUE(gas.ok()) << gas.status();
+  const cloud::Points reference = ReferenceGas(points, o);
+  double worst = 0;
+  for (int i = 0; i < o.samples; ++i)
+    worst = std::max<double>(worst, ((*gas)[i] - reference[i]).norm());
+  EXPECT_LT(worst, 1e-6);
+}
+
 TEST(LocalizeNeuralGasTest, RejectsTooFewPointsAndBadOptions) {
   EXPECT_EQ(NeuralGas(ScannedPlane(100, 1), {}).status().code(),
             absl::StatusCode::kInvalidArgument);
