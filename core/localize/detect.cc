@@ -328,6 +328,14 @@ absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::M
   }
   auto first = Detect(a, image_a, options);
   if (!first.ok()) return first.status();
+  // Nothing for the second cascade to confirm: its search is skipped (its
+  // input is still checked as the search would).
+  if (first->empty()) {
+    if (absl::Status s = b.Validate(); !s.ok()) return s;
+    if (image_b.empty() || image_b.type() != CV_8UC1)
+      return absl::InvalidArgumentError("detect: the image must be a non-empty 8-bit grey image");
+    return std::vector<Detection>{};
+  }
   auto second = Detect(b, image_b, options);
   if (!second.ok()) return second.status();
   std::vector<Detection> out;

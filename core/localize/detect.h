@@ -26,7 +26,8 @@
 // Depth and reflectance cascades of one class are combined as a logical
 // AND, either serially (default): a detection of the first cascade counts
 // when one of the second overlaps it (intersection over union >=
-// joint_overlap; the box is their average), or interleaved per window
+// joint_overlap; the box is their average; the second cascade is not run
+// where the first found nothing), or interleaved per window
 // (joint_per_window): a window counts when both cascades accept it in their
 // images (or, joint_similar, when the other cascade accepts a similar
 // window: the two cascades seldom fire on the very same window of the

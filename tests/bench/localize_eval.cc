@@ -268,6 +268,12 @@ int Run(int argc, char** argv) {
       lo.fine.point_to_plane = v != 0;
     else if (a == "--fine-iterations")
       lo.fine.iterations = v;
+    else if (a == "--coarse-iterations")
+      lo.coarse.iterations = v;
+    else if (a == "--coarse-tolerance")
+      lo.coarse.tolerance = std::atof(argv[i + 1]);
+    else if (a == "--fine-tolerance")
+      lo.fine.tolerance = std::atof(argv[i + 1]);
     else if (a == "--coarse-points")
       lo.coarse_points = v;
     else if (a == "--gas-t-max")

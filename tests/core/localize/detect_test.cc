@@ -250,6 +250,34 @@ TEST(LocalizeJointCascadeTest, SerialAndNeedsOverlappingDetectionsOfBothCascades
   EXPECT_EQ(strict->size(), da->box == db->box ? 1u : 0u);
 }
 
+// The second cascade runs only to confirm the first one's detections:
+// none, and the joint result is empty whatever the second image holds; its
+// inputs are checked all the same.
+TEST(LocalizeJointCascadeTest, SerialWithoutFirstDetectionsIsEmptyButChecksTheSecond) {
+  const Cascade a = CentreCascade(1.0f);
+  DetectOptions o;
+  o.max_size = {12, 12};
+  o.min_neighbors = 1;
+  const cv::Mat empty_a = Blobs(1, {});
+  const cv::Mat image_b = Blobs(2, {{22, 21}, {40, 10}});
+  auto first = Detect(a, empty_a, o);
+  auto second = Detect(a, image_b, o);
+  ASSERT_TRUE(first.ok() && second.ok());
+  EXPECT_TRUE(first->empty());
+  EXPECT_EQ(second->size(), 2u);
+  auto joint = DetectJoint(a, empty_a, a, image_b, o);
+  ASSERT_TRUE(joint.ok()) << joint.status();
+  EXPECT_TRUE(joint->empty());
+  Cascade broken = a;
+  broken.stages.clear();
+  EXPECT_EQ(DetectJoint(a, empty_a, broken, image_b, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
+  cv::Mat wrong_type;
+  image_b.convertTo(wrong_type, CV_16U);
+  EXPECT_EQ(DetectJoint(a, empty_a, a, wrong_type, o).status().code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 TEST(LocalizeDetectTest, MaxStagesUsesTheFirstStagesOnly) {
   Cascade c = CentreCascade(1.0f);
   Stage reject = c.stages[0];
