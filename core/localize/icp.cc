@@ -8,7 +8,9 @@
 #include "core/localize/icp_target.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <vector>
 
@@ -37,10 +39,139 @@ absl::Status IcpOptions::Validate() const {
 // FLANN's single kd-tree (what pcl::KdTreeFLANN builds, same leaf size),
 // used directly so that a search can start with the ICP's distance limit
 // as its bound (NearestWithin).
+namespace {
+
+// The squared distance as flann::L2_Simple sums it (the same float).
+float SquaredDistance(const float* a, const float* b) {
+  float sum = 0;
+  for (int i = 0; i < 3; ++i) {
+    const float diff = a[i] - b[i];
+    sum += diff * diff;
+  }
+  return sum;
+}
+
+// The target's points binned in cubic cells (a dense grid over their
+// bounding box, points listed cell by cell): a search whose bound is
+// small (an ICP pair from the previous iteration a few millimetres away)
+// reads the few cells the bound's cube touches instead of descending the
+// kd-tree. Nearest by the kd-tree's float distance, ties to the lower
+// index.
+constexpr float kGridCell = 0.01f;  // Metres.
+
+class CellGrid {
+ public:
+  static constexpr size_t kMaxCells = size_t{1} << 22;
+  static constexpr int kMaxRowsPerSearch = 16;
+
+  // Empty (every search declined) when the box would need more than
+  // kMaxCells cells of `cell` metres.
+  CellGrid(const std::vector<float>& xyz, float cell) {
+    const size_t n = xyz.size() / 3;
+    if (n == 0) return;
+    Eigen::Array3f low = Eigen::Array3f::Constant(std::numeric_limits<float>::max());
+    Eigen::Array3f high = -low;
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Array3f p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+      low = low.min(p), high = high.max(p);
+    }
+    double cells = 1;
+    for (int a = 0; a < 3; ++a) {
+      dims_[a] = static_cast<int>(std::floor((high[a] - low[a]) / cell)) + 1;
+      cells *= dims_[a];
+    }
+    if (cells > kMaxCells) return;
+    low_ = low, cell_ = cell;
+    std::vector<uint32_t> of(n);
+    start_.assign(static_cast<size_t>(cells) + 1, 0);
+    for (size_t i = 0; i < n; ++i) ++start_[(of[i] = CellOf(&xyz[3 * i])) + 1];
+    for (size_t c = 1; c < start_.size(); ++c) start_[c] += start_[c - 1];
+    std::vector<uint32_t> next(start_.begin(), start_.end() - 1);
+    xyz_.resize(3 * n);
+    index_.resize(n);
+    for (size_t i = 0; i < n; ++i) {
+      const uint32_t at = next[of[i]]++;
+      std::copy_n(&xyz[3 * i], 3, &xyz_[3 * at]);
+      index_[at] = static_cast<int>(i);
+    }
+  }
+
+  // The nearest point with a squared distance below `worst` (exclusive),
+  // *worst set to its distance; -1 when none. false: declined (the bound's
+  // cube spans more than kMaxRowsPerSearch rows of cells and the 3 x 3 x 3
+  // cells around q prove no nearest); *worst is then a bound for the
+  // caller's search (lowered to what those cells hold).
+  bool Nearest(const float* q, float* worst, int* found) const {
+    *found = -1;
+    if (start_.empty()) return false;
+    // The cube around q that holds every point within the bound, widened
+    // by a rounding margin.
+    Box box;
+    const float r = std::sqrt(*worst) * 1.0001f + 1e-6f;
+    for (int a = 0; a < 3; ++a) {
+      box.lo[a] = std::max(0, static_cast<int>(std::floor((q[a] - r - low_[a]) / cell_)));
+      box.hi[a] =
+          std::min(dims_[a] - 1, static_cast<int>(std::floor((q[a] + r - low_[a]) / cell_)));
+      if (box.lo[a] > box.hi[a]) return true;
+    }
+    if (box.rows() <= kMaxRowsPerSearch) return Search(box, q, worst, found), true;
+    // The cells next to q's: their nearest is the nearest overall when it is
+    // nearer than any point beyond them can be.
+    Box near;
+    float beyond = std::numeric_limits<float>::max();
+    for (int a = 0; a < 3; ++a) {
+      const int c =
+          std::clamp(static_cast<int>(std::floor((q[a] - low_[a]) / cell_)), 0, dims_[a] - 1);
+      near.lo[a] = std::max(0, c - 1), near.hi[a] = std::min(dims_[a] - 1, c + 1);
+      if (near.lo[a] > 0) beyond = std::min(beyond, q[a] - (low_[a] + near.lo[a] * cell_));
+      if (near.hi[a] < dims_[a] - 1)
+        beyond = std::min(beyond, low_[a] + (near.hi[a] + 1) * cell_ - q[a]);
+    }
+    Search(near, q, worst, found);
+    beyond = std::max(0.0f, beyond) * 0.9999f;
+    return *found >= 0 && *worst < beyond * beyond;
+  }
+
+ private:
+  struct Box {
+    std::array<int, 3> lo, hi;  // Cells, inclusive.
+    long rows() const { return static_cast<long>(hi[1] - lo[1] + 1) * (hi[2] - lo[2] + 1); }
+  };
+
+  void Search(const Box& box, const float* q, float* worst, int* found) const {
+    for (int z = box.lo[2]; z <= box.hi[2]; ++z)
+      for (int y = box.lo[1]; y <= box.hi[1]; ++y) {
+        const size_t row = (static_cast<size_t>(z) * dims_[1] + y) * dims_[0];
+        for (uint32_t k = start_[row + box.lo[0]]; k < start_[row + box.hi[0] + 1]; ++k) {
+          const float d = SquaredDistance(q, &xyz_[3 * k]);
+          if (d < *worst || (d == *worst && *found >= 0 && index_[k] < *found))
+            *worst = d, *found = index_[k];
+        }
+      }
+  }
+
+  uint32_t CellOf(const float* p) const {
+    std::array<int, 3> c;
+    for (int a = 0; a < 3; ++a)
+      c[a] = std::clamp(static_cast<int>(std::floor((p[a] - low_[a]) / cell_)), 0, dims_[a] - 1);
+    return static_cast<uint32_t>((static_cast<size_t>(c[2]) * dims_[1] + c[1]) * dims_[0] + c[0]);
+  }
+
+  Eigen::Array3f low_ = Eigen::Array3f::Zero();
+  float cell_ = 1;
+  std::array<int, 3> dims_{};
+  std::vector<uint32_t> start_;  // Per cell (x fastest) its first point; one past the end last.
+  std::vector<float> xyz_;       // In cell order.
+  std::vector<int> index_;       // Their indices in the target.
+};
+
+}  // namespace
+
 struct IcpTarget::Tree {
   std::vector<float> xyz;  // 3 per point.
   std::vector<Eigen::Vector3d> points;
   std::unique_ptr<flann::KDTreeSingleIndex<flann::L2_Simple<float>>> index;
+  std::unique_ptr<CellGrid> grid;
   std::vector<Eigen::Vector3d> normals;  // Per point, or empty.
 };
 
@@ -73,14 +204,24 @@ class NearestWithin : public flann::ResultSet<float> {
   int index_ = -1;
 };
 
-// The squared distance as flann::L2_Simple sums it (the same float).
-float SquaredDistance(const float* a, const float* b) {
-  float sum = 0;
-  for (int i = 0; i < 3; ++i) {
-    const float diff = a[i] - b[i];
-    sum += diff * diff;
+// The target's nearest point to q with a squared distance of at most
+// limit_sq, -1 when none; `bound_sq` a squared distance known to be
+// reached. The grid where it takes the search, else the kd-tree.
+int NearestOf(const IcpTarget::Tree& tree, const float* q, double limit_sq, float bound_sq,
+              float* squared_distance) {
+  float worst = std::nextafter(std::min(static_cast<float>(limit_sq), bound_sq),
+                               std::numeric_limits<float>::max());
+  int found = -1;
+  if (tree.grid && tree.grid->Nearest(q, &worst, &found)) {
+    *squared_distance = worst;
+    return found >= 0 && worst <= limit_sq ? found : -1;
   }
-  return sum;
+  // A point the grid found bounds the kd-tree's search.
+  if (found >= 0) bound_sq = std::min(bound_sq, worst);
+  NearestWithin nearest(limit_sq, bound_sq);
+  tree.index->findNeighbors(nearest, q, flann::SearchParams(-1, 0, false));
+  *squared_distance = nearest.squared_distance();
+  return nearest.found();
 }
 
 }  // namespace
@@ -104,6 +245,7 @@ IcpTarget::IcpTarget(const cloud::Points& data, const cloud::Points& normals)
       flann::Matrix<float>(tree_->xyz.data(), tree_->points.size(), 3),
       flann::KDTreeSingleIndexParams(15));
   tree_->index->buildIndex();
+  tree_->grid = std::make_unique<CellGrid>(tree_->xyz, kGridCell);
 }
 
 bool IcpTarget::has_normals() const { return !tree_->normals.empty(); }
@@ -166,7 +308,6 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
   r.pose = initial;
   double limit = o.max_distance;
   const bool plane = o.point_to_plane && !o.upright && prepared.has_normals();
-  const flann::SearchParams search(-1, 0, false);
   // Per model point its match in the previous iteration (-1: none): the
   // distance to it bounds the search for the new nearest point.
   std::vector<int> previous(source.size(), -1);
@@ -181,15 +322,14 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
                           static_cast<float>(p.z())};
       const float bound = previous[k] >= 0 ? SquaredDistance(q, &tree.xyz[3 * previous[k]])
                                            : std::numeric_limits<float>::max();
-      NearestWithin nearest(limit * limit, bound);
-      tree.index->findNeighbors(nearest, q, search);
-      const int found = nearest.found();
+      float squared_distance = 0;
+      const int found = NearestOf(tree, q, limit * limit, bound, &squared_distance);
       previous[k] = found;
       if (found < 0) continue;
       from.col(pairs) = p;
       to.col(pairs) = tree.points[found];
       if (plane) normal.col(pairs) = tree.normals[found];
-      sum_sq += nearest.squared_distance();
+      sum_sq += squared_distance;
       ++pairs;
     }
     r.iterations = it + 1;

@@ -3,6 +3,11 @@
 // aligns every detection from yaw_starts + refined_starts poses against one
 // class model; building the model's tree once instead of per alignment
 // saves that many tree builds (tens of thousands of points each).
+// Besides the tree, the points binned in 1 cm cells (when the box needs at
+// most 2^22 cells): ICP bounds each search by the distance to the point's
+// previous pair, and a small bound reads a few cells instead of the tree;
+// the pairs are the tree's (ties between equally distant points go to the
+// lower index).
 #pragma once
 
 #include <memory>

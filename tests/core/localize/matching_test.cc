@@ -134,6 +134,34 @@ TEST(LocalizeIcpTest, PairsExactlyThePointsWithinTheLimitAsBruteForce) {
   }
 }
 
+// Later iterations start each search from the previous iteration's pair
+// (a bound, cell grid or kd-tree, icp.cc): n iterations end where n - 1
+// iterations and one fresh iteration from their pose end.
+TEST(LocalizeIcpTest, WarmStartedSearchesPairAsFreshOnes) {
+  const cloud::Points data = ChairLike(3000, 2);
+  const cloud::Points model = Transformed(ChairLike(500, 1), YawPose(0.1, {0.03, -0.02, 0.01}));
+  const IcpTarget target(data);
+  for (const double limit : {0.008, 0.02, 0.1}) {
+    IcpOptions o;
+    o.max_distance = o.min_distance = limit;
+    o.tolerance = 0;
+    o.min_pairs = 3;
+    o.iterations = 1;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    for (int n = 1; n <= 6; ++n) {
+      auto step = Icp(model, target, pose, o);
+      IcpOptions more = o;
+      more.iterations = n;
+      auto whole = Icp(model, target, Eigen::Isometry3d::Identity(), more);
+      ASSERT_TRUE(step.ok() && whole.ok());
+      EXPECT_EQ(whole->pairs, step->pairs) << limit << " " << n;
+      EXPECT_EQ(whole->rms, step->rms) << limit << " " << n;
+      EXPECT_TRUE(whole->pose.isApprox(step->pose, 1e-12)) << limit << " " << n;
+      pose = whole->pose;
+    }
+  }
+}
+
 // A scan-like density: points on a 2 x 1 m plane, dense near x = 0.
 cloud::Points ScannedPlane(int n, uint64_t seed) {
   std::mt19937_64 rng(seed);
