@@ -73,6 +73,10 @@ absl::Status LocalizeOptions::Validate() const {
   if (!(free_space_margin > 0))
     return absl::InvalidArgumentError("localize free_space_margin must be > 0");
   if (coarse_points < 0) return absl::InvalidArgumentError("localize coarse_points must be >= 0");
+  if (coarse_survivors < 1)
+    return absl::InvalidArgumentError("localize coarse_survivors must be >= 1");
+  if (coarse_prune_after < 1)
+    return absl::InvalidArgumentError("localize coarse_prune_after must be >= 1");
   if (threads < 1 || threads > 64)
     return absl::InvalidArgumentError("localize threads must be in [1, 64]");
   if (!(merge_distance >= 0))
@@ -290,6 +294,14 @@ Eigen::Vector3d VisibleCentroid(const cloud::Points& model, double yaw,
   return count ? Eigen::Vector3d(sum / count) : Eigen::Vector3d::Zero();
 }
 
+// The ICP's correspondence limit after `iterations` shrinks (icp.cc's
+// sequence, the same doubles).
+double LimitAfter(const IcpOptions& o, int iterations) {
+  double limit = o.max_distance;
+  for (int k = 0; k < iterations; ++k) limit = std::max(o.min_distance, limit * o.shrink);
+  return limit;
+}
+
 }  // namespace
 
 absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
@@ -355,19 +367,56 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
       coarse_data.push_back(data[static_cast<size_t>(k * stride)]);
   }
   const cloud::Points& coarse_source = coarse_data.empty() ? data : coarse_data;
-  std::vector<std::pair<double, IcpResult>> coarse;
+  // Every start runs coarse_prune_after iterations; the coarse_survivors
+  // best of them (by score at the limit reached) run the rest.
+  const bool prune =
+      o.coarse_survivors < o.yaw_starts && o.coarse_prune_after < o.coarse.iterations;
+  IcpOptions head = o.coarse;
+  if (prune) head.iterations = o.coarse_prune_after;
+  struct Start {
+    Eigen::Isometry3d initial;
+    IcpResult fit;
+  };
+  std::vector<std::pair<double, Start>> starts;
   for (int k = 0; k < o.yaw_starts; ++k) {
     if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
     const Eigen::Isometry3d initial = initial_pose(2 * std::numbers::pi * k / o.yaw_starts);
-    auto r = Icp(coarse_source, target, initial.inverse(), o.coarse, cancel);
+    auto r = Icp(coarse_source, target, initial.inverse(), head, cancel);
     if (!r.ok()) {
       if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
       continue;
     }
+    starts.push_back(
+        {prune ? score(*r, LimitAfter(o.coarse, r->iterations - 1)) : 0, {initial, *r}});
+  }
+  if (prune) {
+    std::stable_sort(starts.begin(), starts.end(),
+                     [](const auto& a, const auto& b) { return a.first < b.first; });
+    if (starts.size() > static_cast<size_t>(o.coarse_survivors)) starts.resize(o.coarse_survivors);
+    // The survivors go on where they stopped (the same limits, so the same
+    // fits as one uninterrupted run).
+    IcpOptions rest = o.coarse;
+    rest.max_distance = LimitAfter(o.coarse, head.iterations);
+    rest.iterations = o.coarse.iterations - head.iterations;
+    for (auto& [unused, start] : starts) {
+      if (start.fit.converged) continue;
+      auto r = Icp(coarse_source, target, start.fit.pose, rest, cancel);
+      if (!r.ok()) {
+        if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
+        start.fit.iterations = -1;  // Failed: dropped below.
+        continue;
+      }
+      r->iterations += head.iterations;
+      start.fit = *r;
+    }
+  }
+  std::vector<std::pair<double, IcpResult>> coarse;
+  for (const auto& [unused, start] : starts) {
+    if (start.fit.iterations < 0) continue;
     // A start that slid off the detection (onto a wall or a neighbour) is dropped.
-    const Eigen::Vector3d at = r->pose.inverse().translation();
-    if ((at - initial.translation()).head<2>().norm() > o.max_slide) continue;
-    coarse.emplace_back(score(*r, o.coarse.min_distance), *r);
+    const Eigen::Vector3d at = start.fit.pose.inverse().translation();
+    if ((at - start.initial.translation()).head<2>().norm() > o.max_slide) continue;
+    coarse.emplace_back(score(start.fit, o.coarse.min_distance), start.fit);
   }
   if (coarse.empty()) {
     timings->match_ms += Ms(t0);

@@ -145,7 +145,18 @@ struct LocalizeOptions {
   // the same validation count (39 of 52) but lost the Kurt of held-out
   // scan 3 in server_cascade_kind_test (400 lost another), so it is off.
   int coarse_points = 0;
-  int refined_starts = 3;  // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
+  // Pruning the upright fits: every yaw start runs coarse_prune_after
+  // iterations, only the coarse_survivors best (scored as the fits below,
+  // at the limit reached) run the remaining ones, resumed with that limit
+  // (the fits one run would give); coarse_survivors >= yaw_starts (or
+  // coarse_prune_after >= the coarse iterations): none pruned. 4 after 8
+  // of 20 (30 % fewer upright iterations) was chosen on the validation
+  // scans 2001-2020: 66 of 95 matched detections within 2 cm and 2 deg
+  // (65 unpruned), 75 of 131 truth boxes (75); 4 after 6: 65 / 75, 3
+  // after 6: 62 / 75, 4 after 4: 61 / 74.
+  int coarse_survivors = 4;    // >= 1.
+  int coarse_prune_after = 8;  // >= 1.
+  int refined_starts = 3;      // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
   double merge_distance = 0.3;  // Metres.
   bool localize = true;         // false: detection only.
   // Detections localized at once (ray casting, ICP, D), [1, 64]; the

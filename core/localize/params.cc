@@ -67,6 +67,8 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Int("yaw_starts", &o->yaw_starts),
           Int("refined_starts", &o->refined_starts),
           Int("coarse_points", &o->coarse_points),
+          Int("coarse_survivors", &o->coarse_survivors),
+          Int("coarse_prune_after", &o->coarse_prune_after),
           Double("merge_distance", &o->merge_distance),
           Bool("localize", &o->localize),
           Int("coarse_iterations", &o->coarse.iterations),

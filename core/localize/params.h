@@ -6,7 +6,8 @@
 //   request may override them): scale_factor min_neighbors grouping
 //   (opencv | area) max_stages joint_overlap joint_per_window joint_similar
 //   detect_threads depth_margin max_slide floor_height
-//   (nan: unknown) yaw_starts refined_starts merge_distance localize
+//   (nan: unknown) yaw_starts refined_starts coarse_points coarse_survivors
+//   coarse_prune_after merge_distance localize
 //   coarse_iterations fine_iterations gas_samples gas_t_max layer_gap
 //   start_at_visible free_space_weight free_space_margin free_space_window
 //   training (LocalizerTrainOptions): stages features_per_stage splits

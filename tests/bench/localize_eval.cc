@@ -268,6 +268,10 @@ int Run(int argc, char** argv) {
       lo.fine.point_to_plane = v != 0;
     else if (a == "--fine-iterations")
       lo.fine.iterations = v;
+    else if (a == "--coarse-survivors")
+      lo.coarse_survivors = v;
+    else if (a == "--coarse-prune-after")
+      lo.coarse_prune_after = v;
     else if (a == "--coarse-iterations")
       lo.coarse.iterations = v;
     else if (a == "--coarse-tolerance")

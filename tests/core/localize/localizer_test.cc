@@ -124,6 +124,30 @@ TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
   EXPECT_EQ(results[0].points, results[1].points);
 }
 
+// Pruning the yaw starts after a few upright iterations (default: 4 of 8
+// after 8 of 20; also 3 after 4) ends, on this Kurt, where all eight
+// starts end.
+TEST(LocalizeBoxTest, PrunedYawStartsEndAtTheSamePose) {
+  Fixture f = MakeFixture();
+  ASSERT_GE(f.view, 0);
+  LocalizeOptions o;
+  o.floor_height = 0;
+  EXPECT_EQ(o.coarse_survivors, 4);
+  EXPECT_EQ(o.coarse_prune_after, 8);
+  LocalizeOptions unpruned = o;
+  unpruned.coarse_survivors = o.yaw_starts;
+  const Localized all = LocalizeFixtureBox(f, unpruned);
+  for (const auto& [survivors, after] : {std::pair{4, 8}, std::pair{3, 4}}) {
+    o.coarse_survivors = survivors;
+    o.coarse_prune_after = after;
+    const Localized pruned = LocalizeFixtureBox(f, o);
+    ASSERT_TRUE(all.localized && pruned.localized);
+    const Eigen::Isometry3d between = all.pose.inverse() * pruned.pose;
+    EXPECT_LT(between.translation().norm(), 0.001) << survivors << " after " << after;
+    EXPECT_LT(Degrees(between.linear()), 0.1) << survivors << " after " << after;
+  }
+}
+
 TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
   LocalizeOptions o;
   o.threads = 0;
@@ -132,6 +156,12 @@ TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
   o.coarse_points = -1;
   EXPECT_EQ(o.Validate().message(), "localize coarse_points must be >= 0");
   o.coarse_points = 0;
+  o.coarse_survivors = 0;
+  EXPECT_EQ(o.Validate().message(), "localize coarse_survivors must be >= 1");
+  o.coarse_survivors = 4;
+  o.coarse_prune_after = 0;
+  EXPECT_EQ(o.Validate().message(), "localize coarse_prune_after must be >= 1");
+  o.coarse_prune_after = 6;
   EXPECT_TRUE(o.Validate().ok());
 }
 

@@ -162,6 +162,36 @@ TEST(LocalizeIcpTest, WarmStartedSearchesPairAsFreshOnes) {
   }
 }
 
+// An ICP stopped after some iterations and started again from its pose
+// with the limit it had reached (how the localizer resumes its pruned
+// upright fits) ends where one uninterrupted run ends.
+TEST(LocalizeIcpTest, ResumedRunEqualsOneRun) {
+  const cloud::Points data = ChairLike(3000, 2);
+  const cloud::Points model = Transformed(ChairLike(500, 1), YawPose(0.2, {0.06, -0.04, 0.0}));
+  const IcpTarget target(data);
+  IcpOptions o;
+  o.upright = true;
+  o.iterations = 20;
+  o.max_distance = 0.3;
+  o.min_distance = 0.05;
+  o.shrink = 0.85;
+  auto whole = Icp(model, target, Eigen::Isometry3d::Identity(), o);
+  IcpOptions head = o, rest = o;
+  head.iterations = 6;
+  auto first = Icp(model, target, Eigen::Isometry3d::Identity(), head);
+  ASSERT_TRUE(whole.ok() && first.ok());
+  ASSERT_FALSE(first->converged);
+  for (int k = 0; k < head.iterations; ++k)
+    rest.max_distance = std::max(o.min_distance, rest.max_distance * o.shrink);
+  rest.iterations = o.iterations - head.iterations;
+  auto second = Icp(model, target, first->pose, rest);
+  ASSERT_TRUE(second.ok());
+  EXPECT_EQ(second->iterations + head.iterations, whole->iterations);
+  EXPECT_EQ(second->pairs, whole->pairs);
+  EXPECT_EQ(second->rms, whole->rms);
+  EXPECT_TRUE(second->pose.isApprox(whole->pose, 1e-12));
+}
+
 // A scan-like density: points on a 2 x 1 m plane, dense near x = 0.
 cloud::Points ScannedPlane(int n, uint64_t seed) {
   std::mt19937_64 rng(seed);
