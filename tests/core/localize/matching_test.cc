@@ -134,6 +134,64 @@ TEST(LocalizeIcpTest, PairsExactlyThePointsWithinTheLimitAsBruteForce) {
   }
 }
 
+// Later iterations start each search from the previous iteration's pair
+// (a bound, cell grid or kd-tree, icp.cc): n iterations end where n - 1
+// iterations and one fresh iteration from their pose end.
+TEST(LocalizeIcpTest, WarmStartedSearchesPairAsFreshOnes) {
+  const cloud::Points data = ChairLike(3000, 2);
+  const cloud::Points model = Transformed(ChairLike(500, 1), YawPose(0.1, {0.03, -0.02, 0.01}));
+  const IcpTarget target(data);
+  for (const double limit : {0.008, 0.02, 0.1}) {
+    IcpOptions o;
+    o.max_distance = o.min_distance = limit;
+    o.tolerance = 0;
+    o.min_pairs = 3;
+    o.iterations = 1;
+    Eigen::Isometry3d pose = Eigen::Isometry3d::Identity();
+    for (int n = 1; n <= 6; ++n) {
+      auto step = Icp(model, target, pose, o);
+      IcpOptions more = o;
+      more.iterations = n;
+      auto whole = Icp(model, target, Eigen::Isometry3d::Identity(), more);
+      ASSERT_TRUE(step.ok() && whole.ok());
+      EXPECT_EQ(whole->pairs, step->pairs) << limit << " " << n;
+      EXPECT_EQ(whole->rms, step->rms) << limit << " " << n;
+      EXPECT_TRUE(whole->pose.isApprox(step->pose, 1e-12)) << limit << " " << n;
+      pose = whole->pose;
+    }
+  }
+}
+
+// An ICP stopped after some iterations and started again from its pose
+// with the limit it had reached (how the localizer resumes its pruned
+// upright fits) ends where one uninterrupted run ends.
+TEST(LocalizeIcpTest, ResumedRunEqualsOneRun) {
+  const cloud::Points data = ChairLike(3000, 2);
+  const cloud::Points model = Transformed(ChairLike(500, 1), YawPose(0.2, {0.06, -0.04, 0.0}));
+  const IcpTarget target(data);
+  IcpOptions o;
+  o.upright = true;
+  o.iterations = 20;
+  o.max_distance = 0.3;
+  o.min_distance = 0.05;
+  o.shrink = 0.85;
+  auto whole = Icp(model, target, Eigen::Isometry3d::Identity(), o);
+  IcpOptions head = o, rest = o;
+  head.iterations = 6;
+  auto first = Icp(model, target, Eigen::Isometry3d::Identity(), head);
+  ASSERT_TRUE(whole.ok() && first.ok());
+  ASSERT_FALSE(first->converged);
+  for (int k = 0; k < head.iterations; ++k)
+    rest.max_distance = std::max(o.min_distance, rest.max_distance * o.shrink);
+  rest.iterations = o.iterations - head.iterations;
+  auto second = Icp(model, target, first->pose, rest);
+  ASSERT_TRUE(second.ok());
+  EXPECT_EQ(second->iterations + head.iterations, whole->iterations);
+  EXPECT_EQ(second->pairs, whole->pairs);
+  EXPECT_EQ(second->rms, whole->rms);
+  EXPECT_TRUE(second->pose.isApprox(whole->pose, 1e-12));
+}
+
 // A scan-like density: points on a 2 x 1 m plane, dense near x = 0.
 cloud::Points ScannedPlane(int n, uint64_t seed) {
   std::mt19937_64 rng(seed);
@@ -207,6 +265,25 @@ TEST(LocalizeNeuralGasTest, EqualsTheFullySortedReference) {
       worst = std::max<double>(worst, ((*gas)[i] - reference[i]).norm());
     EXPECT_LT(worst, 1e-5) << samples << " samples";
   }
+}
+
+// Points on a 1/16 m grid: many units at equal distances (ties go by
+// index) and distances whose low bits are all zero (the rank sort skips
+// digits every key shares) until the units move off the grid.
+TEST(LocalizeNeuralGasTest, EqualsTheFullySortedReferenceOnAGrid) {
+  cloud::Points points;
+  for (int x = 0; x < 20; ++x)
+    for (int y = 0; y < 20; ++y)
+      for (int z = 0; z < 3; ++z) points.push_back(0.0625f * Eigen::Vector3f(x, y, z));
+  NeuralGasOptions o;
+  o.t_max = 400;
+  auto gas = NeuralGas(points, o);
+  ASSERT_TRUE(gas.ok()) << gas.status();
+  const cloud::Points reference = ReferenceGas(points, o);
+  double worst = 0;
+  for (int i = 0; i < o.samples; ++i)
+    worst = std::max<double>(worst, ((*gas)[i] - reference[i]).norm());
+  EXPECT_LT(worst, 1e-6);
 }
 
 TEST(LocalizeNeuralGasTest, RejectsTooFewPointsAndBadOptions) {
