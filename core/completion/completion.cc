@@ -243,6 +243,8 @@ struct Work {
       int best = -1;
       Match match;
       for (size_t r = 0; r < targets.size(); ++r) {
+        // A reference the entity cannot fit well enough cannot take it.
+        if (targets[r].MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
         const Match m = targets[r].Align(match_points[e], entities[e].box);
         if (best < 0 || m.inlier_share > match.inlier_share) best = static_cast<int>(r), match = m;
       }

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <numeric>
 
 #include <Eigen/Cholesky>
@@ -369,6 +370,42 @@ Match MatchTarget::Refine(const cloud::Points& entity,
       FineStages(m, *Voxelized(entity, m.options.voxel / 3), entity_to_reference);
   const auto [share, rms] = m.Score(*source, t);
   return {t, share, rms};
+}
+
+double MatchTarget::MaxInlierShare(const cloud::Points& entity) const {
+  const Impl& m = *impl_;
+  const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  if (source->empty()) return 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : *m.cloud) centroid += p.getVector3fMap().cast<double>();
+  centroid /= static_cast<double>(std::max<size_t>(1, m.cloud->size()));
+  double radius = 0;
+  for (const auto& p : *m.cloud)
+    radius = std::max(radius, (p.getVector3fMap().cast<double>() - centroid).norm());
+  const double ball = radius + m.options.inlier_distance + 1e-3;
+  const double cell = 2 * ball * 1.01;
+  std::map<std::array<int64_t, 3>, size_t> cells;
+  for (const auto& p : *source) {
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>() / cell;
+    ++cells[{static_cast<int64_t>(std::floor(q.x())), static_cast<int64_t>(std::floor(q.y())),
+             static_cast<int64_t>(std::floor(q.z()))}];
+  }
+  size_t most = 0;
+  for (const auto& [key, count] : cells) {
+    // Every 2 x 2 x 2 block that holds this cell, by its lowest corner.
+    for (int corner = 0; corner < 8; ++corner) {
+      const std::array<int64_t, 3> low = {key[0] - (corner & 1), key[1] - ((corner >> 1) & 1),
+                                          key[2] - ((corner >> 2) & 1)};
+      size_t sum = 0;
+      for (int k = 0; k < 8; ++k) {
+        const auto it =
+            cells.find({low[0] + (k & 1), low[1] + ((k >> 1) & 1), low[2] + ((k >> 2) & 1)});
+        if (it != cells.end()) sum += it->second;
+      }
+      most = std::max(most, sum);
+    }
+  }
+  return static_cast<double>(most) / static_cast<double>(source->size());
 }
 
 namespace {

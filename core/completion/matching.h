@@ -79,6 +79,17 @@ class MatchTarget {
   // The point-to-plane refinement alone (full pose, correspondences up to
   // twice and then once fine_distance), from `entity_to_reference`.
   Match Refine(const cloud::Points& entity, const Eigen::Isometry3f& entity_to_reference) const;
+  // An upper bound on the inlier share that Align or Refine can return for
+  // `entity` under any pose, in [0, 1]: an inlier lies within the inlier
+  // distance of the reference, so all inliers fit in one ball of the
+  // reference's radius (about its centroid) plus the inlier distance (and
+  // 1 mm for rounding); the bound is the largest share of the entity's
+  // voxelized points in 2 x 2 x 2 cells of a grid a little coarser than
+  // that ball's diameter (any such ball touches at most that many). Lets a
+  // caller skip matching an entity far larger than the reference (a wall
+  // piece against the sub-class of small ones) when only a share above
+  // some threshold would count.
+  double MaxInlierShare(const cloud::Points& entity) const;
 
   struct Impl;
 

@@ -137,6 +137,28 @@ TEST(RegisterMembers, NichesSeenFromEitherSideAreRegisteredTogether) {
   }
 }
 
+TEST(MatchTarget, MaxInlierShareBoundsTheShareOfAnyPose) {
+  const cloud::Points reference = Niche(0.02f, true, true, 1);
+  const MatchTarget target(reference, FitPlaneBox(reference, 0.03), MatchOptions());
+  // A niche like the reference fits whole under some pose.
+  const cloud::Points niche = Moved(Niche(0.025f, true, true, 2), Pose(3, 0, 1, kPi, 0));
+  EXPECT_EQ(target.MaxInlierShare(niche), 1.0);
+  // A wall 20 m x 4 m: a niche-sized ball (2 m across) holds a small part
+  // of it, 2 x 2 cells of about 2 m.
+  cloud::Points wall;
+  for (float x = 0; x < 20; x += 0.1f) {
+    for (float z = 0; z < 4; z += 0.1f) wall.emplace_back(x, 0, z);
+  }
+  const double bound = target.MaxInlierShare(wall);
+  EXPECT_GT(bound, 0.0);
+  EXPECT_LT(bound, 0.25);
+  EXPECT_LE(target.Align(wall, FitPlaneBox(wall, 0.03)).inlier_share, bound);
+  for (const Eigen::Isometry3f& pose : {Pose(0, 0, 0, 0, 0), Pose(-4, 0.3f, 2, 0.3f, 0.2f)}) {
+    EXPECT_LE(target.Refine(wall, pose).inlier_share, bound);
+  }
+  EXPECT_EQ(target.MaxInlierShare({}), 0.0);
+}
+
 TEST(PlaneNormals, FindsAnEntitysPlanesLargestFirst) {
   const cloud::Points niche = Niche(0.02f, true, false, 3);
   const std::vector<Eigen::Vector3f> normals = PlaneNormals(niche, 0.01, 3, 0.1);
