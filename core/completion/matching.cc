@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <functional>
 #include <map>
 #include <numeric>
 
 #include <Eigen/Cholesky>
+
+#include "core/completion/parallel.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
@@ -170,9 +171,8 @@ struct MatchTarget::Impl {
   }
   static constexpr float kBin = 0.01f;
 
-  std::vector<Eigen::Isometry3f> Starts(
-      const OrientedBox& entity,
-      const std::function<float(const Eigen::Isometry3f&)>* depth_shift = nullptr) const {
+  // The start poses of Align, before their depth shift (DepthShift).
+  std::vector<Eigen::Isometry3f> Starts(const OrientedBox& entity) const {
     std::vector<Eigen::Isometry3f> starts;
     const Eigen::Vector3f half_ref = box.size / 2;
     // Boxes whose planes are parallel (the entities of one sub-class, whose
@@ -194,7 +194,6 @@ struct MatchTarget::Impl {
           Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
           t.linear() = box.frame.linear() * s * entity.frame.linear().transpose();
           t.translation() = box.frame * shift - t.linear() * entity.frame.translation();
-          if (depth_shift) t.translation() += (*depth_shift)(t)*box.frame.linear().col(2);
           starts.push_back(t);
         }
       }
@@ -323,25 +322,26 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
     const auto [share, rms] = m.Score(*source, t);
     return std::make_tuple(share + m.Coverage(source_tree, t), share, rms);
   };
-  const std::function<float(const Eigen::Isometry3f&)> depth_shift =
-      [&](const Eigen::Isometry3f& t) { return m.DepthShift(*source, t); };
   // Starts are ranked on at most ~200 points of either cloud.
   Cloud sparse;
   const size_t stride = std::max<size_t>(1, source->size() / 200);
   for (size_t i = 0; i < source->size(); i += stride) sparse.push_back((*source)[i]);
   const size_t ref_stride = std::max<size_t>(1, m.cloud->size() / 200);
-  std::vector<std::pair<double, Eigen::Isometry3f>> scored;
-  for (const auto& start : m.Starts(box, &depth_shift)) {
-    scored.emplace_back(m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride),
-                        start);
-  }
+  const std::vector<Eigen::Isometry3f> starts = m.Starts(box);
+  std::vector<std::pair<double, Eigen::Isometry3f>> scored(starts.size());
+  ForEachIndex(starts.size(), [&](size_t i) {
+    Eigen::Isometry3f start = starts[i];
+    const float depth = m.DepthShift(*source, start);
+    start.translation() += depth * m.box.frame.linear().col(2);
+    scored[i] = {m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride), start};
+  });
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   scored.resize(std::min<size_t>(scored.size(), std::max(1, m.options.refined_starts)));
 
-  Match best;
-  double best_score = -1;
-  for (const auto& [coarse_score, start] : scored) {
+  std::vector<std::pair<double, Match>> refined(scored.size());
+  ForEachIndex(scored.size(), [&](size_t i) {
+    const Eigen::Isometry3f& start = scored[i].second;
     Eigen::Isometry3f t =
         PointToPlane(m, *source, start, m.options.max_distance, m.options.iterations, false);
     t = FineStages(m, *fine_source, t);
@@ -353,10 +353,15 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
       t = start;
       std::tie(refined_score, share, rms) = score(t);
     }
+    refined[i] = {refined_score, Match{t, share, rms}};
+  });
+  Match best;
+  double best_score = -1;
+  for (const auto& [refined_score, match] : refined) {
     if (refined_score > best_score + 1e-9 ||
-        (std::abs(refined_score - best_score) <= 1e-9 && rms < best.rms)) {
+        (std::abs(refined_score - best_score) <= 1e-9 && match.rms < best.rms)) {
       best_score = refined_score;
-      best = {t, share, rms};
+      best = match;
     }
   }
   return best;
