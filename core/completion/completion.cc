@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <numeric>
 #include <variant>
@@ -11,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "core/completion/entities.h"
+#include "core/completion/parallel.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>
@@ -206,56 +208,66 @@ struct Work {
   // members per sub-class, reference first.
   std::vector<std::vector<int>> Assign(const std::vector<int>& refs,
                                        const std::vector<std::vector<int>>& clusters) {
-    std::vector<std::vector<int>> groups;
-    std::vector<MatchTarget> targets;
-    const auto place = [&](int e, const Match& m, size_t s) {
-      entities[e].prototype_to_entity = m.entity_to_reference.inverse();
-      entities[e].match_error = m.rms;
-      entities[e].inlier_share = m.inlier_share;
-      groups[s].push_back(e);
-    };
-    for (const auto& cluster : clusters) {
-      if (cluster.size() < 2) continue;
-      const int ref = refs[groups.size()];
-      std::vector<int> order = {ref};
-      for (int e : cluster) {
-        if (e != ref) order.push_back(e);
-      }
-      std::vector<cloud::Points> members;
-      std::vector<OrientedBox> boxes;
-      for (int e : order) members.push_back(match_points[e]), boxes.push_back(entities[e].box);
-      const std::vector<Match> poses = RegisterMembers(members, boxes, options.match);
-      groups.push_back({ref});
-      cloud::Points model = match_points[ref];
-      for (size_t k = 1; k < order.size(); ++k) {
-        place(order[k], poses[k], groups.size() - 1);
-        for (const auto& p : match_points[order[k]])
-          model.push_back(poses[k].entity_to_reference * p);
-      }
-      // Entities alone in feature space are matched onto the whole
-      // registered sub-class: it shows more of the kind than any member.
-      targets.emplace_back(model, entities[ref].box, options.match);
-    }
-    std::vector<std::vector<int>> singles;
-    for (const auto& cluster : clusters) {
-      if (cluster.size() >= 2) continue;
-      const int e = cluster.front();
-      int best = -1;
-      Match match;
+    std::vector<const std::vector<int>*> multi, lone;
+    for (const auto& cluster : clusters) (cluster.size() < 2 ? lone : multi).push_back(&cluster);
+    std::vector<std::vector<int>> groups(multi.size());
+    std::vector<std::unique_ptr<MatchTarget>> targets(multi.size());
+    ForEachIndex(multi.size(),
+                 [&](size_t s) { targets[s] = RegisterSubclass(*multi[s], refs[s], groups[s]); });
+    // Entities alone in feature space, each matched against every target.
+    std::vector<std::pair<int, Match>> joins(lone.size(), {-1, Match{}});
+    ForEachIndex(lone.size(), [&](size_t i) {
+      const int e = lone[i]->front();
       for (size_t r = 0; r < targets.size(); ++r) {
         // A reference the entity cannot fit well enough cannot take it.
-        if (targets[r].MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
-        const Match m = targets[r].Align(match_points[e], entities[e].box);
-        if (best < 0 || m.inlier_share > match.inlier_share) best = static_cast<int>(r), match = m;
+        if (targets[r]->MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
+        const Match m = targets[r]->Align(match_points[e], entities[e].box);
+        if (joins[i].first < 0 || m.inlier_share > joins[i].second.inlier_share)
+          joins[i] = {static_cast<int>(r), m};
       }
+    });
+    std::vector<std::vector<int>> singles;
+    for (size_t i = 0; i < lone.size(); ++i) {
+      const int e = lone[i]->front();
+      const auto& [best, match] = joins[i];
       if (best >= 0 && match.inlier_share >= options.min_inlier_share) {
-        place(e, match, best);
+        Place(e, match);
+        groups[best].push_back(e);
       } else {
         singles.push_back({e});
       }
     }
     groups.insert(groups.end(), singles.begin(), singles.end());
     return groups;
+  }
+
+  void Place(int e, const Match& m) {
+    entities[e].prototype_to_entity = m.entity_to_reference.inverse();
+    entities[e].match_error = m.rms;
+    entities[e].inlier_share = m.inlier_share;
+  }
+
+  // The poses of the members of `cluster` on its reference `ref`
+  // (RegisterMembers; set on the entities), `order` the members, reference
+  // first, and the target for entities alone in feature space: the whole
+  // registered sub-class, which shows more of the kind than any member.
+  std::unique_ptr<MatchTarget> RegisterSubclass(const std::vector<int>& cluster, int ref,
+                                                std::vector<int>& order) {
+    order = {ref};
+    for (int e : cluster) {
+      if (e != ref) order.push_back(e);
+    }
+    std::vector<cloud::Points> members;
+    std::vector<OrientedBox> boxes;
+    for (int e : order) members.push_back(match_points[e]), boxes.push_back(entities[e].box);
+    const std::vector<Match> poses = RegisterMembers(members, boxes, options.match);
+    cloud::Points model = match_points[ref];
+    for (size_t k = 1; k < order.size(); ++k) {
+      Place(order[k], poses[k]);
+      for (const auto& p : match_points[order[k]])
+        model.push_back(poses[k].entity_to_reference * p);
+    }
+    return std::make_unique<MatchTarget>(model, entities[ref].box, options.match);
   }
 
   void BuildPrototype(int32_t label, int subclass, const std::vector<int>& group) {
@@ -409,21 +421,39 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   for (size_t e = 0; e < w.entities.size(); ++e) {
     features.push_back(EntityFeatures(w.entity_points[e], w.entities[e].box));
   }
-  double matching = 0;
-  for (int32_t label : classes) {
+  std::vector<std::vector<std::vector<int>>> clusters(classes.size());
+  for (size_t c = 0; c < classes.size(); ++c) {
     std::vector<int> members;
     for (const auto& e : w.entities) {
-      if (e.label == label) members.push_back(e.id);
+      if (e.label == classes[c]) members.push_back(e.id);
     }
-    if (members.empty()) continue;
-    const auto clusters = FeatureClusters(features, members, options.subclass_threshold);
-    const auto match_start = Clock::now();
-    std::vector<std::vector<int>> groups = w.Assign(w.References(clusters, features), clusters);
-    matching += Since(match_start);
+    clusters[c] = FeatureClusters(features, members, options.subclass_threshold);
+  }
+  const auto assign = [&](size_t c) {
+    return w.Assign(w.References(clusters[c], features), clusters[c]);
+  };
+  // The classes are matched on all cores (each reads and sets its own
+  // entities only), but a class named again, after the first's pieces
+  // were merged.
+  const auto repeated = [&](size_t c) {
+    return std::find(classes.begin(), classes.begin() + c, classes[c]) != classes.begin() + c;
+  };
+  std::vector<std::vector<std::vector<int>>> groups(classes.size());
+  auto match_start = Clock::now();
+  ForEachIndex(classes.size(), [&](size_t c) {
+    if (!repeated(c)) groups[c] = assign(c);
+  });
+  double matching = Since(match_start);
+  for (size_t c = 0; c < classes.size(); ++c) {
+    if (repeated(c)) {
+      match_start = Clock::now();
+      groups[c] = assign(c);
+      matching += Since(match_start);
+    }
     int subclass = 0;
-    for (const auto& group : groups) {
+    for (const auto& group : groups[c]) {
       if (cancel.Cancelled()) return absl::CancelledError("cancelled while matching entities");
-      w.BuildPrototype(label, subclass++, MergePieces(w, group));
+      w.BuildPrototype(classes[c], subclass++, MergePieces(w, group));
     }
   }
   result.seconds["matching"] = matching;
@@ -473,10 +503,14 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
     }
   }
   result.meshes.resize(kept.size());
+  std::vector<std::pair<const Prototype*, int>> placed;
   for (const auto& proto : w.prototypes) {
-    for (int e : proto.entities)
-      result.meshes[e] = proto.mesh.Transformed(kept[e].prototype_to_entity);
+    for (int e : proto.entities) placed.emplace_back(&proto, e);
   }
+  ForEachIndex(placed.size(), [&](size_t i) {
+    const auto [proto, e] = placed[i];
+    result.meshes[e] = proto->mesh.Transformed(kept[e].prototype_to_entity);
+  });
   result.entities = std::move(kept);
   result.prototypes = std::move(w.prototypes);
   return result;

@@ -8,6 +8,7 @@
 
 #include <Eigen/Cholesky>
 
+#include "core/completion/cycle.h"
 #include "core/completion/parallel.h"
 
 #include <pcl/features/normal_3d.h>
@@ -211,14 +212,18 @@ namespace {
 // translation are decoupled) moves the entity. With `rotate` false only
 // the translation moves. PCL's point-to-plane estimators solve the full
 // pose only; this is the same least-squares step with the rotation
-// optionally locked.
+// optionally locked. A step is a function of the pose alone, so once a
+// pose repeats (correspondences flipping between two sets) the pose after
+// the last iteration is known (cycle.h).
 Eigen::Isometry3f PointToPlane(const MatchTarget::Impl& m, const Cloud& source, Eigen::Isometry3f t,
                                double max_distance, int iterations, bool rotate) {
   const Eigen::Vector3f centre = m.box.frame.translation();
   const float limit = static_cast<float>(max_distance * max_distance);
   pcl::Indices index(1);
   std::vector<float> distance(1);
+  StateCycle<Eigen::Isometry3f> states;
   for (int it = 0; it < iterations; ++it) {
+    if (states.Add(t)) return states.StateAt(iterations);
     Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     int used = 0;

@@ -1,2 +1,3 @@
 # tests of core/completion: entities, meshes, sub-classes and matching
-percept_add_test(completion_test completion_test.cc hole_filling_test.cc matching_test.cc)
+percept_add_test(completion_test completion_test.cc hole_filling_test.cc matching_test.cc
+                 parallel_test.cc)
