@@ -80,8 +80,8 @@ struct MatchTarget::Impl {
   MatchOptions options;
   OrientedBox box;
   Cloud::Ptr cloud, fine;  // Voxelized at voxel and at voxel / 3.
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree, fine_tree;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr search, fine_search;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr fine_search;  // Of `fine`, for ICP and the normals.
   std::vector<Eigen::Vector3f> fine_normals;  // Per point of `fine` (PCA of 12 neighbours).
   std::vector<float> depth_profile;           // Of `cloud` along the box normal, 1 cm bins.
   float depth_low = 0;                        // Depth of bin 0, metres.
@@ -229,7 +229,8 @@ Eigen::Isometry3f PointToPlane(const MatchTarget::Impl& m, const Cloud& source, 
     int used = 0;
     for (const auto& p : source) {
       const Eigen::Vector3f q = t * p.getVector3fMap();
-      if (m.fine_tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) < 1 ||
+      if (m.fine_search->nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) <
+              1 ||
           distance[0] > limit)
         continue;
       const Eigen::Vector3f& n = m.fine_normals[index[0]];
@@ -286,12 +287,9 @@ MatchTarget::MatchTarget(const cloud::Points& reference, const OrientedBox& box,
     impl_->options.inlier_distance = std::max(0.02, kAutoInlierSpacings * spacing);
   }
   impl_->options.max_distance = std::max(options.max_distance, 2 * impl_->options.inlier_distance);
-  impl_->search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  impl_->search->setInputCloud(impl_->cloud);
   impl_->fine = Voxelized(reference, options.voxel / 3);
   impl_->fine_search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   impl_->fine_search->setInputCloud(impl_->fine);
-  impl_->fine_tree.setInputCloud(impl_->fine);
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimate;
   estimate.setInputCloud(impl_->fine);
   estimate.setSearchMethod(impl_->fine_search);
