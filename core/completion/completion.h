@@ -122,6 +122,8 @@ struct Result {
 // `labels`: a class index per point (-1: none); `classes`: the class
 // indices to complete. INVALID_ARGUMENT for a label count that differs from
 // the points, bad options or no class; CANCELLED when `cancel` fires.
+// Classes, sub-classes, lone entities and the placed meshes are processed
+// on all cores (parallel.h), with the same result as one thread.
 absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<int32_t>& labels,
                                 const std::vector<int32_t>& classes, const Options& options,
                                 const CancelToken& cancel = {});

@@ -75,6 +75,8 @@ class MatchTarget {
   // its inlier share; the best `refined_starts` are refined by ICP and the
   // best result (inlier share, then rms) returned.
   // The winner is then refined by ICP at a third of the voxel size.
+  // Starts are scored and refined on all cores (parallel.h); the result
+  // does not depend on the threads.
   Match Align(const cloud::Points& entity, const OrientedBox& box) const;
   // The point-to-plane refinement alone (full pose, correspondences up to
   // twice and then once fine_distance), from `entity_to_reference`.
