@@ -3,10 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <functional>
+#include <map>
 #include <numeric>
 
 #include <Eigen/Cholesky>
+
+#include "core/completion/cycle.h"
+#include "core/completion/parallel.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>
@@ -77,8 +80,8 @@ struct MatchTarget::Impl {
   MatchOptions options;
   OrientedBox box;
   Cloud::Ptr cloud, fine;  // Voxelized at voxel and at voxel / 3.
-  pcl::KdTreeFLANN<pcl::PointXYZ> tree, fine_tree;
-  pcl::search::KdTree<pcl::PointXYZ>::Ptr search, fine_search;
+  pcl::KdTreeFLANN<pcl::PointXYZ> tree;
+  pcl::search::KdTree<pcl::PointXYZ>::Ptr fine_search;  // Of `fine`, for ICP and the normals.
   std::vector<Eigen::Vector3f> fine_normals;  // Per point of `fine` (PCA of 12 neighbours).
   std::vector<float> depth_profile;           // Of `cloud` along the box normal, 1 cm bins.
   float depth_low = 0;                        // Depth of bin 0, metres.
@@ -169,9 +172,8 @@ struct MatchTarget::Impl {
   }
   static constexpr float kBin = 0.01f;
 
-  std::vector<Eigen::Isometry3f> Starts(
-      const OrientedBox& entity,
-      const std::function<float(const Eigen::Isometry3f&)>* depth_shift = nullptr) const {
+  // The start poses of Align, before their depth shift (DepthShift).
+  std::vector<Eigen::Isometry3f> Starts(const OrientedBox& entity) const {
     std::vector<Eigen::Isometry3f> starts;
     const Eigen::Vector3f half_ref = box.size / 2;
     // Boxes whose planes are parallel (the entities of one sub-class, whose
@@ -193,7 +195,6 @@ struct MatchTarget::Impl {
           Eigen::Isometry3f t = Eigen::Isometry3f::Identity();
           t.linear() = box.frame.linear() * s * entity.frame.linear().transpose();
           t.translation() = box.frame * shift - t.linear() * entity.frame.translation();
-          if (depth_shift) t.translation() += (*depth_shift)(t)*box.frame.linear().col(2);
           starts.push_back(t);
         }
       }
@@ -211,20 +212,25 @@ namespace {
 // translation are decoupled) moves the entity. With `rotate` false only
 // the translation moves. PCL's point-to-plane estimators solve the full
 // pose only; this is the same least-squares step with the rotation
-// optionally locked.
+// optionally locked. A step is a function of the pose alone, so once a
+// pose repeats (correspondences flipping between two sets) the pose after
+// the last iteration is known (cycle.h).
 Eigen::Isometry3f PointToPlane(const MatchTarget::Impl& m, const Cloud& source, Eigen::Isometry3f t,
                                double max_distance, int iterations, bool rotate) {
   const Eigen::Vector3f centre = m.box.frame.translation();
   const float limit = static_cast<float>(max_distance * max_distance);
   pcl::Indices index(1);
   std::vector<float> distance(1);
+  StateCycle<Eigen::Isometry3f> states;
   for (int it = 0; it < iterations; ++it) {
+    if (states.Add(t)) return states.StateAt(iterations);
     Eigen::Matrix<double, 6, 6> a = Eigen::Matrix<double, 6, 6>::Zero();
     Eigen::Matrix<double, 6, 1> b = Eigen::Matrix<double, 6, 1>::Zero();
     int used = 0;
     for (const auto& p : source) {
       const Eigen::Vector3f q = t * p.getVector3fMap();
-      if (m.fine_tree.nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) < 1 ||
+      if (m.fine_search->nearestKSearch(pcl::PointXYZ(q.x(), q.y(), q.z()), 1, index, distance) <
+              1 ||
           distance[0] > limit)
         continue;
       const Eigen::Vector3f& n = m.fine_normals[index[0]];
@@ -281,12 +287,9 @@ MatchTarget::MatchTarget(const cloud::Points& reference, const OrientedBox& box,
     impl_->options.inlier_distance = std::max(0.02, kAutoInlierSpacings * spacing);
   }
   impl_->options.max_distance = std::max(options.max_distance, 2 * impl_->options.inlier_distance);
-  impl_->search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
-  impl_->search->setInputCloud(impl_->cloud);
   impl_->fine = Voxelized(reference, options.voxel / 3);
   impl_->fine_search = std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>();
   impl_->fine_search->setInputCloud(impl_->fine);
-  impl_->fine_tree.setInputCloud(impl_->fine);
   pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> estimate;
   estimate.setInputCloud(impl_->fine);
   estimate.setSearchMethod(impl_->fine_search);
@@ -322,25 +325,26 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
     const auto [share, rms] = m.Score(*source, t);
     return std::make_tuple(share + m.Coverage(source_tree, t), share, rms);
   };
-  const std::function<float(const Eigen::Isometry3f&)> depth_shift =
-      [&](const Eigen::Isometry3f& t) { return m.DepthShift(*source, t); };
   // Starts are ranked on at most ~200 points of either cloud.
   Cloud sparse;
   const size_t stride = std::max<size_t>(1, source->size() / 200);
   for (size_t i = 0; i < source->size(); i += stride) sparse.push_back((*source)[i]);
   const size_t ref_stride = std::max<size_t>(1, m.cloud->size() / 200);
-  std::vector<std::pair<double, Eigen::Isometry3f>> scored;
-  for (const auto& start : m.Starts(box, &depth_shift)) {
-    scored.emplace_back(m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride),
-                        start);
-  }
+  const std::vector<Eigen::Isometry3f> starts = m.Starts(box);
+  std::vector<std::pair<double, Eigen::Isometry3f>> scored(starts.size());
+  ForEachIndex(starts.size(), [&](size_t i) {
+    Eigen::Isometry3f start = starts[i];
+    const float depth = m.DepthShift(*source, start);
+    start.translation() += depth * m.box.frame.linear().col(2);
+    scored[i] = {m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride), start};
+  });
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });
   scored.resize(std::min<size_t>(scored.size(), std::max(1, m.options.refined_starts)));
 
-  Match best;
-  double best_score = -1;
-  for (const auto& [coarse_score, start] : scored) {
+  std::vector<std::pair<double, Match>> refined(scored.size());
+  ForEachIndex(scored.size(), [&](size_t i) {
+    const Eigen::Isometry3f& start = scored[i].second;
     Eigen::Isometry3f t =
         PointToPlane(m, *source, start, m.options.max_distance, m.options.iterations, false);
     t = FineStages(m, *fine_source, t);
@@ -352,10 +356,15 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
       t = start;
       std::tie(refined_score, share, rms) = score(t);
     }
+    refined[i] = {refined_score, Match{t, share, rms}};
+  });
+  Match best;
+  double best_score = -1;
+  for (const auto& [refined_score, match] : refined) {
     if (refined_score > best_score + 1e-9 ||
-        (std::abs(refined_score - best_score) <= 1e-9 && rms < best.rms)) {
+        (std::abs(refined_score - best_score) <= 1e-9 && match.rms < best.rms)) {
       best_score = refined_score;
-      best = {t, share, rms};
+      best = match;
     }
   }
   return best;
@@ -369,6 +378,42 @@ Match MatchTarget::Refine(const cloud::Points& entity,
       FineStages(m, *Voxelized(entity, m.options.voxel / 3), entity_to_reference);
   const auto [share, rms] = m.Score(*source, t);
   return {t, share, rms};
+}
+
+double MatchTarget::MaxInlierShare(const cloud::Points& entity) const {
+  const Impl& m = *impl_;
+  const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
+  if (source->empty()) return 0;
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& p : *m.cloud) centroid += p.getVector3fMap().cast<double>();
+  centroid /= static_cast<double>(std::max<size_t>(1, m.cloud->size()));
+  double radius = 0;
+  for (const auto& p : *m.cloud)
+    radius = std::max(radius, (p.getVector3fMap().cast<double>() - centroid).norm());
+  const double ball = radius + m.options.inlier_distance + 1e-3;
+  const double cell = 2 * ball * 1.01;
+  std::map<std::array<int64_t, 3>, size_t> cells;
+  for (const auto& p : *source) {
+    const Eigen::Vector3d q = p.getVector3fMap().cast<double>() / cell;
+    ++cells[{static_cast<int64_t>(std::floor(q.x())), static_cast<int64_t>(std::floor(q.y())),
+             static_cast<int64_t>(std::floor(q.z()))}];
+  }
+  size_t most = 0;
+  for (const auto& [key, count] : cells) {
+    // Every 2 x 2 x 2 block that holds this cell, by its lowest corner.
+    for (int corner = 0; corner < 8; ++corner) {
+      const std::array<int64_t, 3> low = {key[0] - (corner & 1), key[1] - ((corner >> 1) & 1),
+                                          key[2] - ((corner >> 2) & 1)};
+      size_t sum = 0;
+      for (int k = 0; k < 8; ++k) {
+        const auto it =
+            cells.find({low[0] + (k & 1), low[1] + ((k >> 1) & 1), low[2] + ((k >> 2) & 1)});
+        if (it != cells.end()) sum += it->second;
+      }
+      most = std::max(most, sum);
+    }
+  }
+  return static_cast<double>(most) / static_cast<double>(source->size());
 }
 
 namespace {
