@@ -194,9 +194,10 @@ void TopWidthRatio(const cloud::Points& points, const std::vector<uint32_t>& ind
   view -= seg.normal.dot(view) * seg.normal;
   if (!(view.norm() > 1e-6f)) return;
   const Eigen::Vector3f across = seg.normal.cross(view.normalized());
-  std::vector<float> sorted = heights;
-  std::sort(sorted.begin(), sorted.end());
-  const float top = sorted[sorted.size() * 98 / 100];
+  std::vector<float> ranked = heights;
+  const auto top_rank = ranked.begin() + static_cast<std::ptrdiff_t>(ranked.size() * 98 / 100);
+  std::nth_element(ranked.begin(), top_rank, ranked.end());
+  const float top = *top_rank;
   if (!(top > 0.03f)) return;
   std::vector<float> upper, lower;
   for (size_t k = 0; k < indices.size(); ++k) {
