@@ -167,6 +167,42 @@ void FacetShare(const SurfaceNormals& s, const Segmentation& seg,
   (*a)["facet_share"] = static_cast<double>(best) / static_cast<double>(azimuths.size());
 }
 
+// A low-confidence region's height from its returns above the table near
+// its centre: the weak returns of the glass surface itself lie on the
+// object, the displaced returns lie below the table and the flying pixels
+// of its outline mostly off its footprint. The 90th percentile of the
+// heights (0.5 cm to 0.5 m) of the points within 6 cm across the table of
+// their median position; absent with fewer than 5 such points.
+void SurfaceHeight(const cloud::Points& points, const std::vector<uint32_t>& indices,
+                   const Segmentation& seg, std::map<std::string, double>* a) {
+  const Eigen::Vector3f u = seg.normal.unitOrthogonal(), v = seg.normal.cross(u);
+  std::vector<Eigen::Vector2f> at;
+  std::vector<float> heights, xs, ys;
+  for (uint32_t i : indices) {
+    const float h = seg.Height(points[i]);
+    if (h < 0.005f || h > 0.5f) continue;
+    at.emplace_back(u.dot(points[i]), v.dot(points[i]));
+    heights.push_back(h);
+    xs.push_back(at.back().x());
+    ys.push_back(at.back().y());
+  }
+  if (at.size() < 5) return;
+  const auto median = [](std::vector<float>& x) {
+    const auto m = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
+    std::nth_element(x.begin(), m, x.end());
+    return *m;
+  };
+  const Eigen::Vector2f centre(median(xs), median(ys));
+  std::vector<float> near;
+  for (size_t k = 0; k < at.size(); ++k) {
+    if ((at[k] - centre).norm() < 0.06f) near.push_back(heights[k]);
+  }
+  if (near.size() < 5) return;
+  const auto rank = near.begin() + static_cast<std::ptrdiff_t>(near.size() * 90 / 100);
+  std::nth_element(near.begin(), rank, near.end());
+  (*a)["surface_height"] = *rank;
+}
+
 // The 5-95th percentile range.
 float Spread(std::vector<float> v) {
   const auto at = [&](double q) {
@@ -524,7 +560,9 @@ ObjectFeatures Describe(const SceneData& s, const cloud::PointCloud& cloud, cons
   f.labels["appearance"] = object.low_confidence_region ? "low_confidence" : "opaque";
   Footprint(s.points, object.indices, seg, o.octree_leaf, &a);
   Shape(s.points, object.indices, &a);
-  if (!object.low_confidence_region) {
+  if (object.low_confidence_region) {
+    SurfaceHeight(s.points, object.indices, seg, &a);
+  } else {
     FacetShare(normals, seg, &a);
     TopWidthRatio(s.points, object.indices, seg, cloud.sensor_origin.translation().cast<float>(),
                   &a);

@@ -9,6 +9,11 @@
 //   max_height, mean_height   distance of the points from the table plane
 //   ray_height          a low-confidence region's height read from its rays
 //                       (ObjectCandidate::ray_height; absent otherwise)
+//   surface_height      a low-confidence region's height from its weak glass-
+//                       surface returns above the table near its centre (90th
+//                       percentile within 6 cm; absent otherwise): glass
+//                       0.08-0.14 m, a glass bottle 0.16-0.23 m on the
+//                       training scenes (not in the paper)
 //   base_area           m^2: occupied leaves of an octree (octree_leaf) over the
 //                       points projected onto the table
 //   volume              m^3: sum over those cells of the highest point above them

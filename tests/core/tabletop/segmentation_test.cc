@@ -157,7 +157,10 @@ TEST(Segmentation, RangeCompensatedAmplitudeFindsAFlatObjectInTheTablePlane) {
 // 10 cm farther (below the table) with low confidence (0.2 against the
 // table's 0.9) and a third of the amplitude; the rest passed through and
 // hit the table. No geometric method sees it (bln paper, Fig. 4).
-cloud::PointCloud GlassOnTable(std::vector<char>* glass) {
+// surface_height > 0: a third of the glass's pixels (those the light
+// passed through) instead return from the glass surface itself, on their
+// rays that far above the table, with the same low confidence.
+cloud::PointCloud GlassOnTable(std::vector<char>* glass, float surface_height = 0) {
   std::mt19937 rng(5);
   std::normal_distribution<double> noise(0, 1);
   const Eigen::Vector3f sensor(0, -1.2f, 0.8f);
@@ -169,16 +172,22 @@ cloud::PointCloud GlassOnTable(std::vector<char>* glass) {
     for (uint32_t u = 0; u < w; ++u) {
       Eigen::Vector3f p(0.01f * u - 0.6f, 0.01f * v - 0.4f,
                         0.001f * static_cast<float>(noise(rng)));
-      const bool displaced = u >= 55 && u < 65 && v >= 35 && v < 45 && (u + v) % 3 != 0;
+      const bool inside = u >= 55 && u < 65 && v >= 35 && v < 45;
+      const bool displaced = inside && (u + v) % 3 != 0;
+      const bool surface = inside && !displaced && surface_height > 0;
       double a = 0.5 / (p - sensor).squaredNorm() * (1 + 0.03 * noise(rng));
       if (displaced) {
         p += 0.1f * (p - sensor).normalized();
         a *= 0.3;
       }
+      if (surface) {
+        p += (surface_height / (sensor.z() - p.z())) * (sensor - p);
+        a *= 0.3;
+      }
       points.push_back(p);
-      glass->push_back(displaced);
+      glass->push_back(displaced || surface);
       amplitude.push_back(a);
-      confidence.push_back(displaced ? 0.2 : 0.9);
+      confidence.push_back(displaced || surface ? 0.2 : 0.9);
     }
   }
   cloud::PointCloud c = cloud::FromPoints(points);
@@ -226,6 +235,7 @@ TEST(Segmentation, ALowConfidenceGlassPatchBecomesACandidate) {
   ASSERT_TRUE(with_rays.ok()) << with_rays.status();
   const auto& a = (*with_rays)[0].attributes;
   EXPECT_EQ(a.at("ray_height"), region.ray_height);
+  EXPECT_EQ(a.count("surface_height"), 0u);  // No return above the table.
   const auto points = cloud::ReadPoints(cloud);
   double max_height = -1e9;
   for (uint32_t i : region.indices)
@@ -248,6 +258,24 @@ TEST(Segmentation, ALowConfidenceGlassPatchBecomesACandidate) {
 
   o.low_confidence_share = 1.5;
   EXPECT_EQ(Segment(cloud, o).status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(Features, SurfaceHeightReadsTheGlassSurfaceReturns) {
+  std::vector<char> glass;
+  const cloud::PointCloud cloud = GlassOnTable(&glass, 0.08f);
+  SegmentationOptions o;
+  o.min_cluster_points = 15;
+  o.min_component_points = 5;
+  auto seg = Segment(cloud, o);
+  ASSERT_TRUE(seg.ok()) << seg.status();
+  ASSERT_EQ(seg->objects.size(), 1u);
+  EXPECT_TRUE(seg->objects[0].low_confidence_region);
+  auto features = ComputeFeatures(cloud, *seg, {}, {});
+  ASSERT_TRUE(features.ok()) << features.status();
+  const auto& a = (*features)[0].attributes;
+  ASSERT_EQ(a.count("surface_height"), 1u);
+  EXPECT_NEAR(a.at("surface_height"), 0.08, 0.005);
+  EXPECT_EQ(a.count("facet_share"), 0u);  // Opaque objects only.
 }
 
 }  // namespace
