@@ -167,6 +167,13 @@ void FacetShare(const SurfaceNormals& s, const Segmentation& seg,
   (*a)["facet_share"] = static_cast<double>(best) / static_cast<double>(azimuths.size());
 }
 
+// The k-th smallest of `v` (reorders it).
+float KthSmallest(std::vector<float>& v, size_t k) {
+  const auto at = v.begin() + static_cast<std::ptrdiff_t>(k);
+  std::nth_element(v.begin(), at, v.end());
+  return *at;
+}
+
 // A low-confidence region's height from its returns above the table near
 // its centre: the weak returns of the glass surface itself lie on the
 // object, the displaced returns lie below the table and the flying pixels
@@ -187,30 +194,21 @@ void SurfaceHeight(const cloud::Points& points, const std::vector<uint32_t>& ind
     ys.push_back(at.back().y());
   }
   if (at.size() < 5) return;
-  const auto median = [](std::vector<float>& x) {
-    const auto m = x.begin() + static_cast<std::ptrdiff_t>(x.size() / 2);
-    std::nth_element(x.begin(), m, x.end());
-    return *m;
-  };
-  const Eigen::Vector2f centre(median(xs), median(ys));
+  const Eigen::Vector2f centre(KthSmallest(xs, xs.size() / 2), KthSmallest(ys, ys.size() / 2));
   std::vector<float> near;
   for (size_t k = 0; k < at.size(); ++k) {
     if ((at[k] - centre).norm() < 0.06f) near.push_back(heights[k]);
   }
   if (near.size() < 5) return;
-  const auto rank = near.begin() + static_cast<std::ptrdiff_t>(near.size() * 90 / 100);
-  std::nth_element(near.begin(), rank, near.end());
-  (*a)["surface_height"] = *rank;
+  (*a)["surface_height"] = KthSmallest(near, near.size() * 90 / 100);
 }
 
 // The 5-95th percentile range.
 float Spread(std::vector<float> v) {
-  const auto at = [&](double q) {
-    const size_t k = static_cast<size_t>(q * static_cast<double>(v.size() - 1));
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(k), v.end());
-    return v[k];
+  const auto rank = [&](double q) {
+    return static_cast<size_t>(q * static_cast<double>(v.size() - 1));
   };
-  return at(0.95) - at(0.05);
+  return KthSmallest(v, rank(0.95)) - KthSmallest(v, rank(0.05));
 }
 
 // Width across the view of the points in the top quarter of the object's
@@ -231,9 +229,7 @@ void TopWidthRatio(const cloud::Points& points, const std::vector<uint32_t>& ind
   if (!(view.norm() > 1e-6f)) return;
   const Eigen::Vector3f across = seg.normal.cross(view.normalized());
   std::vector<float> ranked = heights;
-  const auto top_rank = ranked.begin() + static_cast<std::ptrdiff_t>(ranked.size() * 98 / 100);
-  std::nth_element(ranked.begin(), top_rank, ranked.end());
-  const float top = *top_rank;
+  const float top = KthSmallest(ranked, ranked.size() * 98 / 100);
   if (!(top > 0.03f)) return;
   std::vector<float> upper, lower;
   for (size_t k = 0; k < indices.size(); ++k) {
