@@ -14,7 +14,7 @@ trap 'kill "$(cat "$out/pid" 2>/dev/null)" 2>/dev/null || true; rm -rf "$out"' E
 cmake --build "$build" --target percept perceptd percept_tabletop_eval percept_bench_tabletop >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "tabletop: Table I on simulated scenes and the mOSD figures (load average $load) ..." >&2
-"$build/tests/bench/percept_tabletop_eval" --train 40 --test 15 --test-objects 12 >"$out/eval.json"
+"$build/tests/bench/percept_tabletop_eval" --train 80 --test 30 --test-objects 12 >"$out/eval.json"
 echo "tabletop: benchmarks ..." >&2
 "$build/tests/bench/percept_bench_tabletop" --benchmark_format=json >"$out/bench.json"
 

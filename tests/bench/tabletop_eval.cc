@@ -14,9 +14,12 @@
 //                                                 data/bln/tabletop.bln)
 //                                          (options to compare, on --validation)
 //   percept_tabletop_eval --image SEED FILE   (a view's candidates and ellipses)
+//   percept_tabletop_eval --mosd-only [--declarations FILE]   (the mOSD figures)
 //
-// Training scenes use seeds 1..N (8 objects each), test scenes seeds
-// 100001.. (K objects, more touching: the paper's cluttered test scene).
+// Training scenes use seeds 1..N (8 objects each; 80 by default, about 600
+// candidates as the paper's 570 training objects), test scenes seeds
+// 100001.. (30 by default, K = 12 objects, more touching: the paper's
+// cluttered test scene).
 // --validation uses seeds 200001.. instead: options are chosen there, never
 // on the test seeds. --test-seed S: seeds S.. (a second validation range,
 // e.g. 300001, to check a choice made on the first).
@@ -265,7 +268,7 @@ nlohmann::json Row(const std::string& name, const eval::ConfusionMatrix& m) {
   return j;
 }
 
-nlohmann::json MosdJson() {
+nlohmann::json MosdJson(const std::string& declarations) {
   nlohmann::json j;
   auto seg = testing::MosdSegmentation();
   if (seg.ok()) {
@@ -280,7 +283,7 @@ nlohmann::json MosdJson() {
                          {"parts", score(seg->parts)},
                          {"seconds_per_scene", seg->seconds_per_scene}};
   }
-  auto cat = testing::MosdBoxesVsCylinders();
+  auto cat = testing::MosdBoxesVsCylinders(declarations);
   if (cat.ok()) {
     j["boxes_vs_cylinders"] = {{"correct", cat->correct},
                                {"scored", cat->scored},
@@ -322,16 +325,31 @@ int DrawView(uint64_t seed, const std::string& file) {
   return 0;
 }
 
+// The default model file, or the given one's text; false after saying why.
+bool ReadDeclarations(const std::string& file, std::string* declarations) {
+  *declarations = DefaultDeclarations();
+  if (file.empty()) return true;
+  std::ifstream in(file);
+  if (!in) return std::fprintf(stderr, "cannot read %s\n", file.c_str()), false;
+  declarations->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return true;
+}
+
+// --mosd-only: the mOSD figures alone (JSON), e.g. to check a model file.
+int MosdOnly(const std::string& declarations_file) {
+  std::string declarations;
+  if (!ReadDeclarations(declarations_file, &declarations)) return 1;
+  if (testing::MosdDir().empty()) return std::fprintf(stderr, "no mOSD data\n"), 1;
+  std::cout << MosdJson(declarations).dump(2) << std::endl;
+  return 0;
+}
+
 int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
         const std::string& dump, double laplace, int max_clusters, double low_confidence,
         int amplitude_components, int ray_height, double smooth_deg, int max_relations,
         const std::string& declarations_file) {
-  std::string declarations = DefaultDeclarations();
-  if (!declarations_file.empty()) {
-    std::ifstream in(declarations_file);
-    if (!in) return std::fprintf(stderr, "cannot read %s\n", declarations_file.c_str()), 1;
-    declarations.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  std::string declarations;
+  if (!ReadDeclarations(declarations_file, &declarations)) return 1;
   CategorizerOptions options = testing::SimOptions();
   if (smooth_deg >= 0) options.segmentation.component_smooth_deg = smooth_deg;
   if (max_relations >= 0) options.features.max_relations = max_relations;
@@ -385,7 +403,7 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
                           {"test_features_per_scene", test->seconds / std::max(1, test->scenes)}}}};
   out["test_segmentation"] =
       SegmentationByCategory(test_seed, test_scenes, test_objects, 0.4, options);
-  if (!testing::MosdDir().empty()) out["mosd"] = MosdJson();
+  if (!testing::MosdDir().empty()) out["mosd"] = MosdJson(declarations);
   std::cout << out.dump(2) << std::endl;
   return 0;
 }
@@ -394,15 +412,21 @@ int Run(int train_scenes, int test_scenes, int test_objects, uint64_t test_seed,
 }  // namespace percept::tabletop
 
 int main(int argc, char** argv) {
-  int train = 40, test = 15, objects = 12;
+  int train = 80, test = 30, objects = 12;
   uint64_t test_seed = 100001;
   std::string dump, declarations;
   double laplace = -1, low_confidence = -1, smooth_deg = -1;
   int max_clusters = 0, amplitude_components = -1, ray_height = -1, max_relations = -1;
+  bool mosd_only = false;
   for (int i = 1; i < argc; i += 2) {
     const std::string flag = argv[i];
     if (flag == "--validation") {
       test_seed = 200001;
+      --i;
+      continue;
+    }
+    if (flag == "--mosd-only") {
+      mosd_only = true;
       --i;
       continue;
     }
@@ -456,6 +480,7 @@ int main(int argc, char** argv) {
     if (i + 1 >= argc) return std::fprintf(stderr, "%s needs a value\n", argv[i]), 1;
     *target = std::atoi(argv[i + 1]);
   }
+  if (mosd_only) return percept::tabletop::MosdOnly(declarations);
   return percept::tabletop::Run(train, test, objects, test_seed, dump, laplace, max_clusters,
                                 low_confidence, amplitude_components, ray_height, smooth_deg,
                                 max_relations, declarations);

@@ -1,7 +1,8 @@
 // The two mOSD measurements of issue 6, shared by the tests and
 // percept_tabletop_eval: segmentation precision / recall against the
 // instance labels, and boxes (learn0-8) against cylinders (learn33-40) with
-// a BLN trained on half of each kind's files and tested on the others.
+// a BLN trained on half of each kind's files and tested on the others
+// (the default model file, or the given declarations).
 #pragma once
 
 #include <chrono>
@@ -45,7 +46,8 @@ struct MosdCategorizationResult {
   double train_seconds = 0, test_seconds_per_scene = 0;
 };
 
-inline absl::StatusOr<MosdCategorizationResult> MosdBoxesVsCylinders() {
+inline absl::StatusOr<MosdCategorizationResult> MosdBoxesVsCylinders(
+    const std::string& declarations = DefaultDeclarations()) {
   struct View {
     cloud::PointCloud cloud;
     int category;
@@ -75,7 +77,7 @@ inline absl::StatusOr<MosdCategorizationResult> MosdBoxesVsCylinders() {
   }
   MosdCategorizationResult r;
   auto start = std::chrono::steady_clock::now();
-  auto categorizer = Categorizer::Train(views, {"box", "cylinder"}, DefaultDeclarations(), {});
+  auto categorizer = Categorizer::Train(views, {"box", "cylinder"}, declarations, {});
   if (!categorizer.ok()) return categorizer.status();
   r.train_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   start = std::chrono::steady_clock::now();
