@@ -114,6 +114,21 @@ struct Work {
   std::vector<std::vector<Eigen::Vector3f>> plane_normals;  // Per entity (shape.h PlaneNormals).
   std::vector<cloud::Points> match_points;  // Per entity: its points but veil points.
 
+  std::vector<bool> mixed;  // Per input point (Options::mixed_pixel_tolerance); empty: none.
+
+  std::vector<cloud::Points> prototype_points;  // Per entity: match points but mixed pixels.
+
+  // The points of `indices` that go into prototypes: the match points
+  // (WithoutVeil) but the mixed pixels.
+  cloud::Points PrototypePoints(const std::vector<uint32_t>& indices) const {
+    if (mixed.empty()) return WithoutVeil(Gather(points, indices));
+    std::vector<uint32_t> kept;
+    for (uint32_t i : indices) {
+      if (!mixed[i]) kept.push_back(i);
+    }
+    return WithoutVeil(Gather(points, kept.size() >= 10 ? kept : indices));
+  }
+
   // `entity` without its veil points (Options::viewpoint); all of it when
   // no viewpoint is known or fewer than 10 points would remain.
   cloud::Points WithoutVeil(const cloud::Points& entity) const {
@@ -145,6 +160,7 @@ struct Work {
     e.indices = std::move(indices);
     entity_points.push_back(Gather(points, e.indices));
     match_points.push_back(WithoutVeil(entity_points.back()));
+    prototype_points.push_back(PrototypePoints(e.indices));
     plane_normals.push_back(PlaneNormals(entity_points.back(), options.plane_distance));
     e.box = plane_normals.back().empty()
                 ? FitBox(entity_points.back())
@@ -204,20 +220,49 @@ struct Work {
   // poses; an entity alone in its feature cluster (an occluded one, or a
   // piece cut off by an occluder) is matched against every reference and
   // joins the one it fits best when at least min_inlier_share of its
-  // points lie on it, else it is a sub-class of its own. Returns the
+  // points lie on it, else it is a sub-class of its own. So is a member
+  // that fits its own cluster's reference with an inlier share under
+  // refit_share: occluded pieces of
+  // similar size cluster in feature space although each shows another
+  // part of its window, or of windows of different kinds. Returns the
   // members per sub-class, reference first.
   std::vector<std::vector<int>> Assign(const std::vector<int>& refs,
                                        const std::vector<std::vector<int>>& clusters) {
-    std::vector<const std::vector<int>*> multi, lone;
-    for (const auto& cluster : clusters) (cluster.size() < 2 ? lone : multi).push_back(&cluster);
+    std::vector<const std::vector<int>*> multi;
+    std::vector<int> lone;
+    for (const auto& cluster : clusters) {
+      if (cluster.size() < 2) {
+        lone.push_back(cluster.front());
+      } else {
+        multi.push_back(&cluster);
+      }
+    }
     std::vector<std::vector<int>> groups(multi.size());
     std::vector<std::unique_ptr<MatchTarget>> targets(multi.size());
-    ForEachIndex(multi.size(),
-                 [&](size_t s) { targets[s] = RegisterSubclass(*multi[s], refs[s], groups[s]); });
+    ForEachIndex(multi.size(), [&](size_t s) {
+      RegisterSubclass(*multi[s], refs[s], groups[s]);
+      targets[s] = Target(groups[s]);
+    });
+    if (options.refit_share > 0) {
+      std::vector<size_t> changed;
+      for (size_t s = 0; s < groups.size(); ++s) {
+        const auto poor = [&](int e) {
+          return e != groups[s].front() && entities[e].inlier_share < options.refit_share;
+        };
+        const auto cut = std::stable_partition(groups[s].begin(), groups[s].end(),
+                                               [&](int e) { return !poor(e); });
+        if (cut == groups[s].end()) continue;
+        lone.insert(lone.end(), cut, groups[s].end());
+        groups[s].erase(cut, groups[s].end());
+        changed.push_back(s);
+      }
+      ForEachIndex(changed.size(),
+                   [&](size_t i) { targets[changed[i]] = Target(groups[changed[i]]); });
+    }
     // Entities alone in feature space, each matched against every target.
     std::vector<std::pair<int, Match>> joins(lone.size(), {-1, Match{}});
     ForEachIndex(lone.size(), [&](size_t i) {
-      const int e = lone[i]->front();
+      const int e = lone[i];
       for (size_t r = 0; r < targets.size(); ++r) {
         // A reference the entity cannot fit well enough cannot take it.
         if (targets[r]->MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
@@ -228,12 +273,15 @@ struct Work {
     });
     std::vector<std::vector<int>> singles;
     for (size_t i = 0; i < lone.size(); ++i) {
-      const int e = lone[i]->front();
+      const int e = lone[i];
       const auto& [best, match] = joins[i];
       if (best >= 0 && match.inlier_share >= options.min_inlier_share) {
         Place(e, match);
         groups[best].push_back(e);
       } else {
+        entities[e].prototype_to_entity = Eigen::Isometry3f::Identity();
+        entities[e].match_error = 0;
+        entities[e].inlier_share = 1;
         singles.push_back({e});
       }
     }
@@ -248,11 +296,9 @@ struct Work {
   }
 
   // The poses of the members of `cluster` on its reference `ref`
-  // (RegisterMembers; set on the entities), `order` the members, reference
-  // first, and the target for entities alone in feature space: the whole
-  // registered sub-class, which shows more of the kind than any member.
-  std::unique_ptr<MatchTarget> RegisterSubclass(const std::vector<int>& cluster, int ref,
-                                                std::vector<int>& order) {
+  // (RegisterMembers; set on the entities) and `order`, the members,
+  // reference first.
+  void RegisterSubclass(const std::vector<int>& cluster, int ref, std::vector<int>& order) {
     order = {ref};
     for (int e : cluster) {
       if (e != ref) order.push_back(e);
@@ -261,13 +307,19 @@ struct Work {
     std::vector<OrientedBox> boxes;
     for (int e : order) members.push_back(match_points[e]), boxes.push_back(entities[e].box);
     const std::vector<Match> poses = RegisterMembers(members, boxes, options.match);
-    cloud::Points model = match_points[ref];
-    for (size_t k = 1; k < order.size(); ++k) {
-      Place(order[k], poses[k]);
-      for (const auto& p : match_points[order[k]])
-        model.push_back(poses[k].entity_to_reference * p);
+    for (size_t k = 1; k < order.size(); ++k) Place(order[k], poses[k]);
+  }
+
+  // The target for entities alone in feature space: the registered
+  // members of `group` (reference first), which show more of the kind
+  // than any one of them.
+  std::unique_ptr<MatchTarget> Target(const std::vector<int>& group) const {
+    cloud::Points model;
+    for (int e : group) {
+      const Eigen::Isometry3f to_reference = entities[e].prototype_to_entity.inverse();
+      for (const auto& p : match_points[e]) model.push_back(to_reference * p);
     }
-    return std::make_unique<MatchTarget>(model, entities[ref].box, options.match);
+    return std::make_unique<MatchTarget>(model, entities[group.front()].box, options.match);
   }
 
   void BuildPrototype(int32_t label, int subclass, const std::vector<int>& group) {
@@ -281,7 +333,8 @@ struct Work {
       entities[e].subclass = subclass;
       proto.entities.push_back(e);
       const Eigen::Isometry3f to_reference = entities[e].prototype_to_entity.inverse();
-      for (const auto& p : match_points[e]) merged.push_back(to_reference * p), source.push_back(e);
+      for (const auto& p : prototype_points[e])
+        merged.push_back(to_reference * p), source.push_back(e);
     }
     // One entity fewer than the sub-class may miss a part (occluded there).
     const int support = std::min<int>(options.prototype_support,
@@ -315,6 +368,7 @@ std::vector<int> MergePieces(Work& w, const std::vector<int>& group) {
     std::sort(into.indices.begin(), into.indices.end());
     w.entity_points[*same] = Gather(w.points, into.indices);
     w.match_points[*same] = w.WithoutVeil(w.entity_points[*same]);
+    w.prototype_points[*same] = w.PrototypePoints(into.indices);
     into.box = FitBoxOnPlane(w.entity_points[*same], into.box.frame.linear().col(2));
     piece.indices.clear();
   }
@@ -344,6 +398,13 @@ absl::Status Options::Validate() const {
   if (match.passes < 1) return absl::InvalidArgumentError("passes must be >= 1");
   if (!(veil_angle > 0 && veil_angle <= 90))
     return absl::InvalidArgumentError("veil_angle must be in (0, 90] degrees");
+  if (!(mixed_pixel_tolerance >= 0))
+    return absl::InvalidArgumentError("mixed_pixel_tolerance must be >= 0 metres");
+  if (!(mixed_pixel_beams > 0)) return absl::InvalidArgumentError("mixed_pixel_beams must be > 0");
+  if (!(refit_share >= 0 && refit_share <= 1))
+    return absl::InvalidArgumentError("refit_share must be in [0, 1]");
+  if (!(match.rotation_prior >= 0))
+    return absl::InvalidArgumentError("rotation_prior must be >= 0");
   if (match.fine_rotation != 0 && match.fine_rotation != 1)
     return absl::InvalidArgumentError("fine_rotation must be 0 or 1");
   if (prototype_support < 1) return absl::InvalidArgumentError("prototype_support must be >= 1");
@@ -373,8 +434,12 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"fine_distance", &o.match.fine_distance},
       {"passes", &o.match.passes},
       {"fine_rotation", &o.match.fine_rotation},
+      {"rotation_prior", &o.match.rotation_prior},
       {"veil_angle", &o.veil_angle},
+      {"mixed_pixel_tolerance", &o.mixed_pixel_tolerance},
+      {"mixed_pixel_beams", &o.mixed_pixel_beams},
       {"min_inlier_share", &o.min_inlier_share},
+      {"refit_share", &o.refit_share},
       {"prototype_voxel", &o.prototype_voxel},
       {"prototype_support", &o.prototype_support},
       {"support_radius", &o.support_radius},
@@ -411,7 +476,15 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}, {}, {}};
+  Work w{points, options, {}, {}, {}, {}, {}, {}, {}};
+  if (options.viewpoint && options.mixed_pixel_tolerance > 0) {
+    std::vector<bool> tested(points.size(), false);
+    for (const auto& region : *regions) {
+      for (uint32_t i : region.indices) tested[i] = true;
+    }
+    w.mixed = MixedPixels(points, *options.viewpoint, tested,
+                          {options.mixed_pixel_tolerance, options.mixed_pixel_beams});
+  }
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
   w.ChooseBoxPlanes();
   result.seconds["entities"] = Since(start);

@@ -30,6 +30,7 @@
 #include "core/cloud/point_cloud.h"
 #include "core/completion/matching.h"
 #include "core/completion/mesh.h"
+#include "core/completion/mixed_pixels.h"
 #include "core/completion/shape.h"
 
 namespace percept::completion {
@@ -53,6 +54,15 @@ struct Options {
   double subclass_threshold = 0.25;
   MatchOptions match;
   double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
+  // A member of a feature cluster that fits its cluster's reference with
+  // an inlier share under refit_share is matched like an entity alone
+  // (completion.cc Assign), in [0, 1]; 0: it stays. Occluded pieces of
+  // one size cluster in feature space though each shows another part (or
+  // another kind of window). Development seeds 1-6: 0 / 0.4 / 0.6 gave
+  // completeness 0.463 / 0.517 / 0.515, accuracy 0.528 / 0.537 / 0.546,
+  // adjusted Rand index 0.886 / 0.936 / 0.919; 0.8 (min_inlier_share)
+  // moved complete windows that fit their row at 0.77 out (0.858).
+  double refit_share = 0.4;
   // The sensor position (world), when the cloud comes from one viewpoint
   // (the cloud's sensor origin). Then points whose surface normal (PCA of
   // their 10 nearest entity points) is more than veil_angle degrees from
@@ -63,7 +73,16 @@ struct Options {
   // Not set or veil_angle 90: every point is used.
   std::optional<Eigen::Vector3f> viewpoint;
   double veil_angle = 80;
-  double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
+  // With a viewpoint, the mixed pixels of mixed_pixels.h (range
+  // tolerance, metres; 0: off) are left out of the prototypes (matching
+  // keeps them: leaving them out there moved sub-classes and lost more
+  // completeness than it won accuracy). On the development seeds 1-6 of
+  // the facade experiment (amn on one thread) the test finds 63 % of the
+  // window entities' mixed pixels, 72 % of its flags are mixed pixels,
+  // and it raised accuracy 0.469 -> 0.528 for completeness 0.488 -> 0.463.
+  double mixed_pixel_tolerance = 0.03;
+  double mixed_pixel_beams = 1.6;  // Neighbourhood of the test, in beam spacings (> 0).
+  double prototype_voxel = 0.01;   // Metres: merged points are averaged per voxel.
   // A merged point stays in the prototype when points of at least
   // min(prototype_support, entities in the sub-class - 1) distinct entities lie
   // within support_radius metres of it (itself included): a surface of the
@@ -81,9 +100,10 @@ struct Options {
   absl::Status Validate() const;  // Names the first bad field.
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
-  // fine_distance, passes, fine_rotation, veil_angle, min_inlier_share, prototype_voxel,
-  // prototype_support, support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad
-  // values are INVALID_ARGUMENT naming the key.
+  // fine_distance, passes, fine_rotation, rotation_prior, veil_angle, mixed_pixel_tolerance,
+  // mixed_pixel_beams, min_inlier_share, refit_share, prototype_voxel, prototype_support,
+  // support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad values are
+  // INVALID_ARGUMENT naming the key.
   static absl::StatusOr<Options> FromParameters(const std::map<std::string, std::string>& params);
 };
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <map>
+#include <numbers>
 #include <numeric>
 
 #include <Eigen/Cholesky>
@@ -321,9 +322,12 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
   source_tree.setInputCloud(source);
   // A pose's score: its inlier share plus the share of the reference it
   // covers (both in [0, 1]).
+  const auto prior = [&](const Eigen::Isometry3f& t) {
+    return m.options.rotation_prior * Eigen::AngleAxisf(t.linear()).angle() / std::numbers::pi;
+  };
   const auto score = [&](const Eigen::Isometry3f& t) {
     const auto [share, rms] = m.Score(*source, t);
-    return std::make_tuple(share + m.Coverage(source_tree, t), share, rms);
+    return std::make_tuple(share + m.Coverage(source_tree, t) - prior(t), share, rms);
   };
   // Starts are ranked on at most ~200 points of either cloud.
   Cloud sparse;
@@ -336,7 +340,9 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
     Eigen::Isometry3f start = starts[i];
     const float depth = m.DepthShift(*source, start);
     start.translation() += depth * m.box.frame.linear().col(2);
-    scored[i] = {m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride), start};
+    scored[i] = {
+        m.Score(sparse, start).first + m.Coverage(source_tree, start, ref_stride) - prior(start),
+        start};
   });
   std::stable_sort(scored.begin(), scored.end(),
                    [](const auto& a, const auto& b) { return a.first > b.first; });

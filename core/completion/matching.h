@@ -50,6 +50,15 @@ struct MatchOptions {
   // union of those registered before it; each further pass registers every
   // entity again onto the union of all the others).
   int passes = 2;
+  // Starts and results are ranked by inlier share + coverage minus
+  // rotation_prior x (rotation angle of the pose / pi): entities of one
+  // kind in a scene mostly share their orientation (the windows of a
+  // facade), while an occluded entity's box, nearly square, lines up as
+  // well under a quarter turn. 0: no preference; 0.2 chosen on the
+  // development seeds 1-6 of the facade experiment (0 / 0.1 / 0.2 / 0.3 /
+  // 0.5: 25 / 21 / 13 / 12 / 15 of 134 window entities turned by more
+  // than 0.3 rad; completeness 0.52 / 0.52 / 0.57 / 0.54 / 0.57).
+  double rotation_prior = 0.2;
 };
 
 struct Match {

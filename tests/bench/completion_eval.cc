@@ -19,6 +19,7 @@
 //                           [--baseline-cell METRES]
 //
 // --param goes to the amn, --option to core/completion.
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <iostream>
@@ -34,6 +35,7 @@
 #include "core/cloud/label_map.h"
 #include "core/completion/completion.h"
 #include "core/completion/hole_filling.h"
+#include "core/completion/mixed_pixels.h"
 #include "core/eval/adjusted_rand.h"
 #include "core/eval/confusion.h"
 #include "core/eval/surface_distance.h"
@@ -71,6 +73,7 @@ struct Args {
   std::map<std::string, std::string> amn, completion;
   double baseline_cell = 0.1;
   bool entities = false;  // --entities 1: every window entity's features in the output.
+  bool diagnose = false;  // --diagnose 1: where each scored window's errors lie.
 };
 
 std::vector<uint64_t> Seeds(const std::string& text) {
@@ -99,6 +102,8 @@ Args Parse(int argc, char** argv) {
         Fail("--baseline-cell needs metres > 0");
     } else if (flag == "--entities") {
       args.entities = value == "1";
+    } else if (flag == "--diagnose") {
+      args.diagnose = value == "1";
     } else if ((flag == "--param" || flag == "--option") && eq != std::string::npos) {
       (flag == "--param" ? args.amn : args.completion)[value.substr(0, eq)] = value.substr(eq + 1);
     } else {
@@ -195,6 +200,68 @@ completion::TriangleMesh TruePoseMesh(const completion::Result& result,
   return Check(completion::MeshPoints(averaged, options.mesh));
 }
 
+// Where in a window a point lies, from its coordinates in the window's
+// frame (x right, y into the building, z up; scene_facade.cc): on the back,
+// the frame plane (bars and glass), a side or top / bottom reveal, in the
+// air of the niche, in front of the facade, on the wall plane around the
+// opening, beside or behind the niche.
+std::string WindowPart(const sim::Object& window, const Eigen::Vector3f& p) {
+  const Eigen::Vector3d l = window.pose.inverse() * p.cast<double>();
+  const double w = window.box_size.x() - 0.03, depth = window.box_size.y() - 0.03,
+               h = window.box_size.z() - 0.03, recess = window.kind == "roof" ? 0.05 : 0.12;
+  const bool inside = std::abs(l.x()) <= w / 2 + kNear && std::abs(l.z()) <= h / 2 + kNear;
+  if (l.y() < -kNear) return "front";
+  if (l.y() <= kNear && !inside) return "wall_plane";
+  if (!inside) return "beside";
+  if (l.y() > depth + kNear) return "behind";
+  if (l.y() > depth - kNear) return "back";
+  if (std::abs(l.y() - recess) < 0.05) return "frame_plane";
+  if (std::abs(l.x()) > w / 2 - kNear) return "side_reveal";
+  if (std::abs(l.z()) > h / 2 - kNear) return "top_bottom_reveal";
+  return "niche_air";
+}
+
+// Of `points`, the share farther than 3 cm from `to`, and how those far
+// points divide among the window's parts (WindowPart) and distance bands.
+nlohmann::json FarPoints(const sim::Object& window, const cloud::Points& points,
+                         const cloud::Points& to) {
+  const eval::NearestPoints nearest(to);
+  std::map<std::string, int> parts, bands;
+  int far = 0;
+  for (const auto& p : points) {
+    const double d = nearest.Distance(p);
+    if (d <= kNear) continue;
+    ++far;
+    ++parts[WindowPart(window, p)];
+    ++bands[d <= 0.05 ? "3-5cm" : d <= 0.1 ? "5-10cm" : ">10cm"];
+  }
+  nlohmann::json out = {{"points", points.size()},
+                        {"far_share", points.empty() ? 0.0 : double(far) / points.size()}};
+  for (const auto& [part, n] : parts) out["parts"][part] = double(n) / points.size();
+  for (const auto& [band, n] : bands) out["bands"][band] = double(n) / points.size();
+  return out;
+}
+
+// The 2nd-98th percentile extents of `points` along the window's x and z
+// (in-plane) axes, metres, next to the true opening.
+nlohmann::json Extent(const sim::Object& window, const cloud::Points& points) {
+  std::vector<double> xs, zs;
+  for (const auto& p : points) {
+    const Eigen::Vector3d l = window.pose.inverse() * p.cast<double>();
+    xs.push_back(l.x());
+    zs.push_back(l.z());
+  }
+  if (xs.empty()) return {};
+  const auto span = [](std::vector<double>& v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() * 98 / 100] - v[v.size() * 2 / 100];
+  };
+  return {{"x", span(xs)},
+          {"z", span(zs)},
+          {"true_x", window.box_size.x() - 0.03},
+          {"true_z", window.box_size.z() - 0.03}};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -245,6 +312,32 @@ int main(int argc, char** argv) {
     const completion::Result result = Check(completion::Complete(
         occluded.points, labeling.labels, {window, index_of("wall"), index_of("gutter")},
         scene_options_for_completion));
+    if (args.diagnose) {
+      // The mixed-pixel test (mixed_pixels.h) on the points labeled
+      // window against the simulator's artifact flags.
+      std::vector<bool> tested(occluded.points.size());
+      for (size_t i = 0; i < tested.size(); ++i) tested[i] = labeling.labels[i] == window;
+      const std::vector<bool> flagged =
+          completion::MixedPixels(occluded.points, *scene_options_for_completion.viewpoint, tested,
+                                  {options.mixed_pixel_tolerance, options.mixed_pixel_beams});
+      int64_t truly = 0, found = 0, both = 0, labeled = 0;
+      for (size_t i = 0; i < tested.size(); ++i) {
+        if (!tested[i]) continue;
+        const bool is_mixed =
+            occluded.artifact[i] == static_cast<int32_t>(sim::Artifact::kMixedPixel);
+        ++labeled, truly += is_mixed, found += flagged[i], both += is_mixed && flagged[i];
+      }
+      std::map<int, int> false_by_artifact;
+      for (size_t i = 0; i < tested.size(); ++i) {
+        if (tested[i] && flagged[i] &&
+            occluded.artifact[i] != static_cast<int32_t>(sim::Artifact::kMixedPixel))
+          ++false_by_artifact[occluded.artifact[i]];
+      }
+      std::cerr << "seed " << seed << " window points " << labeled << " mixed " << truly
+                << " flagged " << found << " both " << both << " false by artifact:";
+      for (const auto& [a, n] : false_by_artifact) std::cerr << " " << a << ":" << n;
+      std::cerr << "\n";
+    }
     seeds.push_back({{"seed", seed},
                      {"points", occluded.points.size()},
                      {"label_seconds", label_s},
@@ -406,6 +499,24 @@ int main(int argc, char** argv) {
             TruePoseMesh(result, *entity, true_pose, occluded.points, options).Sample(10000, seed);
         score("_true_pose", oracle);
         w["accuracy_true_pose"] = eval::ShareWithin(oracle, surface, kNear);
+        if (args.diagnose) {
+          cloud::Points placed;
+          for (const auto& proto : result.prototypes) {
+            if (proto.label != window || proto.subclass != entity->subclass) continue;
+            for (const auto& p : proto.points) placed.push_back(entity->prototype_to_entity * p);
+          }
+          w["diagnosis"] = {{"mesh_vs_truth", FarPoints(object, mesh, surface)},
+                            {"prototype_vs_truth", FarPoints(object, placed, surface)},
+                            {"entity_vs_truth", FarPoints(object, entity_points, surface)},
+                            {"truth_vs_mesh", FarPoints(object, surface_returns, mesh)},
+                            {"truth_vs_prototype", FarPoints(object, surface_returns, placed)},
+                            {"oracle_vs_truth", FarPoints(object, oracle, surface)},
+                            {"truth_vs_oracle", FarPoints(object, surface_returns, oracle)},
+                            {"mesh_extent", Extent(object, mesh)},
+                            {"entity_extent", Extent(object, entity_points)},
+                            {"subclass", entity->subclass},
+                            {"inlier_share", entity->inlier_share}};
+        }
       } else {
         score("", seen);
         w["accuracy"] = 0.0;

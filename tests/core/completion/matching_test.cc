@@ -77,9 +77,16 @@ std::pair<float, float> Errors(const Eigen::Isometry3f& found,
   return {worst, Eigen::AngleAxisf(residual.linear()).angle() * 180 / kPi};
 }
 
+// Entities turned on purpose: no preference for the unturned pose.
+MatchOptions NoRotationPrior() {
+  MatchOptions o;
+  o.rotation_prior = 0;
+  return o;
+}
+
 TEST(MatchTarget, AMovedTurnedOrFlippedNicheIsRegisteredBack) {
   const cloud::Points reference = Niche(0.02f, true, true, 1);
-  const MatchTarget target(reference, FitPlaneBox(reference, 0.03), MatchOptions());
+  const MatchTarget target(reference, FitPlaneBox(reference, 0.03), NoRotationPrior());
   const Eigen::Isometry3f poses[] = {
       Pose(0.07f, 0.04f, -0.05f, 0, 0),              // Shifted.
       Pose(3.0f, 0.0f, 3.2f, 0.05f, 0.03f),          // Another floor, turned 3 and 2 degrees.
@@ -95,9 +102,24 @@ TEST(MatchTarget, AMovedTurnedOrFlippedNicheIsRegisteredBack) {
   }
 }
 
-TEST(MatchTarget, ANicheWithItsRightPartOccludedIsRegisteredBack) {
+// The default rotation prior prefers the unturned pose where a turned one
+// fits nearly as well: a niche turned half about its normal differs from
+// the unturned one only by its off-centre transom, so it is laid onto the
+// reference unturned (inliers but the transom), not turned back.
+TEST(MatchTarget, TheRotationPriorKeepsANearSymmetricNicheUnturned) {
   const cloud::Points reference = Niche(0.02f, true, true, 1);
   const MatchTarget target(reference, FitPlaneBox(reference, 0.03), MatchOptions());
+  const Eigen::Isometry3f pose = Pose(-2.5f, 0.02f, 0.1f, kPi, 0);
+  const cloud::Points entity = Moved(Niche(0.025f, true, true, 2), pose);
+  const Match m = target.Align(entity, FitPlaneBox(entity, 0.03));
+  EXPECT_LT(Eigen::AngleAxisf(m.entity_to_reference.linear()).angle(), 0.05f);
+  EXPECT_GT(std::get<1>(Errors(m.entity_to_reference, pose)), 179.0f);
+  EXPECT_GT(m.inlier_share, 0.8);
+}
+
+TEST(MatchTarget, ANicheWithItsRightPartOccludedIsRegisteredBack) {
+  const cloud::Points reference = Niche(0.02f, true, true, 1);
+  const MatchTarget target(reference, FitPlaneBox(reference, 0.03), NoRotationPrior());
   for (float turn : {0.0f, kPi}) {
     const Eigen::Isometry3f pose = Pose(-5.0f, 0.03f, 1.5f, turn, 0);
     cloud::Points entity;
