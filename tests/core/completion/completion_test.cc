@@ -212,16 +212,28 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
   EXPECT_THAT(Options::FromParameters({{"nosuch", "1"}}).status().message(),
               ::testing::HasSubstr("nosuch"));
   for (const char* key : {"veil_angle", "fine_rotation", "passes", "prototype_support",
-                          "support_radius", "fine_distance"}) {
+                          "support_radius", "fine_distance", "mixed_pixel_tolerance",
+                          "mixed_pixel_beams", "refit_share", "rotation_prior"}) {
     EXPECT_THAT(Options::FromParameters({{key, "-1"}}).status().message(),
                 ::testing::HasSubstr(key));
   }
   EXPECT_FALSE(Options::FromParameters({{"veil_angle", "91"}}).ok());
   EXPECT_FALSE(Options::FromParameters({{"fine_rotation", "2"}}).ok());
-  auto parsed = Options::FromParameters({{"min_points", "12"}, {"mesh_cell", "0.03"}});
+  EXPECT_FALSE(Options::FromParameters({{"refit_share", "1.5"}}).ok());
+  EXPECT_FALSE(Options::FromParameters({{"mixed_pixel_beams", "0"}}).ok());
+  auto parsed = Options::FromParameters({{"min_points", "12"},
+                                         {"mesh_cell", "0.03"},
+                                         {"refit_share", "0.6"},
+                                         {"rotation_prior", "0"},
+                                         {"mixed_pixel_tolerance", "0.02"},
+                                         {"mixed_pixel_beams", "2"}});
   ASSERT_TRUE(parsed.ok()) << parsed.status();
   EXPECT_EQ(parsed->min_points, 12);
   EXPECT_DOUBLE_EQ(parsed->mesh.cell, 0.03);
+  EXPECT_DOUBLE_EQ(parsed->refit_share, 0.6);
+  EXPECT_DOUBLE_EQ(parsed->match.rotation_prior, 0);
+  EXPECT_DOUBLE_EQ(parsed->mixed_pixel_tolerance, 0.02);
+  EXPECT_DOUBLE_EQ(parsed->mixed_pixel_beams, 2);
 }
 
 // A long wall on a capped grid: the cells grow far beyond sigma and the
