@@ -16,9 +16,19 @@
 //
 //   percept_completion_eval [--train 1,2,3] [--test 101,...,106]
 //                           [--param KEY=VALUE]... [--option KEY=VALUE]...
-//                           [--baseline-cell METRES]
+//                           [--baseline-cell METRES] [--entities 1] [--diagnose 1]
 //
-// --param goes to the amn, --option to core/completion.
+// --param goes to the amn (--param threads=1 makes its labels, and so every
+// figure, the same from run to run), --option to core/completion.
+// --entities 1 adds every window entity's box, sub-class and pose error;
+// --diagnose 1 adds per scored window where the errors lie: the share of
+// the mesh, the placed prototype points and the entity's own points
+// farther than 3 cm from the true surface, and of the true returns
+// farther than 3 cm from the mesh / prototype, each split by the part of
+// the window (WindowPart: back, frame plane, reveals, niche air, in front,
+// wall plane, beside, behind) and by distance band; the mesh extents; and
+// on stderr, per scene, how the mixed-pixel test (mixed_pixels.h) fares on
+// the window points against the simulator's artifact flags.
 #include <algorithm>
 #include <chrono>
 #include <cstdlib>
