@@ -222,10 +222,9 @@ struct Work {
   // joins the one it fits best when at least min_inlier_share of its
   // points lie on it, else it is a sub-class of its own. So is a member
   // that fits its own cluster's reference with an inlier share under
-  // refit_share: occluded pieces of
-  // similar size cluster in feature space although each shows another
-  // part of its window, or of windows of different kinds. Returns the
-  // members per sub-class, reference first.
+  // refit_share: occluded pieces of similar size cluster in feature space
+  // although each shows another part of its window, or of windows of
+  // different kinds. Returns the members per sub-class, reference first.
   std::vector<std::vector<int>> Assign(const std::vector<int>& refs,
                                        const std::vector<std::vector<int>>& clusters) {
     std::vector<const std::vector<int>*> multi;

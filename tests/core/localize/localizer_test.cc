@@ -3,6 +3,7 @@
 // robot against its ray-cast points.
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -102,6 +103,14 @@ TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
   EXPECT_GT(l.points, 100);
 }
 
+// Within 1 mm and 0.1 degree of each other.
+void ExpectSamePose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b,
+                    const std::string& what) {
+  const Eigen::Isometry3d between = a.inverse() * b;
+  EXPECT_LT(between.translation().norm(), 0.001) << what;
+  EXPECT_LT(Degrees(between.linear()), 0.1) << what;
+}
+
 // The upright fits from the yaw starts on 200 evenly strided points
 // (coarse_points 200; the default 0 uses all) end, after the 6-DoF
 // refinement on all points, where the fits on all points end (this Kurt).
@@ -118,9 +127,7 @@ TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
     ASSERT_TRUE(results.back().localized);
   }
   ASSERT_GT(results[0].points, 200);  // The subset is a real one.
-  const Eigen::Isometry3d between = results[0].pose.inverse() * results[1].pose;
-  EXPECT_LT(between.translation().norm(), 0.001);
-  EXPECT_LT(Degrees(between.linear()), 0.1);
+  ExpectSamePose(results[0].pose, results[1].pose, "coarse_points 200");
   EXPECT_EQ(results[0].points, results[1].points);
 }
 
@@ -142,9 +149,8 @@ TEST(LocalizeBoxTest, PrunedYawStartsEndAtTheSamePose) {
     o.coarse_prune_after = after;
     const Localized pruned = LocalizeFixtureBox(f, o);
     ASSERT_TRUE(all.localized && pruned.localized);
-    const Eigen::Isometry3d between = all.pose.inverse() * pruned.pose;
-    EXPECT_LT(between.translation().norm(), 0.001) << survivors << " after " << after;
-    EXPECT_LT(Degrees(between.linear()), 0.1) << survivors << " after " << after;
+    ExpectSamePose(all.pose, pruned.pose,
+                   std::to_string(survivors) + " after " + std::to_string(after));
   }
 }
 
