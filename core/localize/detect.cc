@@ -207,12 +207,12 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const
         const LaidOutCascade fa(a, ia);
         std::optional<LaidOutCascade> fb;
         if (b) fb.emplace(*b, ib);
-        const int step = f >= 2 ? 1 : 2;
+        const int step = o.dense || f >= 2 ? 1 : 2;
         const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
         for (int y = 0; y + a.height < size.height + 1; y += step)
           for (int x = 0; x + a.width < size.width + 1; x += step) {
             const int result = fa.Run(x, y);
-            if (result == 0) x += step;  // Rejected by stage 0: OpenCV skips a position.
+            if (result == 0 && !o.dense) x += step;  // Rejected by stage 0: OpenCV skips one.
             if (result != 1) continue;
             if (fb && !fb->Detects(x, y)) continue;
             local.emplace_back(cvRound(x * f), cvRound(y * f), window.width, window.height);

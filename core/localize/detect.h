@@ -57,6 +57,10 @@ struct DetectOptions {
   cv::Size min_size{0, 0};  // Detections smaller than this are not searched.
   cv::Size max_size{0, 0};  // {0, 0}: the image size.
   int threads = 2;          // [1, 64].
+  // true: windows at every pixel of every scale and no skip after a
+  // first-stage rejection (not OpenCV's scheme: more windows on small,
+  // far objects, about 2.5 times the work); false: as cv::CascadeClassifier.
+  bool dense = false;
   bool joint_per_window = false;
   // With joint_per_window: windows of the two cascades pair when similar
   // (cv::SimilarRects at group_eps: every side within group_eps of the

@@ -79,6 +79,10 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize coarse_prune_after must be >= 1");
   if (threads < 1 || threads > 64)
     return absl::InvalidArgumentError("localize threads must be in [1, 64]");
+  if (!(verify_min_fitness >= 0 && verify_min_fitness <= 1))
+    return absl::InvalidArgumentError("localize verify_min_fitness must be in [0, 1]");
+  if (!(verify_max_free_space >= 0 && verify_max_free_space <= 1))
+    return absl::InvalidArgumentError("localize verify_max_free_space must be in [0, 1]");
   if (!(merge_distance >= 0))
     return absl::InvalidArgumentError("localize merge_distance must be >= 0");
   return absl::OkStatus();
@@ -476,6 +480,12 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   return absl::OkStatus();
 }
 
+bool Verified(const Localized& l, const LocalizeOptions& o) {
+  if (o.verify_min_fitness <= 0 && o.verify_max_free_space >= 1) return true;
+  return l.localized && l.fitness >= o.verify_min_fitness &&
+         l.free_space <= o.verify_max_free_space;
+}
+
 absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
                                         const cloud::PointCloud& cloud, const LocalizeOptions& o,
                                         const CancelToken& cancel) {
@@ -537,6 +547,8 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
       result.timings.match_ms += spent[k].match_ms;
       result.timings.evaluate_ms += spent[k].evaluate_ms;
     }
+    std::erase_if(result.objects, [&](const Localized& l) { return !Verified(l, o); });
+    result.detections = result.objects;
     // One object seen in two views: keep the better match.
     std::vector<Localized> merged;
     std::vector<Localized> sorted = result.objects;
@@ -553,6 +565,8 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
       if (!duplicate) merged.push_back(l);
     }
     result.objects = std::move(merged);
+  } else {
+    result.detections = result.objects;
   }
   result.timings.total_ms = Ms(start);
   return result;

@@ -27,6 +27,12 @@
 //   would stand before the laser scores worse than the right one).
 // - D [paper]: the model's visible side and the data, both subsampled by
 //   neural gas to the same count.
+// - Verifying [added, verify_min_fitness, verify_max_free_space]: a
+//   detection is kept only when its match is plausible: localized, at
+//   least verify_min_fitness of the ray-cast data lies on the posed model,
+//   and the laser saw through at most verify_max_free_space of it (a
+//   cascade firing on a wall or another object leaves a poor fit). Both 0
+//   and 1 (or localize false): every detection stays.
 // Detections of one object in overlapping views are merged (poses of one
 // class closer than merge_distance: the one with the smaller D stays).
 // The paper's plain path: yaw_starts 1, refined_starts 1,
@@ -157,8 +163,10 @@ struct LocalizeOptions {
   int coarse_survivors = 4;    // >= 1.
   int coarse_prune_after = 8;  // >= 1.
   int refined_starts = 3;      // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
-  double merge_distance = 0.3;  // Metres.
-  bool localize = true;         // false: detection only.
+  double verify_min_fitness = 0;     // [0, 1].
+  double verify_max_free_space = 1;  // [0, 1].
+  double merge_distance = 0.3;       // Metres.
+  bool localize = true;              // false: detection only.
   // Detections localized at once (ray casting, ICP, D), [1, 64]; the
   // results do not depend on it.
   int threads = 2;
@@ -190,9 +198,14 @@ struct LocalizeTimings {
 
 struct LocalizeResult {
   std::vector<RenderedView> views;
-  std::vector<Localized> objects;
+  // `detections`: every view's detections that passed the verification;
+  // `objects`: the same merged across views.
+  std::vector<Localized> detections, objects;
   LocalizeTimings timings;
 };
+
+// The verification (LocalizeOptions::verify_*) of one localized detection.
+bool Verified(const Localized& object, const LocalizeOptions& options);
 
 // INVALID_ARGUMENT for bad options or clouds (also a cloud without a
 // reflectance field: the reflectance cascades need one), FAILED_PRECONDITION

@@ -7,10 +7,12 @@
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
 //                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
-//                         [--grouping opencv|area] [--joint-similar 0|1] [--max-stages K]
+//                         [--grouping opencv|area] [--joint-similar 0|1] [--dense 0|1]
+//                         [--max-stages K]
 //                         [--min-hit-rate R] [--scale-factor F] [--diagnose 1|2]
+//                         [--verify-min-fitness F] [--verify-max-free-space S]
 //
-// --grouping, --joint-similar, --max-stages, --scale-factor: DetectOptions (detect.h).
+// --grouping, --joint-similar, --dense, --max-stages, --scale-factor: DetectOptions (detect.h).
 // --min-hit-rate: per training stage. --diagnose: per truth box of the
 // test views, the best IoU of each detector's output and, per cascade, the
 // most stages a pyramid window overlapping it by IoU >= 0.4 passes (and
@@ -30,13 +32,13 @@
 // instances excluded. Point models: the training scans' object points in
 // their objects' frames (ground-truth poses), voxel-averaged.
 //
-// Table I per class: detections (joint, and each cascade alone) per test
-// view against the valid truth boxes (IoU >= 0.4 is a hit; several hits
-// of one box count once); a detection that hits nothing but overlaps an
-// instance of the class by IoU >= 0.2 (a valid box, or one not valid:
-// occluded, cut by the border, smaller than the base window) is neither a
-// hit nor a false alarm; the rest are false alarms. Per object: an instance with a valid box in at
-// least one view of its scan counts once and is found when some view's
+// Table I per class: detections (the pipeline's: the joint detections
+// that pass the localizer's verification; the cascades' AND before it; and
+// each cascade alone) per test view against the valid truth boxes (IoU >= 0.4 is a hit; several
+// hits of one box count once); a detection that hits nothing but overlaps an instance of the class
+// by IoU >= 0.2 (a valid box, or one not valid: occluded, cut by the border, smaller than the base
+// window) is neither a hit nor a false alarm; the rest are false alarms. Per object: an instance
+// with a valid box in at least one view of its scan counts once and is found when some view's
 // detections hit it (the paper renders several views "to avoid the
 // reduction of the hit rate"). Pose errors: each localized joint detection
 // against the nearest ground-truth object of its class.
@@ -115,6 +117,23 @@ struct Counts {
   int objects = 0, objects_found = 0;
 };
 
+constexpr int kFalseAlarm = -1, kNeutral = -2;
+
+// What a detection of class c is: the index of the valid truth box it hits
+// (IoU >= 0.4, the best), kNeutral (it overlaps an instance of the class by
+// IoU >= 0.2) or kFalseAlarm.
+int Outcome(const cv::Rect& box, const std::vector<TruthBox>& truth, int c) {
+  int best = kFalseAlarm;
+  double best_iou = 0, any_overlap = 0;
+  for (size_t t = 0; t < truth.size(); ++t) {
+    if (truth[t].class_index != c) continue;
+    const double iou = Overlap(box, truth[t].box);
+    any_overlap = std::max(any_overlap, iou);
+    if (truth[t].valid && iou >= 0.4 && iou > best_iou) best = static_cast<int>(t), best_iou = iou;
+  }
+  return best == kFalseAlarm && any_overlap >= 0.2 ? kNeutral : best;
+}
+
 // Scores detections of class c in one view; the instances hit go to `hit_instances`.
 void Score(const std::vector<Detection>& found, const std::vector<TruthBox>& truth, int c,
            Counts* counts, std::set<int32_t>* hit_instances) {
@@ -122,20 +141,9 @@ void Score(const std::vector<Detection>& found, const std::vector<TruthBox>& tru
   for (size_t t = 0; t < truth.size(); ++t)
     counts->truth += truth[t].class_index == c && truth[t].valid;
   for (const Detection& d : found) {
-    int best = -1;
-    double best_iou = 0, any_overlap = 0;
-    for (size_t t = 0; t < truth.size(); ++t) {
-      if (truth[t].class_index != c) continue;
-      const double iou = Overlap(d.box, truth[t].box);
-      any_overlap = std::max(any_overlap, iou);
-      if (truth[t].valid && iou >= 0.4 && iou > best_iou)
-        best = static_cast<int>(t), best_iou = iou;
-    }
-    if (best >= 0) {
-      hit[best] = true;
-    } else if (any_overlap < 0.2) {
-      ++counts->false_alarms;
-    }
+    const int outcome = Outcome(d.box, truth, c);
+    if (outcome >= 0) hit[outcome] = true;
+    counts->false_alarms += outcome == kFalseAlarm;
   }
   for (size_t t = 0; t < truth.size(); ++t) {
     counts->hits += hit[t];
@@ -173,7 +181,7 @@ MissProbe ProbeBox(const Cascade& cascade, const cv::Mat& image, const cv::Rect&
       cv::resize(image, scaled, size, 0, 0, cv::INTER_LINEAR_EXACT);
     }
     const IntegralImages ii = IntegralImages::Of(scaled);
-    const int step = f >= 2 ? 1 : 2;
+    const int step = f >= 2 ? 1 : 2;  // OpenCV's, whatever --dense.
     for (int y = 0; y + cascade.height < size.height + 1; y += step)
       for (int x = 0; x + cascade.width < size.width + 1; x += step) {
         const cv::Rect w(cvRound(x * f), cvRound(y * f), window.width, window.height);
@@ -236,6 +244,12 @@ int Run(int argc, char** argv) {
       grouping = std::string(argv[i + 1]);
     else if (a == "--scale-factor")
       lo.detect.scale_factor = std::atof(argv[i + 1]);
+    else if (a == "--verify-min-fitness")
+      lo.verify_min_fitness = std::atof(argv[i + 1]);
+    else if (a == "--verify-max-free-space")
+      lo.verify_max_free_space = std::atof(argv[i + 1]);
+    else if (a == "--dense")
+      lo.detect.dense = v != 0;
     else if (a == "--joint-similar")
       lo.detect.joint_similar = v != 0;
     else if (a == "--min-hit-rate")
@@ -435,8 +449,11 @@ int Run(int argc, char** argv) {
   out["scale_factor"] = lo.detect.scale_factor;
   out["min_neighbors"] = min_neighbors;
   out["joint_per_window"] = joint_per_window;
-  std::vector<std::array<Counts, 3>> counts(classes.size());  // joint, depth, reflectance
+  // The pipeline's (verified joint detections), depth, reflectance, the cascades' AND.
+  std::vector<std::array<Counts, 4>> counts(classes.size());
   nlohmann::json poses = nlohmann::json::array(), oracle = nlohmann::json::array();
+  // The pipeline's verified detections per view and how Table I scores them.
+  nlohmann::json detections = nlohmann::json::array();
   std::vector<double> totals;
   LocalizeTimings sum;
   int images = 0;
@@ -447,7 +464,7 @@ int Run(int argc, char** argv) {
     for (const RenderedView& v : scan->views) depth_images.push_back(v.depth8);
     images += static_cast<int>(scan->views.size());
     // Per class and cascade (joint, depth, reflectance): the instances hit in some view.
-    std::vector<std::array<std::set<int32_t>, 3>> hit_instances(classes.size());
+    std::vector<std::array<std::set<int32_t>, 4>> hit_instances(classes.size());
     for (size_t v = 0; v < scan->views.size(); ++v)
       for (size_t c = 0; c < classes.size(); ++c) {
         const RenderedView& view = scan->views[v];
@@ -455,7 +472,7 @@ int Run(int argc, char** argv) {
                                  view.reflectance8, lo.detect);
         auto depth = Detect(models[c].depth, view.depth8, lo.detect);
         auto refl = Detect(models[c].reflectance, view.reflectance8, lo.detect);
-        Score(*joint, scan->truth[v], static_cast<int>(c), &counts[c][0], &hit_instances[c][0]);
+        Score(*joint, scan->truth[v], static_cast<int>(c), &counts[c][3], &hit_instances[c][3]);
         Score(*depth, scan->truth[v], static_cast<int>(c), &counts[c][1], &hit_instances[c][1]);
         Score(*refl, scan->truth[v], static_cast<int>(c), &counts[c][2], &hit_instances[c][2]);
         if (!diagnose) continue;
@@ -499,16 +516,6 @@ int Run(int argc, char** argv) {
           show("raw", *raw);
         }
       }
-    for (size_t c = 0; c < classes.size(); ++c) {
-      std::set<int32_t> objects;
-      for (const auto& view_truth : scan->truth)
-        for (const TruthBox& t : view_truth)
-          if (t.valid && t.class_index == static_cast<int>(c)) objects.insert(t.instance);
-      for (int k = 0; k < 3; ++k) {
-        counts[c][k].objects += static_cast<int>(objects.size());
-        counts[c][k].objects_found += static_cast<int>(hit_instances[c][k].size());
-      }
-    }
     // Localization from the truth boxes alone (no detector): the pose
     // accuracy the matching reaches.
     for (size_t v = 0; v < scan->views.size(); ++v)
@@ -547,6 +554,38 @@ int Run(int argc, char** argv) {
     sum.raycast_ms += result->timings.raycast_ms;
     sum.match_ms += result->timings.match_ms;
     sum.evaluate_ms += result->timings.evaluate_ms;
+    for (size_t v = 0; v < scan->views.size(); ++v)
+      for (size_t c = 0; c < classes.size(); ++c) {
+        std::vector<Detection> verified;
+        for (const Localized& l : result->detections) {
+          if (l.view != static_cast<int>(v) || l.label != classes[c].label) continue;
+          verified.push_back({l.box, l.neighbors});
+          const int outcome = Outcome(l.box, scan->truth[v], static_cast<int>(c));
+          detections.push_back({{"scan", test_seed + s},
+                                {"view", v},
+                                {"class", classes[c].name},
+                                {"outcome", outcome == kFalseAlarm ? "false alarm"
+                                            : outcome == kNeutral  ? "neutral"
+                                                                   : "hit"},
+                                {"truth", outcome},
+                                {"localized", l.localized},
+                                {"fitness", l.fitness},
+                                {"free_space", l.free_space},
+                                {"d", l.d},
+                                {"neighbors", l.neighbors}});
+        }
+        Score(verified, scan->truth[v], static_cast<int>(c), &counts[c][0], &hit_instances[c][0]);
+      }
+    for (size_t c = 0; c < classes.size(); ++c) {
+      std::set<int32_t> objects;
+      for (const auto& view_truth : scan->truth)
+        for (const TruthBox& t : view_truth)
+          if (t.valid && t.class_index == static_cast<int>(c)) objects.insert(t.instance);
+      for (int k = 0; k < 4; ++k) {
+        counts[c][k].objects += static_cast<int>(objects.size());
+        counts[c][k].objects_found += static_cast<int>(hit_instances[c][k].size());
+      }
+    }
     for (const Localized& l : result->objects) {
       if (!l.localized) continue;
       const sim::Object* nearest = nullptr;
@@ -583,7 +622,7 @@ int Run(int argc, char** argv) {
   std::fprintf(stderr, "\nTable I: %d test images from %d scans\n", images, test_scans);
   std::fprintf(stderr, "%-9s %7s %6s %-26s %-22s %s\n", "object", "stages", "truth",
                "detection (refl / depth)", "false alarms (refl / depth)",
-               "per object: found in some view (refl / depth)");
+               "per object: found in some view (refl / depth) | cascades' AND");
   for (size_t c = 0; c < classes.size(); ++c) {
     const auto rate = [](const Counts& k) {
       return k.truth ? static_cast<double>(k.hits) / k.truth : 0.0;
@@ -599,12 +638,12 @@ int Run(int argc, char** argv) {
         absl::StrFormat("%d/%d", used(models[c].reflectance), used(models[c].depth));
     std::fprintf(stderr,
                  "%-9s %7s %6d %.3f (%.3f / %.3f)      %d (%d / %d)            %d/%d = %.3f "
-                 "(%.3f / %.3f)\n",
+                 "(%.3f / %.3f) | %.3f, %d\n",
                  classes[c].name.c_str(), st.c_str(), counts[c][0].truth, rate(counts[c][0]),
                  rate(counts[c][2]), rate(counts[c][1]), counts[c][0].false_alarms,
                  counts[c][2].false_alarms, counts[c][1].false_alarms, counts[c][0].objects_found,
                  counts[c][0].objects, object_rate(counts[c][0]), object_rate(counts[c][2]),
-                 object_rate(counts[c][1]));
+                 object_rate(counts[c][1]), rate(counts[c][3]), counts[c][3].false_alarms);
     table.push_back({{"class", classes[c].name},
                      {"stages_reflectance", used(models[c].reflectance)},
                      {"stages_depth", used(models[c].depth)},
@@ -619,11 +658,14 @@ int Run(int argc, char** argv) {
                      {"detection_rate_depth", rate(counts[c][1])},
                      {"false_alarms", counts[c][0].false_alarms},
                      {"false_alarms_reflectance", counts[c][2].false_alarms},
-                     {"false_alarms_depth", counts[c][1].false_alarms}});
+                     {"false_alarms_depth", counts[c][1].false_alarms},
+                     {"detection_rate_cascades", rate(counts[c][3])},
+                     {"false_alarms_cascades", counts[c][3].false_alarms}});
   }
   out["table"] = table;
   out["poses"] = poses;
   out["truth_box_poses"] = oracle;
+  out["detections"] = detections;
   std::sort(totals.begin(), totals.end());
   const double n = std::max<size_t>(1, totals.size());
   out["timing_ms"] = {{"render", sum.render_ms / n},
@@ -706,6 +748,7 @@ int Run(int argc, char** argv) {
   }
   out["poses"] = poses;
   out["truth_box_poses"] = oracle;
+  out["detections"] = detections;
   out["poses_matched"] = matched;
   out["poses_within"] = within;
   out["truth_box_poses_within"] = oracle_within;

@@ -307,6 +307,31 @@ TEST(LocalizeDetectTest, MaxStagesUsesTheFirstStagesOnly) {
             absl::StatusCode::kInvalidArgument);
 }
 
+TEST(LocalizeDetectTest, DenseSearchTestsEveryPositionOfEveryScale) {
+  const Cascade c = CentreCascade(1.0f);
+  const cv::Mat image = Blobs(1, {{20, 20}, {60, 30}});
+  DetectOptions o;
+  auto sparse = DetectWindows(c, image, nullptr, nullptr, o);
+  o.dense = true;
+  auto dense = DetectWindows(c, image, nullptr, nullptr, o);
+  ASSERT_TRUE(sparse.ok() && dense.ok());
+  // Every window of the OpenCV scheme (even positions below scale 2) and
+  // the odd positions between them.
+  EXPECT_TRUE(std::includes(dense->begin(), dense->end(), sparse->begin(), sparse->end(),
+                            [](const cv::Rect& p, const cv::Rect& q) {
+                              return std::tie(p.y, p.x, p.width) < std::tie(q.y, q.x, q.width);
+                            }));
+  EXPECT_GT(dense->size(), sparse->size());
+  const auto odd = std::count_if(dense->begin(), dense->end(), [](const cv::Rect& r) {
+    return r.width == 12 && (r.x % 2 == 1 || r.y % 2 == 1);
+  });
+  EXPECT_GT(odd, 0);
+  for (const cv::Rect& r : *sparse) {
+    if (r.width != 12) continue;
+    EXPECT_TRUE(r.x % 2 == 0 && r.y % 2 == 0);
+  }
+}
+
 TEST(LocalizeDetectTest, GroupingJointSimilarAndMaxStagesAreOptionKeys) {
   LocalizeOptions o;
   ASSERT_TRUE(
@@ -323,6 +348,16 @@ TEST(LocalizeDetectTest, GroupingJointSimilarAndMaxStagesAreOptionKeys) {
             "grouping: malformed value 'modes'");
   EXPECT_EQ(SetLocalizeOptions({{"max_stages", "-1"}}, &o).message(),
             "detect max_stages must be >= 0");
+  LocalizeOptions v;
+  ASSERT_TRUE(
+      SetLocalizeOptions(
+          {{"dense", "1"}, {"verify_min_fitness", "0.6"}, {"verify_max_free_space", "0.4"}}, &v)
+          .ok());
+  EXPECT_TRUE(v.detect.dense);
+  EXPECT_EQ(v.verify_min_fitness, 0.6);
+  EXPECT_EQ(v.verify_max_free_space, 0.4);
+  EXPECT_EQ(SetLocalizeOptions({{"verify_min_fitness", "1.5"}}, &v).message(),
+            "localize verify_min_fitness must be in [0, 1]");
 }
 
 }  // namespace

@@ -198,6 +198,26 @@ TEST(LocalizeBoxTest, FineIcpFromAPerturbedPoseRecoversTheTruth) {
   }
 }
 
+TEST(LocalizeVerifyTest, KeepsOnlyPlausibleMatchesOnceThresholdsAreSet) {
+  LocalizeOptions o;
+  Localized good, poor_fit, seen_through, not_localized;
+  good.localized = poor_fit.localized = seen_through.localized = true;
+  good.fitness = 0.9, good.free_space = 0.1;
+  poor_fit.fitness = 0.3, poor_fit.free_space = 0.1;
+  seen_through.fitness = 0.9, seen_through.free_space = 0.7;
+  // Defaults (0 and 1): every detection stays, localized or not.
+  for (const Localized* l : {&good, &poor_fit, &seen_through, &not_localized})
+    EXPECT_TRUE(Verified(*l, o));
+  o.verify_min_fitness = 0.5;
+  o.verify_max_free_space = 0.5;
+  EXPECT_TRUE(Verified(good, o));
+  EXPECT_FALSE(Verified(poor_fit, o));
+  EXPECT_FALSE(Verified(seen_through, o));
+  EXPECT_FALSE(Verified(not_localized, o));
+  good.fitness = 0.5, good.free_space = 0.5;  // The bounds themselves pass.
+  EXPECT_TRUE(Verified(good, o));
+}
+
 TEST(LocalizeFreeSpaceTest, AModelBeforeTheMeasuredSurfaceViolatesFreeSpace) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
