@@ -14,7 +14,8 @@ PAPER = {"chair": (15, "0.767 (0.867 / 0.767)", "12 (47 / 33)", "1.9 s"),
 def table_one(e):
     t = e["timing_ms"]
     out = [f"Table I: {e['test_images']} test images rendered from {e['test_scans']} simulated scans "
-           f"(training: {e['train_scans']} other scans). Detection rate = hits / valid truth boxes.",
+           f"(training: {e['train_scans']} other scans). Detection rate = hits / valid truth boxes. "
+           + settings(e),
            "",
            "| object | stages (refl. / depth) | truth boxes | detection rate (refl. / depth) | "
            "false alarms (refl. / depth) | paper: stages, rate, false alarms, time |",
@@ -31,6 +32,14 @@ def table_one(e):
             f"stage: render {t['render']:.1f}, detect {t['detect']:.1f}, ray cast {t['raycast']:.1f}, "
             f"match {t['match']:.1f}, evaluate {t['evaluate']:.1f} ms."]
     return out
+
+
+def settings(e):
+    joint = ("per window, paired with a similar window of the other cascade" if e.get("joint_similar")
+             else "per window") if e.get("joint_per_window") else "serial (detections of both overlap)"
+    search = "every position of every scale" if e.get("dense") else "cv::CascadeClassifier's positions"
+    return (f"Detection settings: {e['grouping']} grouping, min_neighbors {e['min_neighbors']}, "
+            f"joint cascade {joint}, {search}.")
 
 
 def training(e):
@@ -116,6 +125,7 @@ def main():
     a.add_argument("--eval")
     a.add_argument("--real")
     a.add_argument("--load")
+    a.add_argument("--recall", help="the same cascades with the detection settings for recall")
     a.add_argument("--server")
     a.add_argument("--server-train-seconds", default="0")
     a.add_argument("--server-sim-scans", default="0")
@@ -124,6 +134,14 @@ def main():
     lines = ["## Object localization in laser scans (cascade paper)", "",
              provenance("docs/benchmarks/localize.sh", args.load), ""]
     lines += table_one(e) + [""] + training(e) + ["", "### Poses and match quality", ""] + poses(e)
+    if args.recall:
+        r = json.load(open(args.recall))
+        lines += ["", "### The same cascades, detection settings for recall", "",
+                  "Windows at every position of every scale and the joint cascade per window "
+                  "(a window of one cascade counts when the other accepts a similar window), "
+                  "clusters averaged by window area and kept above more windows: more objects found, "
+                  "at several times the detection work. Chosen on the validation scans 2001-2060.", ""]
+        lines += table_one(r) + [""] + poses(r)
     lines += ["", "### Our detector and cv::CascadeClassifier on the same cascades", ""] + versus(e)
     lines += ["", "### Real data", ""] + real(json.load(open(args.real)))
     if args.server:

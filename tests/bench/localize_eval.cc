@@ -446,6 +446,9 @@ int Run(int argc, char** argv) {
   out["grouping"] = grouping;
   out["max_stages"] = lo.detect.max_stages;
   out["joint_similar"] = lo.detect.joint_similar;
+  out["dense"] = lo.detect.dense;
+  out["verify_min_fitness"] = lo.verify_min_fitness;
+  out["verify_max_free_space"] = lo.verify_max_free_space;
   out["scale_factor"] = lo.detect.scale_factor;
   out["min_neighbors"] = min_neighbors;
   out["joint_per_window"] = joint_per_window;
