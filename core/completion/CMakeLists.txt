@@ -1,4 +1,4 @@
-target_sources(percept_core PRIVATE completion.cc entities.cc hole_filling.cc matching.cc mesh.cc mixed_pixels.cc
+target_sources(percept_core PRIVATE completion.cc entities.cc free_space.cc hole_filling.cc matching.cc mesh.cc mixed_pixels.cc
                parallel.cc shape.cc)
 # Marching cubes on the Gaussian grid (mesh.cc): VTK, installed with PCL.
 find_package(VTK REQUIRED COMPONENTS CommonCore CommonDataModel FiltersCore)

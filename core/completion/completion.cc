@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "core/completion/entities.h"
+#include "core/completion/free_space.h"
 #include "core/completion/parallel.h"
 
 #include <pcl/features/normal_3d.h>
@@ -152,6 +153,7 @@ struct Work {
     return kept.size() >= 10 ? kept : entity;
   }
   std::vector<Prototype> prototypes;
+  std::unique_ptr<FreeSpace> free_space;  // With a viewpoint and free_space.margin > 0.
 
   void AddEntity(int32_t label, std::vector<uint32_t> indices) {
     Entity e;
@@ -335,12 +337,36 @@ struct Work {
       for (const auto& p : prototype_points[e])
         merged.push_back(to_reference * p), source.push_back(e);
     }
+    WithoutFreeSpace(group, merged, source);
     // One entity fewer than the sub-class may miss a part (occluded there).
     const int support = std::min<int>(options.prototype_support,
                                       std::max<int>(1, static_cast<int>(group.size()) - 1));
     proto.points = VoxelAverage(Supported(merged, source, support, options.support_radius),
                                 options.prototype_voxel);
     prototypes.push_back(std::move(proto));
+  }
+
+  // Leaves out the merged points of `group` (reference frame; `source`:
+  // entity per point) that lie in the scan's free space at most members
+  // (free_space.h); all of them when that would leave none.
+  void WithoutFreeSpace(const std::vector<int>& group, cloud::Points& merged,
+                        std::vector<int>& source) const {
+    if (!free_space || group.size() < 2) return;
+    std::vector<Eigen::Isometry3f> placements;
+    std::vector<int> member(source.size());
+    for (int e : group) placements.push_back(entities[e].prototype_to_entity);
+    for (size_t i = 0; i < source.size(); ++i)
+      member[i] =
+          static_cast<int>(std::find(group.begin(), group.end(), source[i]) - group.begin());
+    const std::vector<bool> free = PrototypeInFreeSpace(*free_space, merged, member, placements);
+    cloud::Points kept;
+    std::vector<int> kept_source;
+    for (size_t i = 0; i < merged.size(); ++i) {
+      if (!free[i]) kept.push_back(merged[i]), kept_source.push_back(source[i]);
+    }
+    if (kept.empty()) return;
+    merged = std::move(kept);
+    source = std::move(kept_source);
   }
 };
 
@@ -408,6 +434,11 @@ absl::Status Options::Validate() const {
     return absl::InvalidArgumentError("fine_rotation must be 0 or 1");
   if (prototype_support < 1) return absl::InvalidArgumentError("prototype_support must be >= 1");
   if (!(support_radius > 0)) return absl::InvalidArgumentError("support_radius must be > 0 metres");
+  if (!(free_space.margin >= 0))
+    return absl::InvalidArgumentError("free_space_margin must be >= 0 metres");
+  if (!(free_space.beams > 0)) return absl::InvalidArgumentError("free_space_beams must be > 0");
+  if (!(free_space.through_share >= 0 && free_space.through_share < 1))
+    return absl::InvalidArgumentError("through_share must be in [0, 1)");
   if (!(prototype_voxel > 0))
     return absl::InvalidArgumentError("prototype_voxel must be > 0 metres");
   if (!(mesh.cell > 0)) return absl::InvalidArgumentError("mesh_cell must be > 0 metres");
@@ -439,6 +470,9 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"mixed_pixel_beams", &o.mixed_pixel_beams},
       {"min_inlier_share", &o.min_inlier_share},
       {"refit_share", &o.refit_share},
+      {"free_space_margin", &o.free_space.margin},
+      {"free_space_beams", &o.free_space.beams},
+      {"through_share", &o.free_space.through_share},
       {"prototype_voxel", &o.prototype_voxel},
       {"prototype_support", &o.prototype_support},
       {"support_radius", &o.support_radius},
@@ -475,7 +509,7 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}, {}, {}, {}, {}};
+  Work w{points, options, {}, {}, {}, {}, {}, {}, {}, {}};
   if (options.viewpoint && options.mixed_pixel_tolerance > 0) {
     std::vector<bool> tested(points.size(), false);
     for (const auto& region : *regions) {
@@ -483,6 +517,10 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
     }
     w.mixed = MixedPixels(points, *options.viewpoint, tested,
                           {options.mixed_pixel_tolerance, options.mixed_pixel_beams});
+  }
+  if (options.viewpoint && options.free_space.margin > 0) {
+    w.free_space =
+        std::make_unique<FreeSpace>(points, *options.viewpoint, options.free_space, w.mixed);
   }
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
   w.ChooseBoxPlanes();

@@ -28,6 +28,7 @@
 #include "absl/status/statusor.h"
 #include "core/base/job_context.h"
 #include "core/cloud/point_cloud.h"
+#include "core/completion/free_space.h"
 #include "core/completion/matching.h"
 #include "core/completion/mesh.h"
 #include "core/completion/mixed_pixels.h"
@@ -82,7 +83,12 @@ struct Options {
   // and it raised accuracy 0.469 -> 0.528 for completeness 0.488 -> 0.463.
   double mixed_pixel_tolerance = 0.03;
   double mixed_pixel_beams = 1.6;  // Neighbourhood of the test, in beam spacings (> 0).
-  double prototype_voxel = 0.01;   // Metres: merged points are averaged per voxel.
+  // With a viewpoint, the merged points of a sub-class that lie in the
+  // scan's free space at most of its members (free_space.h: placed at the
+  // other members, more of them saw through the point than saw a surface
+  // at it) are left out of the prototype; margin 0: off.
+  FreeSpaceOptions free_space;
+  double prototype_voxel = 0.01;  // Metres: merged points are averaged per voxel.
   // A merged point stays in the prototype when points of at least
   // min(prototype_support, entities in the sub-class - 1) distinct entities lie
   // within support_radius metres of it (itself included): a surface of the
@@ -101,7 +107,8 @@ struct Options {
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
   // fine_distance, passes, fine_rotation, rotation_prior, veil_angle, mixed_pixel_tolerance,
-  // mixed_pixel_beams, min_inlier_share, refit_share, prototype_voxel, prototype_support,
+  // mixed_pixel_beams, min_inlier_share, refit_share, free_space_margin, free_space_beams,
+  // prototype_voxel, prototype_support,
   // support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad values are
   // INVALID_ARGUMENT naming the key.
   static absl::StatusOr<Options> FromParameters(const std::map<std::string, std::string>& params);

@@ -4,15 +4,9 @@
 #include <cmath>
 #include <memory>
 
-#include <pcl/kdtree/kdtree_flann.h>
-#include <pcl/point_types.h>
+#include "core/completion/beams.h"
 
 namespace percept::completion {
-namespace {
-
-// Median chord between a direction and its nearest other direction, over
-// up to 1000 tested points: the beam spacing, in radians (chords and
-// angles agree at these sizes).
 double MedianBeamAngle(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
                        const pcl::PointCloud<pcl::PointXYZ>& directions,
                        const std::vector<size_t>& slots) {
@@ -28,8 +22,6 @@ double MedianBeamAngle(const pcl::KdTreeFLANN<pcl::PointXYZ>& tree,
   std::nth_element(nearest.begin(), nearest.begin() + nearest.size() / 2, nearest.end());
   return std::sqrt(static_cast<double>(nearest[nearest.size() / 2]));
 }
-
-}  // namespace
 
 std::vector<bool> MixedPixels(const cloud::Points& points, const Eigen::Vector3f& viewpoint,
                               const std::vector<bool>& tested, const MixedPixelOptions& options) {
