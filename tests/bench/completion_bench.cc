@@ -3,7 +3,9 @@
 // core/sim facade 70 m wide (four floors, five trees) scanned by the tilting
 // LMS200 of the section-4 experiment (0.25 degree steps, about 5 cm point
 // spacing), labeled by an amn trained on two other seeds, then completed
-// (windows, wall, gutter). Wall clock per iteration; counters: the stage
+// (windows, wall, gutter) with the scan's sensor origin as the viewpoint,
+// as the CompleteOcclusions RPC does (veil, mixed-pixel and free-space
+// filters on). Wall clock per iteration; counters: the stage
 // seconds (label = amn features + inference; entities, subclasses,
 // matching, meshes from core/completion), process_cpu_ms (CPU time of all
 // threads per iteration) and load_1min (the machine's load average when the
@@ -103,7 +105,10 @@ void BM_LabelAndComplete(benchmark::State& state) {
     }
     stages["label_s"] +=
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    auto result = completion::Complete(f->points, labeling->labels, f->classes, {});
+    // The scan's sensor origin is the viewpoint, as the CompleteOcclusions RPC passes it.
+    completion::Options options;
+    options.viewpoint = f->scan.sensor_origin.translation().cast<float>();
+    auto result = completion::Complete(f->points, labeling->labels, f->classes, options);
     if (!result.ok()) {
       state.SkipWithError(std::string(result.status().message()).c_str());
       return;
