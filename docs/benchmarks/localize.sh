@@ -20,8 +20,17 @@ trap '[ -f "$out/pid" ] && kill "$(cat "$out/pid")" 2>/dev/null; rm -rf "$out"' 
 [ -n "${PERCEPT_SKIP_BUILD:-}" ] || cmake --build "$build" --target percept_localize_eval percept_localize_real percept perceptd >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "localize: training and Table I (load average $load) ..." >&2
-"$build/tests/bench/percept_localize_eval" --train 100 --test 20 --stages 18 --features 3000 \
+# 300 training scans (about 850 chair and 500 other boxes per class, three
+# times the paper's 200 positives): on the validation scans 2001-2060, 100
+# scans gave joint rates 0.72 / 0.78 / 0.73 / 0.81, 300 gave 0.76 / 0.88 /
+# 0.86 / 0.88 (chair, kurt, volksbot, person).
+"$build/tests/bench/percept_localize_eval" --train 300 --test 20 --stages 18 --features 3000 \
   --save "$out/cascades" >"$out/eval.json" 2>"$out/eval.log"
+echo "localize: the same cascades, detection settings for recall ..." >&2
+# Chosen on the validation scans 2001-2060 (docs/BENCHMARKS.md, issue 9 note).
+"$build/tests/bench/percept_localize_eval" --load "$out/cascades" --test 20 --grouping area \
+  --joint-per-window 1 --joint-similar 1 --dense 1 --min-neighbors 6 >"$out/recall.json" \
+  2>"$out/recall.log"
 echo "localize: real scans ..." >&2
 "$build/tests/bench/percept_localize_real" "$data" >"$out/real.json" 2>/dev/null
 sim_scans="${LOCALIZE_SIM_SCANS:-100}"
@@ -38,5 +47,6 @@ for seed in $(seq 1 "$test_scans"); do
   captures+=("$out/test/$seed")
 done
 "${percept[@]}" eval localize --model objects --data "${captures[@]}" --json >"$out/server.json"
-/usr/bin/python3 "$here/localize.py" --eval "$out/eval.json" --real "$out/real.json" --load "$load" \
+/usr/bin/python3 "$here/localize.py" --eval "$out/eval.json" --recall "$out/recall.json" \
+  --real "$out/real.json" --load "$load" \
   --server "$out/server.json" --server-train-seconds "$train_s" --server-sim-scans "$sim_scans"
