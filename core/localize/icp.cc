@@ -348,7 +348,8 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
       update = Eigen::Matrix4d::Identity();
       update.block<2, 2>(0, 0) = u2.block<2, 2>(0, 0);
       update.block<2, 1>(0, 3) = u2.block<2, 1>(0, 2);
-      update(2, 3) = (to.leftCols(pairs).row(2) - from.leftCols(pairs).row(2)).mean();
+      if (!o.keep_height)
+        update(2, 3) = (to.leftCols(pairs).row(2) - from.leftCols(pairs).row(2)).mean();
     } else if (plane) {
       update = PointToPlaneStep(from.leftCols(pairs), to.leftCols(pairs), normal.leftCols(pairs));
     } else {

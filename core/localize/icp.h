@@ -23,6 +23,9 @@ struct IcpOptions {
   double tolerance = 1e-6;  // Stop when the update moves no point more than this (m) at the floor.
   int min_pairs = 6;        // Fewer pairs: FAILED_PRECONDITION.
   bool upright = false;     // Only a yaw and a translation (objects standing on the floor).
+  // With upright: the height is kept too (yaw and a horizontal shift
+  // only), for an object whose base is known to stand on a known floor.
+  bool keep_height = false;
   // Minimise the distances to the target's tangent planes (linearised
   // 6-DoF least squares per iteration) where the target has normals
   // (IcpTarget with normals); else, and for upright, point to point.

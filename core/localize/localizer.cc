@@ -49,6 +49,9 @@ LocalizeOptions::LocalizeOptions() {
   coarse.max_distance = 0.3;
   coarse.min_distance = 0.05;
   coarse.shrink = 0.85;
+  coarse.keep_height = true;
+  fine.upright = true;
+  fine.keep_height = true;
   fine.iterations = 40;
   fine.max_distance = 0.08;
   fine.min_distance = 0.02;
@@ -358,6 +361,9 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   std::unique_ptr<IcpTarget> own_target;
   if (!model.target) own_target = std::make_unique<IcpTarget>(model.points, model.normals);
   const IcpTarget& target = model.target ? *model.target : *own_target;
+  // Heights are kept only on a known floor.
+  IcpOptions coarse_options = o.coarse, fine_options = o.fine;
+  if (!std::isfinite(o.floor_height)) coarse_options.keep_height = fine_options.keep_height = false;
   // The coarse (upright) fits run on at most coarse_points of the data,
   // evenly strided; the fine fits on all of them.
   cloud::Points coarse_data;
@@ -371,7 +377,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   // best of them (by score at the limit reached) run the rest.
   const bool prune =
       o.coarse_survivors < o.yaw_starts && o.coarse_prune_after < o.coarse.iterations;
-  IcpOptions head = o.coarse;
+  IcpOptions head = coarse_options;
   if (prune) head.iterations = o.coarse_prune_after;
   struct Start {
     Eigen::Isometry3d initial;
@@ -395,7 +401,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
     if (starts.size() > static_cast<size_t>(o.coarse_survivors)) starts.resize(o.coarse_survivors);
     // The survivors go on where they stopped (the same limits, so the same
     // fits as one uninterrupted run).
-    IcpOptions rest = o.coarse;
+    IcpOptions rest = coarse_options;
     rest.max_distance = LimitAfter(o.coarse, head.iterations);
     rest.iterations = o.coarse.iterations - head.iterations;
     for (auto& [unused, start] : starts) {
@@ -428,7 +434,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   IcpResult best = coarse.front().second;
   double best_score = std::numeric_limits<double>::max();
   for (size_t k = 0; k < std::min<size_t>(coarse.size(), o.refined_starts); ++k) {
-    auto fine = Icp(data, target, coarse[k].second.pose, o.fine, cancel);
+    auto fine = Icp(data, target, coarse[k].second.pose, fine_options, cancel);
     if (!fine.ok()) {
       if (fine.status().code() == absl::StatusCode::kCancelled) return fine.status();
       continue;

@@ -17,8 +17,9 @@
 //   start_at_visible] each moved so the model's side facing the laser lies
 //   on the data; an upright ICP (yaw and translation) from each.
 // - ICP [paper: closest points within a limit, Horn's closed form]: the
-//   refined_starts best upright fits refined by a full 6-DoF ICP with a
-//   shrinking limit on all the ray-cast points; ICP runs from the data to
+//   refined_starts best upright fits refined by a full 6-DoF ICP [paper]
+//   or, on a known floor, a planar one (yaw and a horizontal shift,
+//   [added] default) with a shrinking limit on all the ray-cast points; ICP runs from the data to
 //   the model (every data point should lie on the model, whose hidden side
 //   has no data) and the pose is inverted.
 // - Choosing a fit [added]: mean data-to-model distance capped at the
@@ -30,7 +31,8 @@
 // Detections of one object in overlapping views are merged (poses of one
 // class closer than merge_distance: the one with the smaller D stays).
 // The paper's plain path: yaw_starts 1, refined_starts 1,
-// start_at_visible false, layer_gap 0, free_space_weight 0.
+// start_at_visible false, layer_gap 0, free_space_weight 0, fine.upright,
+// coarse.keep_height and fine.keep_height false.
 #pragma once
 
 #include <cstdint>
@@ -110,8 +112,16 @@ absl::Status Prepare(ClassModel* model, const NeuralGasOptions& gas, double voxe
 struct LocalizeOptions {
   RenderOptions render;
   DetectOptions detect;
-  IcpOptions coarse;  // Upright, from each start.
-  IcpOptions fine;    // 6-DoF refinement of the best start.
+  // Upright from each start, then the refinement of the best starts.
+  // [added] Both keep the start's height and the fine one is upright too
+  // (yaw and a horizontal shift: the objects stand on the floor) when
+  // floor_height is known; the paper's 6-DoF refinement: fine.upright and
+  // keep_height false. Planar cut the chairs' median translation error on
+  // the truth boxes of validation scans 2001-2020 from 2.0 to 1.0 cm and
+  // gave 80 of 131 poses within 2 cm and 2 deg (75 with 6 DoF; 76 with
+  // an upright fine fit free in height).
+  IcpOptions coarse;
+  IcpOptions fine;
   // The paper's: 250 samples, lambda 10 -> 0.01, eps 0.5 -> 0.005, t_max 10000.
   NeuralGasOptions gas;
   // Ray casting keeps the points from 10 cm before the object's front (the

@@ -16,6 +16,12 @@
 // most stages a pyramid window overlapping it by IoU >= 0.4 passes (and
 // how many pass all), and the stages its own patch passes (2: the boxes).
 //
+// --pose-diagnose 1: per truth box on stderr, the ray-cast points (of the
+// box, of its instance, chosen) and the fine fit's score terms from the
+// chosen pose and from the true pose (a better score from the truth: the
+// search missed it; a worse one: the score prefers the wrong pose).
+// --fine-upright, --fine-keep-height, --coarse-keep-height: IcpOptions.
+//
 // --test-seed moves the test scans to seeds S.. (a validation split, e.g.
 // 2001, to choose detection options without looking at the test scans).
 //
@@ -206,6 +212,7 @@ int Run(int argc, char** argv) {
   int min_neighbors = 1, test_seed = 1;
   bool joint_per_window = false, fixed_sizes = true, surface_models = true;
   int diagnose = 0;
+  bool pose_diagnose = false;
   double min_hit_rate = TrainOptions{}.min_hit_rate;
   std::string grouping = "opencv";
   LocalizeOptions lo;
@@ -244,6 +251,8 @@ int Run(int argc, char** argv) {
       lo.detect.max_stages = v;
     else if (a == "--diagnose")
       diagnose = v;
+    else if (a == "--pose-diagnose")
+      pose_diagnose = v != 0;
     else if (a == "--test-seed")
       test_seed = v;
     else if (a == "--fixed-sizes")
@@ -264,6 +273,10 @@ int Run(int argc, char** argv) {
       lo.fine.min_distance = std::atof(argv[i + 1]);
     else if (a == "--fine-upright")
       lo.fine.upright = v != 0;
+    else if (a == "--fine-keep-height")
+      lo.fine.keep_height = v != 0;
+    else if (a == "--coarse-keep-height")
+      lo.coarse.keep_height = v != 0;
     else if (a == "--point-to-plane")
       lo.fine.point_to_plane = v != 0;
     else if (a == "--fine-iterations")
@@ -528,6 +541,59 @@ int Run(int argc, char** argv) {
         const double symmetric =
             t.label == 13 ? std::min(RotationDeg(e.linear()), RotationDeg(e.linear() * half))
                           : RotationDeg(e.linear());
+        if (pose_diagnose) {
+          cloud::Points data;
+          for (int i : l.indices) data.push_back(scan->points[i]);
+          const ClassModel& m = models[t.class_index];
+          const auto fit = [&](const Eigen::Isometry3d& from, const char* what) {
+            auto r = Icp(data, *m.target, from.inverse(), lo.fine);
+            if (!r.ok()) return;
+            const Eigen::Isometry3d pose = r->pose.inverse();
+            const FreeSpace f = FreeSpaceCheck(m.points, pose, scan->views[v], lo.free_space_margin,
+                                               lo.free_space_window, m.normals);
+            const double lim = lo.fine.min_distance;
+            const double dist = r->fitness * r->rms + (1 - r->fitness) * lim;
+            const Eigen::Isometry3d e = o->pose.inverse() * pose;
+            std::fprintf(stderr,
+                         "  %s: err t %.1f cm r %.1f | fit %.3f rms %.2f cm dist %.2f cm fs %.3f "
+                         "(sup %.0f vio %.0f) score %.3f cm\n",
+                         what, e.translation().norm() * 100, RotationDeg(e.linear()), r->fitness,
+                         r->rms * 100, dist * 100, f.share(), f.supported, f.violating,
+                         (dist + lo.free_space_weight * lim * f.share()) * 100);
+          };
+          const auto inst = *cloud::ReadIntField(scan->sim.output.cloud, "instance");
+          const Eigen::Vector3d eye = scan->views[v].world_from_camera.translation();
+          int own = 0, in_box = 0, own_in_box = 0;
+          double own_range = 0, data_range = 0;
+          for (int i : l.indices) {
+            own += inst[i] == t.instance;
+            data_range += (scan->points[i].cast<double>() - eye).norm() / l.indices.size();
+          }
+          for (int i : PointsInBox(scan->points, scan->views[v], t.box, 0)) {
+            if (scan->points[i].z() < 0.03) continue;
+            ++in_box;
+            if (inst[i] == t.instance) {
+              ++own_in_box;
+              own_range += (scan->points[i].cast<double>() - eye).norm();
+            }
+          }
+          std::fprintf(stderr,
+                       "rcdiag box %dx%d pixels %d in_box %d own_in_box %d (range %.2f) data %zu "
+                       "own %d (range %.2f)\n",
+                       t.box.width, t.box.height, t.pixels, in_box, own_in_box,
+                       own_in_box ? own_range / own_in_box : 0.0, l.indices.size(), own,
+                       data_range);
+          const Eigen::Isometry3d e0 = o->pose.inverse() * l.pose;
+          std::fprintf(stderr,
+                       "posediag scan %d view %zu %s points %d t %.1f cm r %.1f deg xyz %.1f %.1f "
+                       "%.1f\n",
+                       test_seed + s, v, classes[t.class_index].name.c_str(), l.points,
+                       e0.translation().norm() * 100, RotationDeg(e0.linear()),
+                       e0.translation().x() * 100, e0.translation().y() * 100,
+                       e0.translation().z() * 100);
+          fit(l.pose, "chosen");
+          fit(o->pose, "truth ");
+        }
         oracle.push_back({{"class", classes[t.class_index].name},
                           {"translation_error", e.translation().norm()},
                           {"rotation_error_deg", RotationDeg(e.linear())},

@@ -100,6 +100,30 @@ TEST(LocalizeIcpTest, UprightModeKeepsTheModelLevel) {
   EXPECT_NEAR(r->pose.linear()(2, 2), 1.0, 1e-9);
 }
 
+// keep_height: yaw and a horizontal shift only. Data whose seat lies 3 cm
+// lower than the model's (a thick seat seen from below) pull a fit free in
+// height down; the kept height stays where it started while the yaw and
+// the shift are still found.
+TEST(LocalizeIcpTest, KeepHeightFitsOnlyYawAndAHorizontalShift) {
+  const cloud::Points model = ChairLike(2000, 3);
+  const Eigen::Isometry3d truth = YawPose(-0.4, {0.3, 0.2, 0.0});
+  cloud::Points data;
+  for (auto m : ChairLike(2000, 4)) {
+    if (m.z() == 0.45f) m.z() = 0.42f;
+    data.push_back((truth * m.cast<double>()).cast<float>());
+  }
+  IcpOptions o;
+  o.upright = true;
+  auto free = Icp(model, data, Eigen::Isometry3d::Identity(), o);
+  o.keep_height = true;
+  auto kept = Icp(model, data, Eigen::Isometry3d::Identity(), o);
+  ASSERT_TRUE(free.ok() && kept.ok());
+  EXPECT_LT(free->pose.translation().z(), -0.01);
+  EXPECT_EQ(kept->pose.translation().z(), 0.0);
+  EXPECT_LT((truth.inverse() * kept->pose).translation().norm(), 0.01);
+  EXPECT_LT(Eigen::AngleAxisd((truth.inverse() * kept->pose).linear()).angle(), 0.01);
+}
+
 TEST(LocalizeIcpTest, ReportsTooFewPoints) {
   EXPECT_EQ(Icp({{0, 0, 0}}, ChairLike(100, 1), Eigen::Isometry3d::Identity(), {}).status().code(),
             absl::StatusCode::kInvalidArgument);
