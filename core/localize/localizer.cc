@@ -69,6 +69,9 @@ absl::Status LocalizeOptions::Validate() const {
   if (refined_starts < 1 || refined_starts > yaw_starts)
     return absl::InvalidArgumentError("localize refined_starts must be in [1, yaw_starts]");
   if (!(layer_gap >= 0)) return absl::InvalidArgumentError("localize layer_gap must be >= 0");
+  if (retry_layers < 0 || retry_layers > 16)
+    return absl::InvalidArgumentError("localize retry_layers must be in [0, 16]");
+  if (!(retry_score >= 0)) return absl::InvalidArgumentError("localize retry_score must be >= 0");
   if (!(free_space_weight >= 0))
     return absl::InvalidArgumentError("localize free_space_weight must be >= 0");
   if (free_space_window < 0 || free_space_window > 8)
@@ -184,15 +187,26 @@ namespace {
 // depth_margin behind its front. layer_gap 0: the previous rule, the 10th
 // percentile of the box's ranges less 10 cm as the front and depth_margin
 // behind that.
-void CastBox(const cloud::Points& points, const RenderedView& view, const cv::Rect& box,
-             const LocalizeOptions& o, double depth, cloud::Points* data,
-             std::vector<int>* indices) {
-  struct Candidate {
-    int index;
-    double range;
-    Eigen::Vector2d pixel;
-  };
+struct Candidate {
+  int index;
+  double range;
+  Eigen::Vector2d pixel;
+};
+
+// The box's points (less the floor) by range, and the range intervals
+// [front, back] that may hold the object: the chosen layer's first, then
+// (layer_gap > 0) the box's other layers, nearest first, each from
+// `depth` before its front (not before the previous layer's back) to its
+// back.
+struct Cast {
   std::vector<Candidate> candidates;
+  std::vector<std::pair<double, double>> intervals;
+};
+
+Cast CastBox(const cloud::Points& points, const RenderedView& view, const cv::Rect& box,
+             const LocalizeOptions& o, double depth) {
+  Cast cast;
+  std::vector<Candidate>& candidates = cast.candidates;
   const Eigen::Vector3d origin = view.world_from_camera.translation();
   for (int i : PointsInBox(points, view, box, 0)) {
     const Eigen::Vector3f& p = points[i];
@@ -201,55 +215,72 @@ void CastBox(const cloud::Points& points, const RenderedView& view, const cv::Re
     view.Project(p.cast<double>(), &c.pixel, nullptr);
     candidates.push_back(c);
   }
-  data->clear();
-  indices->clear();
-  if (candidates.empty()) return;
+  if (candidates.empty()) return cast;
   std::sort(candidates.begin(), candidates.end(),
             [](const Candidate& a, const Candidate& b) { return a.range < b.range; });
-  double front = candidates[candidates.size() / 10].range - 0.1;
-  double back = front + 0.1 + o.depth_margin;
-  if (o.layer_gap > 0) {
-    constexpr double kBin = 0.05;
-    const double first = candidates.front().range;
-    const int bins = static_cast<int>((candidates.back().range - first) / kBin) + 1;
-    std::vector<int> count(bins, 0);
-    for (const Candidate& c : candidates) ++count[static_cast<int>((c.range - first) / kBin)];
-    const int occupied = std::max<int>(3, static_cast<int>(candidates.size() / 100));
-    const int gap_bins = std::max(1, static_cast<int>(std::lround(o.layer_gap / kBin)));
-    // Layers as [first bin, last bin].
-    std::vector<std::pair<int, int>> layers;
-    for (int b = 0; b < bins; ++b) {
-      if (count[b] < occupied) continue;
-      if (!layers.empty() && b - layers.back().second <= gap_bins)
-        layers.back().second = b;
-      else
-        layers.emplace_back(b, b);
-    }
-    const auto extent = [](std::vector<double> v) {
-      std::sort(v.begin(), v.end());
-      return v[v.size() * 95 / 100] - v[v.size() * 5 / 100];
-    };
-    int chosen = -1, largest = -1;
-    size_t largest_size = 0;
-    for (size_t l = 0; l < layers.size() && chosen < 0; ++l) {
-      const double lo = first + layers[l].first * kBin, hi = first + (layers[l].second + 1) * kBin;
-      std::vector<double> us, vs;
-      for (const Candidate& c : candidates)
-        if (c.range >= lo && c.range < hi) us.push_back(c.pixel.x()), vs.push_back(c.pixel.y());
-      if (us.size() > largest_size) largest_size = us.size(), largest = static_cast<int>(l);
-      if (us.size() >= 10 && extent(vs) >= 0.5 * box.height && extent(us) >= 0.2 * box.width)
-        chosen = static_cast<int>(l);
-    }
-    if (chosen < 0) chosen = largest;
-    if (chosen >= 0) {
-      // Parts of the object nearer than the chosen layer (a chair's front
-      // legs before its back) lie within the object's depth of it.
-      const double layer_front = first + layers[chosen].first * kBin;
-      back = std::min(first + (layers[chosen].second + 1) * kBin, layer_front + o.depth_margin);
-      front = layer_front - depth;
-    }
+  const double front = candidates[candidates.size() / 10].range - 0.1;
+  if (o.layer_gap <= 0) {
+    cast.intervals.emplace_back(front, front + 0.1 + o.depth_margin);
+    return cast;
   }
-  for (const Candidate& c : candidates)
+  constexpr double kBin = 0.05;
+  const double first = candidates.front().range;
+  const int bins = static_cast<int>((candidates.back().range - first) / kBin) + 1;
+  std::vector<int> count(bins, 0);
+  for (const Candidate& c : candidates) ++count[static_cast<int>((c.range - first) / kBin)];
+  const int occupied = std::max<int>(3, static_cast<int>(candidates.size() / 100));
+  const int gap_bins = std::max(1, static_cast<int>(std::lround(o.layer_gap / kBin)));
+  // Layers as [first bin, last bin].
+  std::vector<std::pair<int, int>> layers;
+  for (int b = 0; b < bins; ++b) {
+    if (count[b] < occupied) continue;
+    if (!layers.empty() && b - layers.back().second <= gap_bins)
+      layers.back().second = b;
+    else
+      layers.emplace_back(b, b);
+  }
+  const auto extent = [](std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() * 95 / 100] - v[v.size() * 5 / 100];
+  };
+  int chosen = -1, largest = -1;
+  size_t largest_size = 0;
+  for (size_t l = 0; l < layers.size() && chosen < 0; ++l) {
+    const double lo = first + layers[l].first * kBin, hi = first + (layers[l].second + 1) * kBin;
+    std::vector<double> us, vs;
+    for (const Candidate& c : candidates)
+      if (c.range >= lo && c.range < hi) us.push_back(c.pixel.x()), vs.push_back(c.pixel.y());
+    if (us.size() > largest_size) largest_size = us.size(), largest = static_cast<int>(l);
+    if (us.size() >= 10 && extent(vs) >= 0.5 * box.height && extent(us) >= 0.2 * box.width)
+      chosen = static_cast<int>(l);
+  }
+  if (chosen < 0) chosen = largest;
+  if (chosen < 0) {
+    cast.intervals.emplace_back(front, front + 0.1 + o.depth_margin);
+    return cast;
+  }
+  // Parts of the object nearer than its layer (a chair's front legs before
+  // its back) lie within the object's depth of it.
+  const auto interval = [&](int l, double not_before) {
+    const double layer_front = first + layers[l].first * kBin;
+    return std::make_pair(
+        std::max(not_before, layer_front - depth),
+        std::min(first + (layers[l].second + 1) * kBin, layer_front + o.depth_margin));
+  };
+  cast.intervals.push_back(interval(chosen, -std::numeric_limits<double>::infinity()));
+  for (int l = 0; l < static_cast<int>(layers.size()); ++l)
+    if (l != chosen)
+      cast.intervals.push_back(interval(l, l > 0 ? first + (layers[l - 1].second + 1) * kBin
+                                                 : -std::numeric_limits<double>::infinity()));
+  return cast;
+}
+
+void Select(const Cast& cast, const cloud::Points& points, size_t interval, cloud::Points* data,
+            std::vector<int>* indices) {
+  data->clear();
+  indices->clear();
+  const auto [front, back] = cast.intervals[interval];
+  for (const Candidate& c : cast.candidates)
     if (c.range >= front && c.range <= back) {
       data->push_back(points[c.index]);
       indices->push_back(c.index);
@@ -305,19 +336,18 @@ double LimitAfter(const IcpOptions& o, int iterations) {
   return limit;
 }
 
-}  // namespace
+// The best fit of the model to one box's data (V-B): upright fits from
+// the yaw starts, the best refined; found false when every start failed
+// or slid off. score: the data-to-model distance plus the free-space term.
+struct Fit {
+  bool found = false;
+  IcpResult fit;  // pose: world <- object.
+  double score = std::numeric_limits<double>::max();
+};
 
-absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
-                         const RenderedView& view, const LocalizeOptions& o,
-                         const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
-  auto t0 = Clock::now();
-  cloud::Points data;
-  const double radius = model.radius > 0 ? model.radius : ModelRadius(model.points);
-  CastBox(points, view, out->box, o, 1.5 * radius, &data, &out->indices);
-  out->points = static_cast<int>(data.size());
-  timings->raycast_ms += Ms(t0);
-  if (model.points.empty() || data.size() < 10) return absl::OkStatus();
-  t0 = Clock::now();
+absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
+                          const RenderedView& view, const LocalizeOptions& o, double radius,
+                          const CancelToken& cancel) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
   double low = std::numeric_limits<double>::max();
   for (const auto& p : data) {
@@ -424,10 +454,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
     if ((at - start.initial.translation()).head<2>().norm() > o.max_slide) continue;
     coarse.emplace_back(score(start.fit, o.coarse.min_distance), start.fit);
   }
-  if (coarse.empty()) {
-    timings->match_ms += Ms(t0);
-    return absl::OkStatus();
-  }
+  if (coarse.empty()) return Fit{};
   // The best few starts are refined; the best refinement wins.
   std::sort(coarse.begin(), coarse.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -443,12 +470,50 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
       best_score = sc, best = *fine;
   }
   best.pose = best.pose.inverse();
-  timings->match_ms += Ms(t0);
+  return Fit{true, best, best_score};
+}
+
+}  // namespace
+
+absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
+                         const RenderedView& view, const LocalizeOptions& o,
+                         const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
+  auto t0 = Clock::now();
+  const double radius = model.radius > 0 ? model.radius : ModelRadius(model.points);
+  const Cast cast = CastBox(points, view, out->box, o, 1.5 * radius);
+  timings->raycast_ms += Ms(t0);
+  // The chosen layer first; the box's other layers only while the best fit
+  // scores worse than retry_score (an occluder or the background taken
+  // for the object).
+  cloud::Points data;
+  Fit best;
+  const size_t layers = std::min<size_t>(cast.intervals.size(), 1 + o.retry_layers);
+  for (size_t l = 0; l < layers && (l == 0 || !(best.score <= o.retry_score)); ++l) {
+    t0 = Clock::now();
+    cloud::Points layer;
+    std::vector<int> indices;
+    Select(cast, points, l, &layer, &indices);
+    timings->raycast_ms += Ms(t0);
+    if (l == 0) out->points = static_cast<int>(layer.size()), out->indices = indices;
+    if (model.points.empty() || layer.size() < 10) continue;
+    t0 = Clock::now();
+    auto fit = Match(model, layer, view, o, radius, cancel);
+    timings->match_ms += Ms(t0);
+    if (!fit.ok()) return fit.status();
+    if (fit->found && fit->score < best.score) {
+      best = *fit;
+      data = std::move(layer);
+      out->points = static_cast<int>(data.size());
+      out->indices = std::move(indices);
+    }
+  }
+  if (!best.found) return absl::OkStatus();
+  const IcpResult& fit = best.fit;
   out->localized = true;
-  out->pose = best.pose;
-  out->fitness = best.fitness;
-  out->rms = best.rms;
-  out->free_space = FreeSpaceCheck(model.points, best.pose, view, o.free_space_margin,
+  out->pose = fit.pose;
+  out->fitness = fit.fitness;
+  out->rms = fit.rms;
+  out->free_space = FreeSpaceCheck(model.points, fit.pose, view, o.free_space_margin,
                                    o.free_space_window, model.normals)
                         .share();
   t0 = Clock::now();
@@ -458,7 +523,7 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   const Eigen::Vector3d origin = view.world_from_camera.translation();
   cloud::Points visible;
   for (const auto& m : model.points) {
-    const Eigen::Vector3d w = best.pose * m.cast<double>();
+    const Eigen::Vector3d w = fit.pose * m.cast<double>();
     Eigen::Vector2d px;
     if (!view.Project(w, &px, nullptr)) continue;
     const int u = static_cast<int>(std::lround(px.x())), v = static_cast<int>(std::lround(px.y()));

@@ -11,7 +11,11 @@
 //   [added, layer_gap] the box's depth layers: the nearest layer spanning
 //   the box is the object (occluders before it, the background behind it
 //   are left out); layer_gap 0 takes the box's 10th-percentile range as the
-//   object's front.
+//   object's front. [added, retry_layers] when that layer's best fit
+//   scores worse than retry_score, the box's other layers are matched too
+//   and the best score wins (validation scans 2001-2020, truth boxes: 23
+//   of 131 had taken an occluder or the background; 80 -> 89 of 131
+//   within 2 cm and 2 deg, 4 layers: 89, retry_score 0.01 or 0.012: 89).
 // - Initial pose [paper: "from the detection"]: upright at the data's
 //   centroid; [added, yaw_starts] at yaw_starts headings, [added,
 //   start_at_visible] each moved so the model's side facing the laser lies
@@ -134,6 +138,12 @@ struct LocalizeOptions {
   // spanning the box is the object; layers part at gaps of >= layer_gap
   // metres. 0: the box's 10th-percentile range is the object's front.
   double layer_gap = 0.15;
+  // [added] When the chosen layer's best fit scores worse than retry_score
+  // (metres, the fit score below), up to retry_layers of the box's other
+  // layers (nearest first) are matched too and the best score wins: the
+  // chosen layer may be an occluder or the background. 0 layers: off.
+  int retry_layers = 2;  // [0, 16].
+  double retry_score = 0.015;
   // Fits are also scored by the share of model points the laser saw
   // through (more than free_space_margin metres in front of the measured
   // range): weight relative to the ICP's final distance limit; 0: the

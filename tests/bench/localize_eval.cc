@@ -273,6 +273,10 @@ int Run(int argc, char** argv) {
       lo.fine.min_distance = std::atof(argv[i + 1]);
     else if (a == "--fine-upright")
       lo.fine.upright = v != 0;
+    else if (a == "--retry-layers")
+      lo.retry_layers = v;
+    else if (a == "--retry-score")
+      lo.retry_score = std::atof(argv[i + 1]);
     else if (a == "--fine-keep-height")
       lo.fine.keep_height = v != 0;
     else if (a == "--coarse-keep-height")

@@ -49,11 +49,11 @@ void PrepareModel(ClassModel* m) {
   m->target = std::make_shared<const IcpTarget>(m->points, m->normals);
 }
 
-// Scan 3 of the localization family with fixed sizes, the Kurt's prepared
-// model from its surfaces and its first valid truth box.
-Fixture MakeFixture() {
+// Scan `seed` (default 3) of the localization family with fixed sizes, the
+// Kurt's prepared model from its surfaces and its first valid truth box.
+Fixture MakeFixture(uint64_t seed = 3) {
   Fixture f;
-  auto sim = sim::Simulate({"localization", "laser", 3, {{"fixed_sizes", "1"}}});
+  auto sim = sim::Simulate({"localization", "laser", seed, {{"fixed_sizes", "1"}}});
   EXPECT_TRUE(sim.ok()) << sim.status();
   f.sim = std::move(*sim);
   const cloud::PointCloud& cloud = f.sim.output.cloud;
@@ -101,6 +101,27 @@ TEST(LocalizeBoxTest, LocalizesTheKurtWithinTwoCentimetresAndTwoDegrees) {
   EXPECT_LT(Degrees(error.linear()), 2.0);
   EXPECT_LT(l.free_space, 0.05);
   EXPECT_GT(l.points, 100);
+}
+
+// Validation scan 2006: the nearest layer spanning the Kurt's box (view 1)
+// is an occluder 1 m before it, whose best fit scores worse than
+// retry_score; the box's next layer is the Kurt (104 of its 109 points),
+// matched within 2 cm and 2 degrees.
+TEST(LocalizeBoxTest, RetriesTheBoxsOtherLayersWhenTheFitIsPoor) {
+  Fixture f = MakeFixture(2006);
+  ASSERT_EQ(f.view, 1);
+  LocalizeOptions o;
+  o.floor_height = 0;
+  o.retry_layers = 0;
+  const Localized occluder = LocalizeFixtureBox(f, o);
+  EXPECT_GT((f.kurt->pose.inverse() * occluder.pose).translation().norm(), 0.5);
+  o.retry_layers = LocalizeOptions{}.retry_layers;
+  const Localized l = LocalizeFixtureBox(f, o);
+  const Eigen::Isometry3d error = f.kurt->pose.inverse() * l.pose;
+  EXPECT_LT(error.translation().norm(), 0.02);
+  EXPECT_LT(Degrees(error.linear()), 2.0);
+  EXPECT_GT(l.points, 100);
+  EXPECT_NE(l.points, occluder.points);
 }
 
 // Within 1 mm and 0.1 degree of each other.
