@@ -23,9 +23,9 @@
 // - ICP [paper: closest points within a limit, Horn's closed form]: the
 //   refined_starts best upright fits refined by a full 6-DoF ICP [paper]
 //   or, on a known floor, a planar one (yaw and a horizontal shift,
-//   [added] default) with a shrinking limit on all the ray-cast points; ICP runs from the data to
-//   the model (every data point should lie on the model, whose hidden side
-//   has no data) and the pose is inverted.
+//   [added] default) with a shrinking limit on all the ray-cast points;
+//   ICP runs from the data to the model (every data point should lie on
+//   the model, whose hidden side has no data) and the pose is inverted.
 // - Choosing a fit [added]: mean data-to-model distance capped at the
 //   ICP's limit, plus [free_space_weight] the share of the model's surface
 //   the laser saw through (FreeSpaceCheck: a flipped chair whose seat

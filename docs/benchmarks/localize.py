@@ -136,6 +136,7 @@ def main():
     lines += table_one(e) + [""] + training(e) + ["", "### Poses and match quality", ""] + poses(e)
     if args.recall:
         r = json.load(open(args.recall))
+        r["train_scans"] = e["train_scans"]  # The recall run loads the cascades trained above.
         lines += ["", "### The same cascades, detection settings for recall", "",
                   "Windows at every position of every scale and the joint cascade per window "
                   "(a window of one cascade counts when the other accepts a similar window), "
