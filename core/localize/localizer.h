@@ -22,8 +22,8 @@
 //   on the data; an upright ICP (yaw and translation) from each.
 // - ICP [paper: closest points within a limit, Horn's closed form]: the
 //   refined_starts best upright fits refined by a full 6-DoF ICP [paper]
-//   or, on a known floor, a planar one (yaw and a horizontal shift,
-//   [added] default) with a shrinking limit on all the ray-cast points;
+//   or [added, default] an upright one, planar on a known floor (yaw and a
+//   horizontal shift), with a shrinking limit on all the ray-cast points;
 //   ICP runs from the data to the model (every data point should lie on
 //   the model, whose hidden side has no data) and the pose is inverted.
 // - Choosing a fit [added]: mean data-to-model distance capped at the
@@ -123,9 +123,9 @@ struct LocalizeOptions {
   RenderOptions render;
   DetectOptions detect;
   // Upright from each start, then the refinement of the best starts.
-  // [added] Both keep the start's height and the fine one is upright too
-  // (yaw and a horizontal shift: the objects stand on the floor) when
-  // floor_height is known; the paper's 6-DoF refinement: fine.upright and
+  // [added] The fine one is upright too (the objects stand on the floor),
+  // and when floor_height is known both keep the start's height (yaw and a
+  // horizontal shift only); the paper's 6-DoF refinement: fine.upright and
   // keep_height false. Planar cut the chairs' median translation error on
   // the truth boxes of validation scans 2001-2020 from 2.0 to 1.0 cm and
   // gave 80 of 131 poses within 2 cm and 2 deg (75 with 6 DoF; 76 with
