@@ -276,10 +276,50 @@ std::vector<Detection> GroupByArea(const std::vector<cv::Rect>& rects, const Det
   return out;
 }
 
+// Greedy modes: each window scores the area of the windows similar to it
+// (directly, cv::SimilarRects); from the best scoring one down, a window
+// not yet taken and its similar windows not yet taken become one detection
+// (their area-weighted average).
+std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const DetectOptions& o) {
+  const cv::SimilarRects similar(o.group_eps);
+  const size_t n = rects.size();
+  std::vector<std::vector<int>> near(n);
+  std::vector<double> score(n, 0);
+  for (size_t i = 0; i < n; ++i)
+    for (size_t j = 0; j < n; ++j)
+      if (similar(rects[i], rects[j]))
+        near[i].push_back(static_cast<int>(j)), score[i] += rects[j].area();
+  std::vector<int> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[a] > score[b]; });
+  std::vector<bool> used(n, false);
+  std::vector<Detection> out;
+  for (int i : order) {
+    if (used[i]) continue;
+    double w = 0, x = 0, y = 0, ww = 0, hh = 0;
+    int count = 0;
+    for (int j : near[i]) {
+      if (used[j]) continue;
+      const cv::Rect& r = rects[j];
+      const double a = r.area();
+      w += a, x += a * r.x, y += a * r.y, ww += a * r.width, hh += a * r.height;
+      ++count;
+      used[j] = true;
+    }
+    if (count <= o.min_neighbors) continue;
+    const cv::Rect box(cvRound(x / w), cvRound(y / w), cvRound(ww / w), cvRound(hh / w));
+    bool inside = false;
+    for (const Detection& d : out) inside = inside || (d.box & box).area() > 0.5 * box.area();
+    if (!inside) out.push_back({box, count});
+  }
+  return out;
+}
+
 }  // namespace
 
 std::vector<Detection> GroupWindows(std::vector<cv::Rect> rects, const DetectOptions& o) {
   if (o.grouping == Grouping::kArea) return GroupByArea(rects, o);
+  if (o.grouping == Grouping::kMode) return GroupByMode(rects, o);
   std::vector<Detection> out;
   if (o.min_neighbors == 0) {
     for (const auto& r : rects) out.push_back({r, 1});

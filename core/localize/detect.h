@@ -21,7 +21,13 @@
 // than large ones, and the plain average comes out too small; weighting by
 // area gives each scale its share of the image instead of its window
 // count. With kArea, min_neighbors 0 keeps clusters of one window (grouped,
-// not raw).
+// not raw). kMode: no transitive clusters; each window scores the summed
+// area of the windows similar to it, and from the best scoring window down,
+// a window not yet taken and its similar windows not yet taken become one
+// detection (their area-weighted average; more than min_neighbors windows,
+// and not lying mostly inside an earlier detection): a chain of windows
+// from a whole chair down to its legs no longer averages into a box too
+// small for either.
 //
 // Depth and reflectance cascades of one class are combined as a logical
 // AND, either serially (default): a detection of the first cascade counts
@@ -44,7 +50,7 @@
 
 namespace percept::localize {
 
-enum class Grouping { kOpenCv, kArea };
+enum class Grouping { kOpenCv, kArea, kMode };
 
 struct DetectOptions {
   double scale_factor = 1.1;  // > 1.

@@ -49,9 +49,14 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
                  [d](const std::string& v) {
                    if (v == "opencv") return d->grouping = Grouping::kOpenCv, true;
                    if (v == "area") return d->grouping = Grouping::kArea, true;
+                   if (v == "mode") return d->grouping = Grouping::kMode, true;
                    return false;
                  },
-                 [d] { return std::string(d->grouping == Grouping::kArea ? "area" : "opencv"); }};
+                 [d] {
+                   return std::string(d->grouping == Grouping::kArea   ? "area"
+                                      : d->grouping == Grouping::kMode ? "mode"
+                                                                       : "opencv");
+                 }};
   return {Double("scale_factor", &o->detect.scale_factor),
           Int("min_neighbors", &o->detect.min_neighbors),
           grouping,

@@ -7,7 +7,7 @@
 //   percept_localize_eval [--train N] [--test M] [--features K] [--splits S]
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
 //                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
-//                         [--grouping opencv|area] [--joint-similar 0|1] [--dense 0|1]
+//                         [--grouping opencv|area|mode] [--joint-similar 0|1] [--dense 0|1]
 //                         [--max-stages K]
 //                         [--min-hit-rate R] [--scale-factor F] [--diagnose 1|2]
 //                         [--verify-min-fitness F] [--verify-max-free-space S]
@@ -459,7 +459,9 @@ int Run(int argc, char** argv) {
   }
   lo.detect.min_neighbors = min_neighbors;
   lo.detect.joint_per_window = joint_per_window;
-  lo.detect.grouping = grouping == "area" ? Grouping::kArea : Grouping::kOpenCv;
+  lo.detect.grouping = grouping == "area"   ? Grouping::kArea
+                       : grouping == "mode" ? Grouping::kMode
+                                            : Grouping::kOpenCv;
   out["grouping"] = grouping;
   out["max_stages"] = lo.detect.max_stages;
   out["joint_similar"] = lo.detect.joint_similar;

@@ -55,6 +55,32 @@ TEST(LocalizeGroupingTest, AreaGroupingWeighsEachWindowByItsArea) {
   EXPECT_EQ(Keys(GroupWindows(ChainOfScales(), o)), (std::set<Key>{{8, 8, 23, 23, 5}}));
 }
 
+// A chain: 4 windows 40 x 40 at (0, 0) ~ one 34 x 34 at (3, 3) ~ one 28 x 28
+// at (6, 6) ~ 6 windows 24 x 24 at (8, 8); each similar (eps 0.2) to its
+// neighbours in the chain only.
+TEST(LocalizeGroupingTest, ModeGroupingTakesTheBestScoringWindowsNeighboursOnly) {
+  std::vector<cv::Rect> chain(4, cv::Rect(0, 0, 40, 40));
+  chain.push_back({3, 3, 34, 34});
+  chain.push_back({6, 6, 28, 28});
+  for (int k = 0; k < 6; ++k) chain.push_back({8, 8, 24, 24});
+  DetectOptions o;
+  o.min_neighbors = 1;
+  o.grouping = Grouping::kArea;
+  // One transitive cluster of all 12, averaged by area.
+  EXPECT_EQ(Keys(GroupWindows(chain, o)), (std::set<Key>{{3, 3, 34, 34, 12}}));
+  // The 34 x 34 scores most (the 40s, itself and the 28): those six; the
+  // 24s then lie inside that detection.
+  o.grouping = Grouping::kMode;
+  EXPECT_EQ(Keys(GroupWindows(chain, o)), (std::set<Key>{{1, 1, 38, 38, 6}}));
+  // Two groups apart: both, unless too few windows.
+  std::vector<cv::Rect> apart(3, cv::Rect(0, 0, 40, 40));
+  for (int k = 0; k < 5; ++k) apart.push_back({100, 100, 12, 12});
+  EXPECT_EQ(Keys(GroupWindows(apart, o)),
+            (std::set<Key>{{0, 0, 40, 40, 3}, {100, 100, 12, 12, 5}}));
+  o.min_neighbors = 3;
+  EXPECT_EQ(Keys(GroupWindows(apart, o)), (std::set<Key>{{100, 100, 12, 12, 5}}));
+}
+
 TEST(LocalizeGroupingTest, MinNeighborsDropsSmallClusters) {
   for (Grouping g : {Grouping::kOpenCv, Grouping::kArea}) {
     DetectOptions o;
@@ -344,6 +370,10 @@ TEST(LocalizeDetectTest, GroupingJointSimilarAndMaxStagesAreOptionKeys) {
   EXPECT_EQ(map.at("grouping"), "area");
   EXPECT_EQ(map.at("joint_similar"), "true");
   EXPECT_EQ(map.at("max_stages"), "7");
+  LocalizeOptions m;
+  ASSERT_TRUE(SetLocalizeOptions({{"grouping", "mode"}}, &m).ok());
+  EXPECT_EQ(m.detect.grouping, Grouping::kMode);
+  EXPECT_EQ(LocalizeOptionsMap(m).at("grouping"), "mode");
   EXPECT_EQ(SetLocalizeOptions({{"grouping", "modes"}}, &o).message(),
             "grouping: malformed value 'modes'");
   EXPECT_EQ(SetLocalizeOptions({{"max_stages", "-1"}}, &o).message(),
