@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <numeric>
 #include <optional>
 #include <thread>
 
@@ -231,31 +232,33 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const
 
 namespace {
 
+// The average of windows, each weighted by its area.
+struct AreaMean {
+  double weight = 0, x = 0, y = 0, w = 0, h = 0;
+  int count = 0;
+  void Add(const cv::Rect& r) {
+    const double a = r.area();
+    weight += a;
+    x += a * r.x, y += a * r.y, w += a * r.width, h += a * r.height;
+    ++count;
+  }
+  Detection Get() const {
+    return {cv::Rect(cvRound(x / weight), cvRound(y / weight), cvRound(w / weight),
+                     cvRound(h / weight)),
+            count};
+  }
+};
+
 // cv::groupRectangles' clustering and filtering with each window weighted
 // by its area in the average (Grouping::kArea).
 std::vector<Detection> GroupByArea(const std::vector<cv::Rect>& rects, const DetectOptions& o) {
   std::vector<int> labels;
   const int n = cv::partition(rects, labels, cv::SimilarRects(o.group_eps));
-  struct Cluster {
-    double weight = 0, x = 0, y = 0, w = 0, h = 0;
-    int count = 0;
-  };
-  std::vector<Cluster> clusters(n);
-  for (size_t i = 0; i < rects.size(); ++i) {
-    const cv::Rect& r = rects[i];
-    Cluster& c = clusters[labels[i]];
-    const double a = r.area();
-    c.weight += a;
-    c.x += a * r.x, c.y += a * r.y, c.w += a * r.width, c.h += a * r.height;
-    ++c.count;
-  }
+  std::vector<AreaMean> clusters(n);
+  for (size_t i = 0; i < rects.size(); ++i) clusters[labels[i]].Add(rects[i]);
   std::vector<Detection> averaged;
-  for (const Cluster& c : clusters) {
-    if (c.weight <= 0) continue;
-    averaged.push_back({cv::Rect(cvRound(c.x / c.weight), cvRound(c.y / c.weight),
-                                 cvRound(c.w / c.weight), cvRound(c.h / c.weight)),
-                        c.count});
-  }
+  for (const AreaMean& c : clusters)
+    if (c.weight > 0) averaged.push_back(c.Get());
   std::vector<Detection> out;
   for (size_t i = 0; i < averaged.size(); ++i) {
     const Detection& d1 = averaged[i];
@@ -290,27 +293,23 @@ std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const Det
       if (similar(rects[i], rects[j]))
         near[i].push_back(static_cast<int>(j)), score[i] += rects[j].area();
   std::vector<int> order(n);
-  for (size_t i = 0; i < n; ++i) order[i] = static_cast<int>(i);
+  std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return score[a] > score[b]; });
   std::vector<bool> used(n, false);
   std::vector<Detection> out;
   for (int i : order) {
     if (used[i]) continue;
-    double w = 0, x = 0, y = 0, ww = 0, hh = 0;
-    int count = 0;
+    AreaMean mean;
     for (int j : near[i]) {
       if (used[j]) continue;
-      const cv::Rect& r = rects[j];
-      const double a = r.area();
-      w += a, x += a * r.x, y += a * r.y, ww += a * r.width, hh += a * r.height;
-      ++count;
+      mean.Add(rects[j]);
       used[j] = true;
     }
-    if (count <= o.min_neighbors) continue;
-    const cv::Rect box(cvRound(x / w), cvRound(y / w), cvRound(ww / w), cvRound(hh / w));
+    if (mean.count <= o.min_neighbors) continue;
+    const Detection d = mean.Get();
     bool inside = false;
-    for (const Detection& d : out) inside = inside || (d.box & box).area() > 0.5 * box.area();
-    if (!inside) out.push_back({box, count});
+    for (const Detection& e : out) inside = inside || (e.box & d.box).area() > 0.5 * d.box.area();
+    if (!inside) out.push_back(d);
   }
   return out;
 }
