@@ -140,7 +140,9 @@ def main():
         lines += ["", "### The same cascades, detection settings for recall", "",
                   "Windows at every position of every scale and the joint cascade per window "
                   "(a window of one cascade counts when the other accepts a similar window), "
-                  "clusters averaged by window area and kept above more windows: more objects found, "
+                  "windows grouped by modes (from the window with the largest summed area of similar windows "
+                  "down, each takes its similar windows not yet taken; no chains of overlaps) and kept "
+                  "above more windows: more objects found, "
                   "at several times the detection work. Chosen on the validation scans 2001-2060.", ""]
         lines += table_one(r) + [""] + poses(r)
     lines += ["", "### Our detector and cv::CascadeClassifier on the same cascades", ""] + versus(e)

@@ -28,7 +28,10 @@ echo "localize: training and Table I (load average $load) ..." >&2
   --save "$out/cascades" >"$out/eval.json" 2>"$out/eval.log"
 echo "localize: the same cascades, detection settings for recall ..." >&2
 # Chosen on the validation scans 2001-2060 (docs/BENCHMARKS.md, issue 9 note).
-"$build/tests/bench/percept_localize_eval" --load "$out/cascades" --test 20 --grouping area \
+# Mode grouping there, min_neighbors 6: 0.897 / 7, 0.966 / 0, 0.929 / 2,
+# 0.879 / 1 (rate / false alarms; area grouping: 0.805 / 5, 0.966 / 0,
+# 0.929 / 2, 0.879 / 2).
+"$build/tests/bench/percept_localize_eval" --load "$out/cascades" --test 20 --grouping mode \
   --joint-per-window 1 --joint-similar 1 --dense 1 --min-neighbors 6 >"$out/recall.json" \
   2>"$out/recall.log"
 echo "localize: real scans ..." >&2
