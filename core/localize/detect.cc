@@ -283,8 +283,7 @@ std::vector<Detection> GroupByArea(const std::vector<cv::Rect>& rects, const Det
 // (directly, cv::SimilarRects); from the best scoring one down, a window
 // not yet taken and its similar windows not yet taken become one detection
 // (their area-weighted average).
-std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const DetectOptions& o,
-                                   cv::Size base) {
+std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const DetectOptions& o) {
   const cv::SimilarRects similar(o.group_eps);
   const size_t n = rects.size();
   std::vector<std::vector<int>> near(n);
@@ -306,11 +305,7 @@ std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const Det
       mean.Add(rects[j]);
       used[j] = true;
     }
-    if (mean.count <= o.min_neighbors) {
-      if (!o.scaled_neighbors) continue;
-      const double share = SimilarScaleShare(mean.Get().box, base, o);
-      if (mean.count <= o.min_neighbors * share) continue;
-    }
+    if (mean.count <= o.min_neighbors) continue;
     const Detection d = mean.Get();
     bool inside = false;
     for (const Detection& e : out) inside = inside || (e.box & d.box).area() > 0.5 * d.box.area();
@@ -321,28 +316,9 @@ std::vector<Detection> GroupByMode(const std::vector<cv::Rect>& rects, const Det
 
 }  // namespace
 
-double SimilarScaleShare(const cv::Rect& box, cv::Size base, const DetectOptions& o) {
-  if (base.area() <= 0 || box.area() <= 0) return 1;
-  const cv::SimilarRects similar(o.group_eps);
-  const cv::Point centre(box.x + box.width / 2, box.y + box.height / 2);
-  int all = 0, held = 0;
-  for (int k = -64;; ++k) {
-    const double f = std::pow(o.scale_factor, k);
-    const cv::Size w(cvRound(base.width * f), cvRound(base.height * f));
-    if (w.width > 2 * box.width + 2 && w.height > 2 * box.height + 2) break;
-    if (w.width < 1 || w.height < 1) continue;
-    if (!similar(cv::Rect(centre.x - w.width / 2, centre.y - w.height / 2, w.width, w.height), box))
-      continue;
-    ++all;
-    held += k >= 0 && w.width >= o.min_size.width && w.height >= o.min_size.height;
-  }
-  return all ? static_cast<double>(held) / all : 1;
-}
-
-std::vector<Detection> GroupWindows(std::vector<cv::Rect> rects, const DetectOptions& o,
-                                    cv::Size base) {
+std::vector<Detection> GroupWindows(std::vector<cv::Rect> rects, const DetectOptions& o) {
   if (o.grouping == Grouping::kArea) return GroupByArea(rects, o);
-  if (o.grouping == Grouping::kMode) return GroupByMode(rects, o, base);
+  if (o.grouping == Grouping::kMode) return GroupByMode(rects, o);
   std::vector<Detection> out;
   if (o.min_neighbors == 0) {
     for (const auto& r : rects) out.push_back({r, 1});
@@ -358,7 +334,7 @@ absl::StatusOr<std::vector<Detection>> Detect(const Cascade& cascade, const cv::
                                               const DetectOptions& options) {
   auto windows = DetectWindows(cascade, image, nullptr, nullptr, options);
   if (!windows.ok()) return windows.status();
-  return GroupWindows(std::move(*windows), options, {cascade.width, cascade.height});
+  return GroupWindows(std::move(*windows), options);
 }
 
 absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::Mat& image_a,
@@ -382,12 +358,12 @@ absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::M
     std::vector<cv::Rect> windows;
     paired(*first, *second, &windows);
     paired(*second, *first, &windows);
-    return GroupWindows(std::move(windows), options, {a.width, a.height});
+    return GroupWindows(std::move(windows), options);
   }
   if (options.joint_per_window) {
     auto windows = DetectWindows(a, image_a, &b, &image_b, options);
     if (!windows.ok()) return windows.status();
-    return GroupWindows(std::move(*windows), options, {a.width, a.height});
+    return GroupWindows(std::move(*windows), options);
   }
   auto first = Detect(a, image_a, options);
   if (!first.ok()) return first.status();

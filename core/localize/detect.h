@@ -27,11 +27,7 @@
 // detection (their area-weighted average; more than min_neighbors windows,
 // and not lying mostly inside an earlier detection): a chain of windows
 // from a whole chair down to its legs no longer averages into a box too
-// small for either. scaled_neighbors (kMode): a detection near the base
-// window size has fewer pyramid scales similar to it (none below the
-// base), so it gathers fewer windows; it needs more than min_neighbors
-// times the share of its similar scales that the pyramid holds (of those
-// an unbounded pyramid would hold).
+// small for either.
 //
 // Depth and reflectance cascades of one class are combined as a logical
 // AND, either serially (default): a detection of the first cascade counts
@@ -77,8 +73,7 @@ struct DetectOptions {
   // window's size) instead of identical; the windows of both cascades
   // that have a partner are grouped together.
   bool joint_similar = false;
-  bool scaled_neighbors = false;  // kMode only; see above.
-  double joint_overlap = 0.4;     // (0, 1].
+  double joint_overlap = 0.4;  // (0, 1].
   absl::Status Validate() const;
 };
 
@@ -97,16 +92,8 @@ absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::M
                                                    const Cascade& b, const cv::Mat& image_b,
                                                    const DetectOptions& options);
 
-// Groups accepted windows as Detect does (see `grouping` above); `base`:
-// the cascade's window (for scaled_neighbors; {0, 0}: not scaled).
-std::vector<Detection> GroupWindows(std::vector<cv::Rect> windows, const DetectOptions& options,
-                                    cv::Size base = {0, 0});
-
-// The share of the pyramid scales similar to `box` (cv::SimilarRects at
-// group_eps, a window of the scale centred on the box) that a pyramid
-// from `base` up (and from min_size) holds, of those an unbounded pyramid
-// would hold; 1 for an empty base.
-double SimilarScaleShare(const cv::Rect& box, cv::Size base, const DetectOptions& options);
+// Groups accepted windows as Detect does (see `grouping` above).
+std::vector<Detection> GroupWindows(std::vector<cv::Rect> windows, const DetectOptions& options);
 
 // The accepted windows before grouping (what tests compare with OpenCV's
 // detectMultiScale at min_neighbors 0).

@@ -65,7 +65,6 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Bool("dense", &o->detect.dense),
           Bool("joint_per_window", &o->detect.joint_per_window),
           Bool("joint_similar", &o->detect.joint_similar),
-          Bool("scaled_neighbors", &o->detect.scaled_neighbors),
           Int("detect_threads", &o->detect.threads),
           Int("localize_threads", &o->threads),
           Double("depth_margin", &o->depth_margin),

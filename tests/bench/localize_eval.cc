@@ -8,13 +8,11 @@
 //                         [--stages S] [--threads T] [--save DIR] [--load DIR]
 //                         [--min-neighbors N] [--joint-per-window 0|1] [--test-seed S]
 //                         [--grouping opencv|area|mode] [--joint-similar 0|1] [--dense 0|1]
-//                         [--scaled-neighbors 0|1]
 //                         [--max-stages K]
 //                         [--min-hit-rate R] [--scale-factor F] [--diagnose 1|2]
 //                         [--verify-min-fitness F] [--verify-max-free-space S]
 //
-// --grouping, --joint-similar, --dense, --scaled-neighbors, --max-stages,
-// --scale-factor: DetectOptions (detect.h).
+// --grouping, --joint-similar, --dense, --max-stages, --scale-factor: DetectOptions (detect.h).
 // --min-hit-rate: per training stage. --diagnose: per truth box of the
 // test views, the best IoU of each detector's output and, per cascade, the
 // most stages a pyramid window overlapping it by IoU >= 0.4 passes (and
@@ -261,8 +259,6 @@ int Run(int argc, char** argv) {
       lo.detect.dense = v != 0;
     else if (a == "--joint-similar")
       lo.detect.joint_similar = v != 0;
-    else if (a == "--scaled-neighbors")
-      lo.detect.scaled_neighbors = v != 0;
     else if (a == "--min-hit-rate")
       min_hit_rate = std::atof(argv[i + 1]);
     else if (a == "--max-stages")
@@ -470,7 +466,6 @@ int Run(int argc, char** argv) {
   out["max_stages"] = lo.detect.max_stages;
   out["joint_similar"] = lo.detect.joint_similar;
   out["dense"] = lo.detect.dense;
-  out["scaled_neighbors"] = lo.detect.scaled_neighbors;
   out["verify_min_fitness"] = lo.verify_min_fitness;
   out["verify_max_free_space"] = lo.verify_max_free_space;
   out["scale_factor"] = lo.detect.scale_factor;
@@ -652,8 +647,7 @@ int Run(int argc, char** argv) {
                                 {"fitness", l.fitness},
                                 {"free_space", l.free_space},
                                 {"d", l.d},
-                                {"neighbors", l.neighbors},
-                                {"box", {l.box.x, l.box.y, l.box.width, l.box.height}}});
+                                {"neighbors", l.neighbors}});
         }
         Score(verified, scan->truth[v], static_cast<int>(c), &counts[c][0], &hit_instances[c][0]);
       }

@@ -81,28 +81,6 @@ TEST(LocalizeGroupingTest, ModeGroupingTakesTheBestScoringWindowsNeighboursOnly)
   EXPECT_EQ(Keys(GroupWindows(apart, o)), (std::set<Key>{{100, 100, 12, 12, 5}}));
 }
 
-TEST(LocalizeGroupingTest, ScaledNeighborsLowerTheCountNearTheBaseWindow) {
-  DetectOptions o;  // scale_factor 1.1, group_eps 0.2.
-  // Similar to a 20 x 20 box: windows of 15, 17, 18, 20, 22, 24 and 27
-  // pixels (20 * 1.1^k, k = -3..3); a pyramid from 20 holds the last four.
-  EXPECT_DOUBLE_EQ(SimilarScaleShare({100, 100, 20, 20}, {20, 20}, o), 4.0 / 7.0);
-  EXPECT_DOUBLE_EQ(SimilarScaleShare({100, 100, 40, 40}, {20, 20}, o), 1.0);
-  EXPECT_DOUBLE_EQ(SimilarScaleShare({100, 100, 20, 20}, {0, 0}, o), 1.0);
-  o.min_size = {24, 24};  // Leaves 24 and 27.
-  EXPECT_DOUBLE_EQ(SimilarScaleShare({100, 100, 20, 20}, {20, 20}, o), 2.0 / 7.0);
-
-  o = DetectOptions{};
-  o.grouping = Grouping::kMode;
-  o.min_neighbors = 6;
-  std::vector<cv::Rect> windows(4, cv::Rect(100, 100, 20, 20));
-  for (int k = 0; k < 4; ++k) windows.push_back({0, 0, 40, 40});
-  EXPECT_TRUE(GroupWindows(windows, o, {20, 20}).empty());
-  // 4 > 6 * 4 / 7 at the base; the 40s need more than 6.
-  o.scaled_neighbors = true;
-  EXPECT_EQ(Keys(GroupWindows(windows, o, {20, 20})), (std::set<Key>{{100, 100, 20, 20, 4}}));
-  EXPECT_TRUE(GroupWindows(windows, o).empty());  // No base: not scaled.
-}
-
 TEST(LocalizeGroupingTest, MinNeighborsDropsSmallClusters) {
   for (Grouping g : {Grouping::kOpenCv, Grouping::kArea}) {
     DetectOptions o;
@@ -401,14 +379,11 @@ TEST(LocalizeDetectTest, GroupingJointSimilarAndMaxStagesAreOptionKeys) {
   EXPECT_EQ(SetLocalizeOptions({{"max_stages", "-1"}}, &o).message(),
             "detect max_stages must be >= 0");
   LocalizeOptions v;
-  ASSERT_TRUE(SetLocalizeOptions({{"dense", "1"},
-                                  {"scaled_neighbors", "1"},
-                                  {"verify_min_fitness", "0.6"},
-                                  {"verify_max_free_space", "0.4"}},
-                                 &v)
-                  .ok());
+  ASSERT_TRUE(
+      SetLocalizeOptions(
+          {{"dense", "1"}, {"verify_min_fitness", "0.6"}, {"verify_max_free_space", "0.4"}}, &v)
+          .ok());
   EXPECT_TRUE(v.detect.dense);
-  EXPECT_TRUE(v.detect.scaled_neighbors);
   EXPECT_EQ(v.verify_min_fitness, 0.6);
   EXPECT_EQ(v.verify_max_free_space, 0.4);
   EXPECT_EQ(SetLocalizeOptions({{"verify_min_fitness", "1.5"}}, &v).message(),
