@@ -4,7 +4,8 @@
 // localizer.h and training.h):
 //   detection and matching (LocalizeOptions; stored with the model, a
 //   request may override them): scale_factor min_neighbors grouping
-//   (opencv | area) max_stages joint_overlap joint_per_window joint_similar
+//   (opencv | area | mode) max_stages joint_overlap dense joint_per_window
+//   joint_similar
 //   detect_threads depth_margin max_slide floor_height
 //   (nan: unknown) yaw_starts refined_starts coarse_points coarse_survivors
 //   coarse_prune_after merge_distance localize

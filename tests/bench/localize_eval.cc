@@ -647,7 +647,8 @@ int Run(int argc, char** argv) {
                                 {"fitness", l.fitness},
                                 {"free_space", l.free_space},
                                 {"d", l.d},
-                                {"neighbors", l.neighbors}});
+                                {"neighbors", l.neighbors},
+                                {"box", {l.box.x, l.box.y, l.box.width, l.box.height}}});
         }
         Score(verified, scan->truth[v], static_cast<int>(c), &counts[c][0], &hit_instances[c][0]);
       }
