@@ -151,11 +151,41 @@ const Cascade& Truncated(const Cascade& c, int max_stages, Cascade* storage) {
   return *storage;
 }
 
-}  // namespace
+// The positions (row-major) of a dense search at scale f (windows of
+// `window` pixels, x <= last.x, y <= last.y) whose window is similar to
+// one of `near` (cv::SimilarRects at group_eps).
+std::vector<cv::Point> SimilarPositions(const std::vector<cv::Rect>& near, float f, cv::Size window,
+                                        cv::Point last, double eps) {
+  const cv::SimilarRects similar(eps);
+  std::vector<uint8_t> marked(static_cast<size_t>(last.x + 1) * (last.y + 1), 0);
+  for (const cv::Rect& r : near) {
+    const double delta =
+        eps * (std::min(r.width, window.width) + std::min(r.height, window.height)) * 0.5;
+    if (std::abs(r.width - window.width) > 2 * delta + 1 ||
+        std::abs(r.height - window.height) > 2 * delta + 1)
+      continue;
+    const int x0 = std::max(0, static_cast<int>(std::floor((r.x - delta) / f)) - 1);
+    const int x1 = std::min(last.x, static_cast<int>(std::ceil((r.x + delta) / f)) + 1);
+    const int y0 = std::max(0, static_cast<int>(std::floor((r.y - delta) / f)) - 1);
+    const int y1 = std::min(last.y, static_cast<int>(std::ceil((r.y + delta) / f)) + 1);
+    for (int y = y0; y <= y1; ++y)
+      for (int x = x0; x <= x1; ++x)
+        if (similar(cv::Rect(cvRound(x * f), cvRound(y * f), window.width, window.height), r))
+          marked[static_cast<size_t>(y) * (last.x + 1) + x] = 1;
+  }
+  std::vector<cv::Point> out;
+  for (int y = 0; y <= last.y; ++y)
+    for (int x = 0; x <= last.x; ++x)
+      if (marked[static_cast<size_t>(y) * (last.x + 1) + x]) out.emplace_back(x, y);
+  return out;
+}
 
-absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const cv::Mat& image_a,
+// DetectWindows; with `near` (dense search only), a window is tested only
+// where it is similar to one of `near`.
+absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(const Cascade& full_a, const cv::Mat& image_a,
                                                     const Cascade* full_b, const cv::Mat* image_b,
-                                                    const DetectOptions& o) {
+                                                    const DetectOptions& o,
+                                                    const std::vector<cv::Rect>* near) {
   if (absl::Status s = o.Validate(); !s.ok()) return s;
   Cascade storage_a, storage_b;
   const Cascade& a = Truncated(full_a, o.max_stages, &storage_a);
@@ -210,6 +240,14 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const
         if (b) fb.emplace(*b, ib);
         const int step = o.dense || f >= 2 ? 1 : 2;
         const cv::Size window(cvRound(a.width * f), cvRound(a.height * f));
+        if (near) {
+          const cv::Point last(size.width - a.width, size.height - a.height);
+          for (const cv::Point& p : SimilarPositions(*near, f, window, last, o.group_eps)) {
+            if (fa.Run(p.x, p.y) != 1 || (fb && !fb->Detects(p.x, p.y))) continue;
+            local.emplace_back(cvRound(p.x * f), cvRound(p.y * f), window.width, window.height);
+          }
+          continue;
+        }
         for (int y = 0; y + a.height < size.height + 1; y += step)
           for (int x = 0; x + a.width < size.width + 1; x += step) {
             const int result = fa.Run(x, y);
@@ -228,6 +266,14 @@ absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& full_a, const
     return std::tie(p.y, p.x, p.width) < std::tie(q.y, q.x, q.width);
   });
   return found;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<cv::Rect>> DetectWindows(const Cascade& a, const cv::Mat& image_a,
+                                                    const Cascade* b, const cv::Mat* image_b,
+                                                    const DetectOptions& o) {
+  return SearchPyramid(a, image_a, b, image_b, o, nullptr);
 }
 
 namespace {
@@ -345,7 +391,11 @@ absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::M
   if (options.joint_per_window && options.joint_similar) {
     auto first = DetectWindows(a, image_a, nullptr, nullptr, options);
     if (!first.ok()) return first.status();
-    auto second = DetectWindows(b, image_b, nullptr, nullptr, options);
+    // A dense search tests every position, so b is needed only where a
+    // window is similar to one of a's: the same windows at a fraction of
+    // the work.
+    auto second =
+        SearchPyramid(b, image_b, nullptr, nullptr, options, options.dense ? &*first : nullptr);
     if (!second.ok()) return second.status();
     const cv::SimilarRects similar(options.group_eps);
     const auto paired = [&](const std::vector<cv::Rect>& mine, const std::vector<cv::Rect>& theirs,

@@ -243,6 +243,38 @@ TEST(LocalizeJointCascadeTest, SimilarWindowsPairAcrossTheTwoCascades) {
   EXPECT_LE(exact->size(), similar->size());
 }
 
+TEST(LocalizeJointCascadeTest, DenseSimilarPairingSearchesTheSecondCascadeNearTheFirstOnly) {
+  const Cascade a = CentreCascade(1.0f), b = CentreCascade(1.0f);
+  const cv::Mat image_a = Blobs(1, {{20, 20}, {60, 30}, {75, 45}});
+  const cv::Mat image_b = Blobs(2, {{23, 21}, {57, 31}, {74, 43}});
+  DetectOptions o;
+  o.min_neighbors = 0;
+  o.grouping = Grouping::kOpenCv;  // min_neighbors 0: the windows themselves.
+  o.joint_per_window = true;
+  o.joint_similar = true;
+  o.dense = true;
+  auto alone_a = DetectWindows(a, image_a, nullptr, nullptr, o);
+  auto alone_b = DetectWindows(b, image_b, nullptr, nullptr, o);
+  auto joint = DetectJoint(a, image_a, b, image_b, o);
+  ASSERT_TRUE(alone_a.ok() && alone_b.ok() && joint.ok());
+  // The full searches of both, paired: what the search near a's windows must give.
+  const cv::SimilarRects close(o.group_eps);
+  const auto has_partner = [&](const cv::Rect& r, const std::vector<cv::Rect>& others) {
+    return std::any_of(others.begin(), others.end(),
+                       [&](const cv::Rect& t) { return close(r, t); });
+  };
+  std::vector<cv::Rect> paired;
+  for (const cv::Rect& r : *alone_a)
+    if (has_partner(r, *alone_b)) paired.push_back(r);
+  for (const cv::Rect& t : *alone_b)
+    if (has_partner(t, *alone_a)) paired.push_back(t);
+  ASSERT_GT(paired.size(), 10u);
+  std::set<int> widths;
+  for (const cv::Rect& r : paired) widths.insert(r.width);
+  EXPECT_GT(widths.size(), 2u);  // Several scales.
+  EXPECT_EQ(Keys(*joint), Keys(GroupWindows(paired, o)));
+}
+
 TEST(LocalizeJointCascadeTest, SerialAndNeedsOverlappingDetectionsOfBothCascades) {
   const Cascade a = CentreCascade(1.0f);
   DetectOptions o;
