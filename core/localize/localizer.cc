@@ -78,6 +78,11 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize free_space_window must be in [0, 8]");
   if (!(free_space_margin > 0))
     return absl::InvalidArgumentError("localize free_space_margin must be > 0");
+  if (polish_turns < 0 || polish_turns > 11)
+    return absl::InvalidArgumentError("localize polish_turns must be in [0, 11]");
+  if (!(polish_shift >= 0)) return absl::InvalidArgumentError("localize polish_shift must be >= 0");
+  if (polish_rounds < 0 || polish_rounds > 8)
+    return absl::InvalidArgumentError("localize polish_rounds must be in [0, 8]");
   if (coarse_points < 0) return absl::InvalidArgumentError("localize coarse_points must be >= 0");
   if (coarse_survivors < 1)
     return absl::InvalidArgumentError("localize coarse_survivors must be >= 1");
@@ -340,6 +345,33 @@ double LimitAfter(const IcpOptions& o, int iterations) {
   return limit;
 }
 
+// The polish moves (object frame, applied as world <- object * move): the
+// turns by k * 360 / (turns + 1) degrees about the vertical axis through
+// the object's origin, k = 1..turns; the shifts by +-shift metres along
+// the object's x and y axes (none for shift 0).
+std::vector<Eigen::Isometry3d> TurnMoves(int turns) {
+  std::vector<Eigen::Isometry3d> moves;
+  for (int k = 1; k <= turns; ++k) {
+    Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+    m.linear() = Eigen::AngleAxisd(2 * std::numbers::pi * k / (turns + 1), Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
+    moves.push_back(m);
+  }
+  return moves;
+}
+
+std::vector<Eigen::Isometry3d> ShiftMoves(double shift) {
+  std::vector<Eigen::Isometry3d> moves;
+  if (!(shift > 0)) return moves;
+  for (int axis = 0; axis < 2; ++axis)
+    for (const double sign : {1.0, -1.0}) {
+      Eigen::Isometry3d m = Eigen::Isometry3d::Identity();
+      m.translation()[axis] = sign * shift;
+      moves.push_back(m);
+    }
+  return moves;
+}
+
 // The best fit of the model to one box's data (V-B): upright fits from
 // the yaw starts, the best refined; found false when every start failed
 // or slid off. score: the data-to-model distance plus the free-space term.
@@ -472,6 +504,30 @@ absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
     }
     if (const double sc = score(*fine, o.fine.min_distance); sc < best_score)
       best_score = sc, best = *fine;
+  }
+  // Polish: the best fit turned and shifted in its own frame, each refined
+  // by the fine ICP; a better score takes over (shifts repeat from it).
+  const auto try_moves = [&](const std::vector<Eigen::Isometry3d>& moves) -> absl::StatusOr<bool> {
+    const IcpResult from = best;
+    bool improved = false;
+    for (const Eigen::Isometry3d& move : moves) {
+      auto r = Icp(data, target, move.inverse() * from.pose, fine_options, cancel);
+      if (!r.ok()) {
+        if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
+        continue;
+      }
+      if (const double sc = score(*r, o.fine.min_distance); sc < best_score)
+        best_score = sc, best = *r, improved = true;
+    }
+    return improved;
+  };
+  if (best_score < std::numeric_limits<double>::max()) {
+    if (auto turned = try_moves(TurnMoves(o.polish_turns)); !turned.ok()) return turned.status();
+    for (int round = 0; round < o.polish_rounds; ++round) {
+      auto shifted = try_moves(ShiftMoves(o.polish_shift));
+      if (!shifted.ok()) return shifted.status();
+      if (!*shifted) break;
+    }
   }
   best.pose = best.pose.inverse();
   return Fit{true, best, best_score};

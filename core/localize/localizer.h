@@ -183,6 +183,18 @@ struct LocalizeOptions {
   int coarse_survivors = 4;    // >= 1.
   int coarse_prune_after = 8;  // >= 1.
   int refined_starts = 3;      // The best coarse results refined by the 6-DoF ICP, [1, yaw_starts].
+  // [added] Polish of the best refined fit: turned about its vertical axis
+  // by k * 360 / (polish_turns + 1) degrees (k = 1..polish_turns, [0, 11];
+  // 3: a quarter turn each way and a half turn), then shifted by
+  // +-polish_shift metres along the object's x and y axes, each refined by
+  // the fine ICP; a better score takes over, and the shifts repeat from it
+  // up to polish_rounds times ([0, 8]; 0 or polish_shift 0: no shifts).
+  // The yaw starts' upright fits miss chairs a quarter turn off whose true
+  // pose scores better, and the fine ICP stops 2-3 cm off along a chair's
+  // backrest where the truth's fit scores better.
+  int polish_turns = 0;
+  double polish_shift = 0;
+  int polish_rounds = 0;
   double verify_min_fitness = 0;     // [0, 1].
   double verify_max_free_space = 1;  // [0, 1].
   double merge_distance = 0.3;       // Metres.

@@ -309,6 +309,12 @@ int Run(int argc, char** argv) {
       lo.coarse.tolerance = std::atof(argv[i + 1]);
     else if (a == "--fine-tolerance")
       lo.fine.tolerance = std::atof(argv[i + 1]);
+    else if (a == "--polish-turns")
+      lo.polish_turns = v;
+    else if (a == "--polish-shift")
+      lo.polish_shift = std::atof(argv[i + 1]);
+    else if (a == "--polish-rounds")
+      lo.polish_rounds = v;
     else if (a == "--coarse-points")
       lo.coarse_points = v;
     else if (a == "--gas-t-max")
