@@ -81,6 +81,8 @@ absl::Status LocalizeOptions::Validate() const {
   if (polish_turns < 0 || polish_turns > 11)
     return absl::InvalidArgumentError("localize polish_turns must be in [0, 11]");
   if (!(polish_shift >= 0)) return absl::InvalidArgumentError("localize polish_shift must be >= 0");
+  if (polish_iterations < 0 || polish_iterations > 10000)
+    return absl::InvalidArgumentError("localize polish_iterations must be in [0, 10000]");
   if (polish_rounds < 0 || polish_rounds > 8)
     return absl::InvalidArgumentError("localize polish_rounds must be in [0, 8]");
   if (coarse_points < 0) return absl::InvalidArgumentError("localize coarse_points must be >= 0");
@@ -507,11 +509,13 @@ absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
   }
   // Polish: the best fit turned and shifted in its own frame, each refined
   // by the fine ICP; a better score takes over (shifts repeat from it).
+  IcpOptions polish_options = fine_options;
+  if (o.polish_iterations > 0) polish_options.iterations = o.polish_iterations;
   const auto try_moves = [&](const std::vector<Eigen::Isometry3d>& moves) -> absl::StatusOr<bool> {
     const IcpResult from = best;
     bool improved = false;
     for (const Eigen::Isometry3d& move : moves) {
-      auto r = Icp(data, target, move.inverse() * from.pose, fine_options, cancel);
+      auto r = Icp(data, target, move.inverse() * from.pose, polish_options, cancel);
       if (!r.ok()) {
         if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
         continue;

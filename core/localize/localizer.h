@@ -26,6 +26,8 @@
 //   horizontal shift), with a shrinking limit on all the ray-cast points;
 //   ICP runs from the data to the model (every data point should lie on
 //   the model, whose hidden side has no data) and the pose is inverted.
+// - Polish [added, polish_*]: the best fit turned by quarter turns and
+//   shifted by a few cm, each refined by the fine ICP; the best score wins.
 // - Choosing a fit [added]: mean data-to-model distance capped at the
 //   ICP's limit, plus [free_space_weight] the share of the model's surface
 //   the laser saw through (FreeSpaceCheck: a flipped chair whose seat
@@ -40,9 +42,9 @@
 //   and 1 (or localize false): every detection stays.
 // Detections of one object in overlapping views are merged (poses of one
 // class closer than merge_distance: the one with the smaller D stays).
-// The paper's plain path: yaw_starts 1, refined_starts 1,
-// start_at_visible false, layer_gap 0, free_space_weight 0, fine.upright,
-// coarse.keep_height and fine.keep_height false.
+// The paper's plain path: yaw_starts 1, refined_starts 1, polish_turns 0,
+// polish_rounds 0, start_at_visible false, layer_gap 0, free_space_weight
+// 0, fine.upright, coarse.keep_height and fine.keep_height false.
 #pragma once
 
 #include <cstdint>
@@ -186,15 +188,25 @@ struct LocalizeOptions {
   // [added] Polish of the best refined fit: turned about its vertical axis
   // by k * 360 / (polish_turns + 1) degrees (k = 1..polish_turns, [0, 11];
   // 3: a quarter turn each way and a half turn), then shifted by
-  // +-polish_shift metres along the object's x and y axes, each refined by
-  // the fine ICP; a better score takes over, and the shifts repeat from it
-  // up to polish_rounds times ([0, 8]; 0 or polish_shift 0: no shifts).
-  // The yaw starts' upright fits miss chairs a quarter turn off whose true
-  // pose scores better, and the fine ICP stops 2-3 cm off along a chair's
-  // backrest where the truth's fit scores better.
-  int polish_turns = 0;
-  double polish_shift = 0;
-  int polish_rounds = 0;
+  // +-polish_shift metres along the object's x and y axes; each candidate
+  // is refined by the fine ICP (polish_iterations iterations, [0, 10000],
+  // 0: fine.iterations) and a better score takes over; the shifts repeat
+  // from a better fit up to polish_rounds times ([0, 8]; 0 or
+  // polish_shift 0: no shifts). Why: the yaw starts' upright fits miss
+  // objects a quarter or half turn off whose true pose scores better, and
+  // the fine ICP stops in local minima 2-3 cm off along a chair's backrest
+  // axis (about its back's 3 cm thickness) where the truth's fit scores
+  // better. Chosen on the validation scans
+  // 2001-2060 (300-scan cascades, truth boxes within 2 cm and 2 degrees):
+  // none 262 of 380 (chair 99/174, kurt 46/59, volksbot 38/56, person
+  // 79/91); 3 turns + 0.03 m x 2 rounds x 20 iterations 291 (121, 49, 40,
+  // 81), matched detections 229 -> 263 of 306; 0.04 m x 1 round 291 (259
+  // detections); on 2001-2020 the turns alone gave 92 of 131, the shifts
+  // alone 100, both 105 (89 without). Costs 7 to 11 fine ICPs per fit.
+  int polish_turns = 3;
+  double polish_shift = 0.03;  // Metres, >= 0.
+  int polish_rounds = 2;
+  int polish_iterations = 20;
   double verify_min_fitness = 0;     // [0, 1].
   double verify_max_free_space = 1;  // [0, 1].
   double merge_distance = 0.3;       // Metres.

@@ -23,6 +23,8 @@
 // chosen pose and from the true pose (a better score from the truth: the
 // search missed it; a worse one: the score prefers the wrong pose).
 // --fine-upright, --fine-keep-height, --coarse-keep-height: IcpOptions.
+// --polish-turns, --polish-shift, --polish-rounds, --polish-iterations,
+// --free-space-margin: LocalizeOptions (localizer.h).
 //
 // --test-seed moves the test scans to seeds S.. (a validation split, e.g.
 // 2001, to choose detection options without looking at the test scans).
@@ -309,10 +311,14 @@ int Run(int argc, char** argv) {
       lo.coarse.tolerance = std::atof(argv[i + 1]);
     else if (a == "--fine-tolerance")
       lo.fine.tolerance = std::atof(argv[i + 1]);
+    else if (a == "--free-space-margin")
+      lo.free_space_margin = std::atof(argv[i + 1]);
     else if (a == "--polish-turns")
       lo.polish_turns = v;
     else if (a == "--polish-shift")
       lo.polish_shift = std::atof(argv[i + 1]);
+    else if (a == "--polish-iterations")
+      lo.polish_iterations = v;
     else if (a == "--polish-rounds")
       lo.polish_rounds = v;
     else if (a == "--coarse-points")
@@ -474,6 +480,10 @@ int Run(int argc, char** argv) {
   out["dense"] = lo.detect.dense;
   out["verify_min_fitness"] = lo.verify_min_fitness;
   out["verify_max_free_space"] = lo.verify_max_free_space;
+  out["polish"] = {{"turns", lo.polish_turns},
+                   {"shift", lo.polish_shift},
+                   {"rounds", lo.polish_rounds},
+                   {"iterations", lo.polish_iterations}};
   out["scale_factor"] = lo.detect.scale_factor;
   out["min_neighbors"] = min_neighbors;
   out["joint_per_window"] = joint_per_window;

@@ -175,6 +175,62 @@ TEST(LocalizeBoxTest, PrunedYawStartsEndAtTheSamePose) {
   }
 }
 
+// The Kurt's error (cm, degrees) in a localization.
+std::pair<double, double> ErrorOf(const Fixture& f, const Localized& l) {
+  const Eigen::Isometry3d e = f.kurt->pose.inverse() * l.pose;
+  return {e.translation().norm() * 100, Degrees(e.linear())};
+}
+
+// Scan 4: one yaw start at heading 0, the Kurt turned by -72 degrees; the
+// upright fits end a quarter turn off (89 degrees); the polish's turns (a
+// quarter turn each way, a half turn) reach the truth. On scan 3 (the Kurt
+// 10 degrees from the start) the fit is right and the turns keep it.
+TEST(LocalizeBoxTest, PolishTurnsRecoverAFitAQuarterTurnOff) {
+  for (const uint64_t seed : {4, 3}) {
+    Fixture f = MakeFixture(seed);
+    ASSERT_GE(f.view, 0);
+    LocalizeOptions o;
+    o.floor_height = 0;
+    EXPECT_EQ(o.polish_turns, 3);
+    o.yaw_starts = o.refined_starts = o.coarse_survivors = 1;
+    o.polish_shift = 0;
+    o.polish_turns = 0;
+    const auto [t0, r0] = ErrorOf(f, LocalizeFixtureBox(f, o));
+    o.polish_turns = 3;
+    const auto [t1, r1] = ErrorOf(f, LocalizeFixtureBox(f, o));
+    if (seed == 4) {
+      EXPECT_GT(r0, 80);
+    } else {
+      EXPECT_LT(r0, 2) << "seed " << seed;
+    }
+    EXPECT_LT(t1, 1) << "seed " << seed;
+    EXPECT_LT(r1, 2) << "seed " << seed;
+  }
+}
+
+// Scan 10: with a fine ICP that starts at its 2 cm floor and two upright
+// iterations per start (one layer), the fit stops 8 degrees off; shifting
+// it by 3 cm along the Kurt's axes and refining, up to four rounds, walks
+// it to within 1 cm and 2 degrees.
+TEST(LocalizeBoxTest, PolishShiftsWalkAShortRangeFitToTheTruth) {
+  Fixture f = MakeFixture(10);
+  ASSERT_GE(f.view, 0);
+  LocalizeOptions o;
+  o.floor_height = 0;
+  o.retry_layers = 0;
+  o.polish_turns = 0;
+  o.fine.max_distance = o.fine.min_distance;
+  o.coarse.iterations = 2;
+  o.polish_shift = 0.03;
+  o.polish_rounds = 0;
+  const auto [t0, r0] = ErrorOf(f, LocalizeFixtureBox(f, o));
+  EXPECT_GT(r0, 5);
+  o.polish_rounds = 4;
+  const auto [t1, r1] = ErrorOf(f, LocalizeFixtureBox(f, o));
+  EXPECT_LT(t1, 1);
+  EXPECT_LT(r1, 2);
+}
+
 TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
   LocalizeOptions o;
   o.threads = 0;
@@ -189,6 +245,18 @@ TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
   o.coarse_prune_after = 0;
   EXPECT_EQ(o.Validate().message(), "localize coarse_prune_after must be >= 1");
   o.coarse_prune_after = 6;
+  o.polish_turns = 12;
+  EXPECT_EQ(o.Validate().message(), "localize polish_turns must be in [0, 11]");
+  o.polish_turns = 3;
+  o.polish_shift = -0.01;
+  EXPECT_EQ(o.Validate().message(), "localize polish_shift must be >= 0");
+  o.polish_shift = 0.03;
+  o.polish_rounds = 9;
+  EXPECT_EQ(o.Validate().message(), "localize polish_rounds must be in [0, 8]");
+  o.polish_rounds = 2;
+  o.polish_iterations = -1;
+  EXPECT_EQ(o.Validate().message(), "localize polish_iterations must be in [0, 10000]");
+  o.polish_iterations = 20;
   EXPECT_TRUE(o.Validate().ok());
 }
 
