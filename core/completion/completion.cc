@@ -106,9 +106,51 @@ cloud::Points Supported(const cloud::Points& points, const std::vector<int>& sou
   return kept.empty() ? points : kept;  // No consensus at all: keep what was seen.
 }
 
+// The indices of a cloud's finite points bucketed in cubes of `cell`
+// metres, for gathering the points near a box.
+class PointGrid {
+ public:
+  PointGrid(const cloud::Points& points, float cell) : cell_(cell) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (points[i].allFinite()) cells_[Key(points[i])].push_back(static_cast<uint32_t>(i));
+    }
+  }
+  // The points in the cells that the axis-aligned box [low, high] touches.
+  std::vector<uint32_t> Near(const Eigen::Vector3f& low, const Eigen::Vector3f& high) const {
+    std::vector<uint32_t> out;
+    const std::array<int64_t, 3> a = Key(low), b = Key(high);
+    for (int64_t x = a[0]; x <= b[0]; ++x) {
+      for (int64_t y = a[1]; y <= b[1]; ++y) {
+        for (int64_t z = a[2]; z <= b[2]; ++z) {
+          const auto it = cells_.find({x, y, z});
+          if (it != cells_.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+        }
+      }
+    }
+    return out;
+  }
+
+ private:
+  std::array<int64_t, 3> Key(const Eigen::Vector3f& p) const {
+    return {static_cast<int64_t>(std::floor(p.x() / cell_)),
+            static_cast<int64_t>(std::floor(p.y() / cell_)),
+            static_cast<int64_t>(std::floor(p.z() / cell_))};
+  }
+  float cell_;
+  std::map<std::array<int64_t, 3>, std::vector<uint32_t>> cells_;
+};
+
+// Metres a context point may lie beyond its entity's box along the normal.
+constexpr float kContextDepth = 0.1f;
+// Metres: the cells of the grid that contexts are gathered from.
+constexpr float kGridCell = 0.5f;
+// Members of a sub-class whose free space a context is checked in.
+constexpr size_t kContextMembers = 4;
+
 // What Complete works on: the entities and their points.
 struct Work {
   const cloud::Points& points;
+  const std::vector<int32_t>& labels;
   const Options& options;
   std::vector<Entity> entities;
   std::vector<cloud::Points> entity_points;
@@ -154,6 +196,54 @@ struct Work {
   }
   std::vector<Prototype> prototypes;
   std::unique_ptr<FreeSpace> free_space;  // With a viewpoint and free_space.margin > 0.
+  std::unique_ptr<PointGrid> grid;        // Of all points, with free space and visibility.
+  std::vector<cloud::Points> context;     // Per entity (Options::max_context_free).
+
+  bool CheckVisibility() const { return grid != nullptr; }
+
+  // Entity e's context (Options::context_ring), voxel-averaged.
+  cloud::Points Context(int e) const {
+    const OrientedBox& box = entities[e].box;
+    const float ring = static_cast<float>(options.context_ring);
+    const Eigen::Vector3f half = box.size / 2 + Eigen::Vector3f(ring, ring, kContextDepth);
+    const Eigen::Vector3f reach = box.frame.linear().cwiseAbs() * half;
+    const Eigen::Vector3f centre = box.frame.translation();
+    const Eigen::Isometry3f to_box = box.frame.inverse();
+    cloud::Points out;
+    for (uint32_t i : grid->Near(centre - reach, centre + reach)) {
+      if (labels[i] == entities[e].label) continue;
+      const Eigen::Vector3f l = (to_box * points[i]).cwiseAbs();
+      if ((l.array() > half.array()).any()) continue;
+      if (l.x() <= box.size[0] / 2 && l.y() <= box.size[1] / 2) continue;  // In the opening.
+      out.push_back(points[i]);
+    }
+    return VoxelAverage(out, options.match.voxel);
+  }
+
+  // Whether entity e, moved into the reference's frame by `to_reference`,
+  // may join the members `group` (Options::max_context_free): at most that
+  // share of its context lies in free space at the up to kContextMembers
+  // members nearest it. True without visibility checks, context or members.
+  bool Visible(int e, const Eigen::Isometry3f& to_reference, const std::vector<int>& group) const {
+    if (!CheckVisibility() || context[e].empty() || group.empty()) return true;
+    std::vector<std::pair<float, int>> near;
+    const Eigen::Vector3f at = entities[e].box.frame.translation();
+    for (int f : group) {
+      if (f != e) near.emplace_back((entities[f].box.frame.translation() - at).squaredNorm(), f);
+    }
+    std::sort(near.begin(), near.end());
+    near.resize(std::min(near.size(), kContextMembers));
+    if (near.empty()) return true;
+    std::vector<Eigen::Isometry3f> placements;
+    for (const auto& [d, f] : near) placements.push_back(entities[f].prototype_to_entity);
+    cloud::Points moved;
+    for (const auto& p : context[e]) moved.push_back(to_reference * p);
+    const std::vector<bool> free =
+        PrototypeInFreeSpace(*free_space, moved, std::vector<int>(moved.size(), -1), placements);
+    const auto through = std::count(free.begin(), free.end(), true);
+    return static_cast<double>(through) <=
+           options.max_context_free * static_cast<double>(moved.size());
+  }
 
   void AddEntity(int32_t label, std::vector<uint32_t> indices) {
     Entity e;
@@ -238,17 +328,36 @@ struct Work {
         multi.push_back(&cluster);
       }
     }
+    if (CheckVisibility() && !multi.empty()) {
+      std::vector<int> all;
+      for (const auto& cluster : clusters) all.insert(all.end(), cluster.begin(), cluster.end());
+      ForEachIndex(all.size(), [&](size_t i) { context[all[i]] = Context(all[i]); });
+    }
     std::vector<std::vector<int>> groups(multi.size());
     std::vector<std::unique_ptr<MatchTarget>> targets(multi.size());
     ForEachIndex(multi.size(), [&](size_t s) {
       RegisterSubclass(*multi[s], refs[s], groups[s]);
       targets[s] = Target(groups[s]);
     });
-    if (options.refit_share > 0) {
+    if (CheckVisibility() && options.nest_clusters) Nest(groups, targets, lone);
+    if (options.refit_share > 0 || CheckVisibility()) {
       std::vector<size_t> changed;
       for (size_t s = 0; s < groups.size(); ++s) {
+        std::vector<char> poor_member(groups[s].size());
+        ForEachIndex(groups[s].size(), [&](size_t k) {
+          const int e = groups[s][k];
+          if (k == 0) return;
+          std::vector<int> others = groups[s];
+          others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
+          poor_member[k] = entities[e].inlier_share < options.refit_share ||
+                           !Visible(e, entities[e].prototype_to_entity.inverse(), others);
+        });
+        std::vector<int> poor_ids;
+        for (size_t k = 0; k < groups[s].size(); ++k) {
+          if (poor_member[k]) poor_ids.push_back(groups[s][k]);
+        }
         const auto poor = [&](int e) {
-          return e != groups[s].front() && entities[e].inlier_share < options.refit_share;
+          return std::find(poor_ids.begin(), poor_ids.end(), e) != poor_ids.end();
         };
         const auto cut = std::stable_partition(groups[s].begin(), groups[s].end(),
                                                [&](int e) { return !poor(e); });
@@ -268,6 +377,9 @@ struct Work {
         // A reference the entity cannot fit well enough cannot take it.
         if (targets[r]->MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
         const Match m = targets[r]->Align(match_points[e], entities[e].box);
+        if (m.inlier_share >= options.min_inlier_share &&
+            !Visible(e, m.entity_to_reference, groups[r]))
+          continue;
         if (joins[i].first < 0 || m.inlier_share > joins[i].second.inlier_share)
           joins[i] = {static_cast<int>(r), m};
       }
@@ -288,6 +400,53 @@ struct Work {
     }
     groups.insert(groups.end(), singles.begin(), singles.end());
     return groups;
+  }
+
+  // Options::nest_clusters: the sub-classes `groups` (registered, reference
+  // first; `targets` theirs), larger reference boxes first, each dissolved
+  // into `lone` (emptied, its target dropped) when its reference fits a
+  // kept one of a larger reference box.
+  void Nest(std::vector<std::vector<int>>& groups,
+            std::vector<std::unique_ptr<MatchTarget>>& targets, std::vector<int>& lone) const {
+    const auto area = [&](size_t s) {
+      const Eigen::Vector3f& size = entities[groups[s].front()].box.size;
+      return size[0] * size[1];
+    };
+    std::vector<size_t> order(groups.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return area(a) > area(b); });
+    std::vector<size_t> kept;
+    for (size_t s : order) {
+      const int ref = groups[s].front();
+      std::vector<char> fits(kept.size(), 0);
+      ForEachIndex(kept.size(), [&](size_t k) {
+        const size_t t = kept[k];
+        if (!(area(t) > area(s)) ||
+            targets[t]->MaxInlierShare(match_points[ref]) < options.min_inlier_share)
+          return;
+        const Match m = targets[t]->Align(match_points[ref], entities[ref].box);
+        fits[k] = m.inlier_share >= options.min_inlier_share &&
+                  Visible(ref, m.entity_to_reference, groups[t]);
+      });
+      if (std::find(fits.begin(), fits.end(), 1) == fits.end()) {
+        kept.push_back(s);
+        continue;
+      }
+      lone.insert(lone.end(), groups[s].begin(), groups[s].end());
+      groups[s].clear();
+    }
+    size_t out = 0;
+    for (size_t s = 0; s < groups.size(); ++s) {
+      if (groups[s].empty()) continue;
+      if (out != s) {
+        groups[out] = std::move(groups[s]);
+        targets[out] = std::move(targets[s]);
+      }
+      ++out;
+    }
+    groups.resize(out);
+    targets.resize(out);
   }
 
   void Place(int e, const Match& m) {
@@ -421,6 +580,11 @@ absl::Status Options::Validate() const {
   if (!(match.fine_distance > 0))
     return absl::InvalidArgumentError("fine_distance must be > 0 metres");
   if (match.passes < 1) return absl::InvalidArgumentError("passes must be >= 1");
+  if (!(context_ring > 0)) return absl::InvalidArgumentError("context_ring must be > 0 metres");
+  if (!(max_context_free >= 0 && max_context_free <= 1))
+    return absl::InvalidArgumentError("max_context_free must be in [0, 1]");
+  if (nest_clusters != 0 && nest_clusters != 1)
+    return absl::InvalidArgumentError("nest_clusters must be 0 or 1");
   if (!(veil_angle > 0 && veil_angle <= 90))
     return absl::InvalidArgumentError("veil_angle must be in (0, 90] degrees");
   if (!(mixed_pixel_tolerance >= 0))
@@ -465,6 +629,9 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"passes", &o.match.passes},
       {"fine_rotation", &o.match.fine_rotation},
       {"rotation_prior", &o.match.rotation_prior},
+      {"context_ring", &o.context_ring},
+      {"max_context_free", &o.max_context_free},
+      {"nest_clusters", &o.nest_clusters},
       {"veil_angle", &o.veil_angle},
       {"mixed_pixel_tolerance", &o.mixed_pixel_tolerance},
       {"mixed_pixel_beams", &o.mixed_pixel_beams},
@@ -509,7 +676,7 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}, {}, {}, {}, {}, {}};
+  Work w{points, labels, options, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
   if (options.viewpoint && options.mixed_pixel_tolerance > 0) {
     std::vector<bool> tested(points.size(), false);
     for (const auto& region : *regions) {
@@ -524,6 +691,10 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   }
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
   w.ChooseBoxPlanes();
+  if (w.free_space && options.max_context_free < 1) {
+    w.grid = std::make_unique<PointGrid>(points, kGridCell);
+    w.context.resize(w.entities.size());
+  }
   result.seconds["entities"] = Since(start);
 
   start = Clock::now();

@@ -64,6 +64,29 @@ struct Options {
   // adjusted Rand index 0.886 / 0.936 / 0.919; 0.8 (min_inlier_share)
   // moved complete windows that fit their row at 0.77 out (0.858).
   double refit_share = 0.4;
+  // Visibility of joins (beyond the paper; with a viewpoint and
+  // free_space.margin > 0). An entity's context is the scan's points of
+  // other classes within context_ring metres around its box in its plane
+  // and within its depth extent (plus 0.1 m, so an occluder in front stays
+  // out): for a window, the wall around its opening. An entity placed at
+  // another's pose moves its context there too, and the context of a true
+  // match lands where the scan saw a surface; a single window placed on
+  // one half of a double one puts the wall beside it into the double's
+  // opening, where the beams went on (free_space.h). A join is refused when
+  // more than max_context_free of the context (voxel-averaged at the match
+  // voxel), placed at the (up to 4) members of the sub-class nearest the
+  // entity, lies in free space at most of them: an entity alone in feature
+  // space joining a sub-class; a member staying in its feature cluster
+  // (else it is matched like an entity alone, as for refit_share); and,
+  // with nest_clusters 1, a feature cluster whose reference fits the
+  // registered members of a cluster with a larger reference box (inlier
+  // share at least min_inlier_share), which is then dissolved and its
+  // members matched like entities alone: the pieces of occluded windows of
+  // several kinds, of similar size, cluster in feature space around a
+  // piece as reference. max_context_free 1: off (and no nesting).
+  double context_ring = 0.3;
+  double max_context_free = 1;
+  int nest_clusters = 0;
   // The sensor position (world), when the cloud comes from one viewpoint
   // (the cloud's sensor origin). Then points whose surface normal (PCA of
   // their 10 nearest entity points) is more than veil_angle degrees from
@@ -106,7 +129,8 @@ struct Options {
   absl::Status Validate() const;  // Names the first bad field.
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
-  // fine_distance, passes, fine_rotation, rotation_prior, veil_angle, mixed_pixel_tolerance,
+  // fine_distance, passes, fine_rotation, rotation_prior, context_ring, max_context_free,
+  // nest_clusters, veil_angle, mixed_pixel_tolerance,
   // mixed_pixel_beams, min_inlier_share, refit_share, free_space_margin, free_space_beams,
   // prototype_voxel, prototype_support,
   // support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad values are
