@@ -339,25 +339,11 @@ struct Work {
       RegisterSubclass(*multi[s], refs[s], groups[s]);
       targets[s] = Target(groups[s]);
     });
-    if (CheckVisibility() && options.nest_clusters) Nest(groups, targets, lone);
-    if (options.refit_share > 0 || CheckVisibility()) {
+    if (options.refit_share > 0) {
       std::vector<size_t> changed;
       for (size_t s = 0; s < groups.size(); ++s) {
-        std::vector<char> poor_member(groups[s].size());
-        ForEachIndex(groups[s].size(), [&](size_t k) {
-          const int e = groups[s][k];
-          if (k == 0) return;
-          std::vector<int> others = groups[s];
-          others.erase(others.begin() + static_cast<std::ptrdiff_t>(k));
-          poor_member[k] = entities[e].inlier_share < options.refit_share ||
-                           !Visible(e, entities[e].prototype_to_entity.inverse(), others);
-        });
-        std::vector<int> poor_ids;
-        for (size_t k = 0; k < groups[s].size(); ++k) {
-          if (poor_member[k]) poor_ids.push_back(groups[s][k]);
-        }
         const auto poor = [&](int e) {
-          return std::find(poor_ids.begin(), poor_ids.end(), e) != poor_ids.end();
+          return e != groups[s].front() && entities[e].inlier_share < options.refit_share;
         };
         const auto cut = std::stable_partition(groups[s].begin(), groups[s].end(),
                                                [&](int e) { return !poor(e); });
@@ -376,12 +362,9 @@ struct Work {
       for (size_t r = 0; r < targets.size(); ++r) {
         // A reference the entity cannot fit well enough cannot take it.
         if (targets[r]->MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
-        const Match m = targets[r]->Align(match_points[e], entities[e].box);
-        if (m.inlier_share >= options.min_inlier_share &&
-            !Visible(e, m.entity_to_reference, groups[r]))
-          continue;
-        if (joins[i].first < 0 || m.inlier_share > joins[i].second.inlier_share)
-          joins[i] = {static_cast<int>(r), m};
+        const std::optional<Match> m = VisibleMatch(*targets[r], e, groups[r]);
+        if (m && (joins[i].first < 0 || m->inlier_share > joins[i].second.inlier_share))
+          joins[i] = {static_cast<int>(r), *m};
       }
     });
     std::vector<std::vector<int>> singles;
@@ -402,51 +385,20 @@ struct Work {
     return groups;
   }
 
-  // Options::nest_clusters: the sub-classes `groups` (registered, reference
-  // first; `targets` theirs), larger reference boxes first, each dissolved
-  // into `lone` (emptied, its target dropped) when its reference fits a
-  // kept one of a larger reference box.
-  void Nest(std::vector<std::vector<int>>& groups,
-            std::vector<std::unique_ptr<MatchTarget>>& targets, std::vector<int>& lone) const {
-    const auto area = [&](size_t s) {
-      const Eigen::Vector3f& size = entities[groups[s].front()].box.size;
-      return size[0] * size[1];
-    };
-    std::vector<size_t> order(groups.size());
-    std::iota(order.begin(), order.end(), 0);
-    std::stable_sort(order.begin(), order.end(),
-                     [&](size_t a, size_t b) { return area(a) > area(b); });
-    std::vector<size_t> kept;
-    for (size_t s : order) {
-      const int ref = groups[s].front();
-      std::vector<char> fits(kept.size(), 0);
-      ForEachIndex(kept.size(), [&](size_t k) {
-        const size_t t = kept[k];
-        if (!(area(t) > area(s)) ||
-            targets[t]->MaxInlierShare(match_points[ref]) < options.min_inlier_share)
-          return;
-        const Match m = targets[t]->Align(match_points[ref], entities[ref].box);
-        fits[k] = m.inlier_share >= options.min_inlier_share &&
-                  Visible(ref, m.entity_to_reference, groups[t]);
-      });
-      if (std::find(fits.begin(), fits.end(), 1) == fits.end()) {
-        kept.push_back(s);
-        continue;
-      }
-      lone.insert(lone.end(), groups[s].begin(), groups[s].end());
-      groups[s].clear();
+  // The pose of entity e on `target` (of the registered members `group`):
+  // without visibility checks Align's (the caller compares its inlier
+  // share with min_inlier_share); with them the best of Align's
+  // candidates with an inlier share of at least min_inlier_share whose
+  // context is Visible there, or none.
+  std::optional<Match> VisibleMatch(const MatchTarget& target, int e,
+                                    const std::vector<int>& group) const {
+    if (!CheckVisibility()) return target.Align(match_points[e], entities[e].box);
+    const std::vector<Match> candidates = target.Candidates(match_points[e], entities[e].box);
+    for (const Match& m : candidates) {
+      if (m.inlier_share >= options.min_inlier_share && Visible(e, m.entity_to_reference, group))
+        return m;
     }
-    size_t out = 0;
-    for (size_t s = 0; s < groups.size(); ++s) {
-      if (groups[s].empty()) continue;
-      if (out != s) {
-        groups[out] = std::move(groups[s]);
-        targets[out] = std::move(targets[s]);
-      }
-      ++out;
-    }
-    groups.resize(out);
-    targets.resize(out);
+    return std::nullopt;
   }
 
   void Place(int e, const Match& m) {
@@ -583,8 +535,6 @@ absl::Status Options::Validate() const {
   if (!(context_ring > 0)) return absl::InvalidArgumentError("context_ring must be > 0 metres");
   if (!(max_context_free >= 0 && max_context_free <= 1))
     return absl::InvalidArgumentError("max_context_free must be in [0, 1]");
-  if (nest_clusters != 0 && nest_clusters != 1)
-    return absl::InvalidArgumentError("nest_clusters must be 0 or 1");
   if (!(veil_angle > 0 && veil_angle <= 90))
     return absl::InvalidArgumentError("veil_angle must be in (0, 90] degrees");
   if (!(mixed_pixel_tolerance >= 0))
@@ -631,7 +581,6 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"rotation_prior", &o.match.rotation_prior},
       {"context_ring", &o.context_ring},
       {"max_context_free", &o.max_context_free},
-      {"nest_clusters", &o.nest_clusters},
       {"veil_angle", &o.veil_angle},
       {"mixed_pixel_tolerance", &o.mixed_pixel_tolerance},
       {"mixed_pixel_beams", &o.mixed_pixel_beams},

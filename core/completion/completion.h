@@ -54,7 +54,12 @@ struct Options {
   // docs/benchmarks/completion.sh).
   double subclass_threshold = 0.25;
   MatchOptions match;
-  double min_inlier_share = 0.8;  // To join a sub-class by matching, in (0, 1].
+  // To join a sub-class by matching, in (0, 1]. Development seeds 1-6
+  // with max_context_free 0.1: 0.7 / 0.75 / 0.8 gave completeness 0.583 /
+  // 0.583 / 0.540, accuracy 0.588 / 0.588 / 0.614; without the visibility
+  // check 0.75 and 0.8 gave the same figures (0.558, 0.584): the check
+  // refuses the wrong kinds that a lower threshold lets in.
+  double min_inlier_share = 0.75;
   // A member of a feature cluster that fits its cluster's reference with
   // an inlier share under refit_share is matched like an entity alone
   // (completion.cc Assign), in [0, 1]; 0: it stays. Occluded pieces of
@@ -67,26 +72,24 @@ struct Options {
   // Visibility of joins (beyond the paper; with a viewpoint and
   // free_space.margin > 0). An entity's context is the scan's points of
   // other classes within context_ring metres around its box in its plane
-  // and within its depth extent (plus 0.1 m, so an occluder in front stays
-  // out): for a window, the wall around its opening. An entity placed at
-  // another's pose moves its context there too, and the context of a true
-  // match lands where the scan saw a surface; a single window placed on
-  // one half of a double one puts the wall beside it into the double's
-  // opening, where the beams went on (free_space.h). A join is refused when
-  // more than max_context_free of the context (voxel-averaged at the match
-  // voxel), placed at the (up to 4) members of the sub-class nearest the
-  // entity, lies in free space at most of them: an entity alone in feature
-  // space joining a sub-class; a member staying in its feature cluster
-  // (else it is matched like an entity alone, as for refit_share); and,
-  // with nest_clusters 1, a feature cluster whose reference fits the
-  // registered members of a cluster with a larger reference box (inlier
-  // share at least min_inlier_share), which is then dissolved and its
-  // members matched like entities alone: the pieces of occluded windows of
-  // several kinds, of similar size, cluster in feature space around a
-  // piece as reference. max_context_free 1: off (and no nesting).
+  // and within its depth extent (plus 0.1 m, so that an occluder in front
+  // stays out): for a window, the wall around its opening. An entity
+  // placed at another's pose takes its context along, and the context of
+  // a true match lands where the scan saw a surface; a single window
+  // placed on one half of a double one puts the wall beside it into the
+  // double's opening, where the beams went on (free_space.h). An entity
+  // alone in feature space joins a sub-class only by a pose (of
+  // MatchTarget::Candidates) that leaves at most max_context_free of its
+  // context (voxel-averaged at the match voxel), placed at the (up to 4)
+  // members of the sub-class nearest the entity, in free space at most of
+  // them. 1: off. Development seeds 1-6 of the facade experiment (amn on
+  // one thread, min_inlier_share 0.75; off / 0.1 / 0.15 / 0.2):
+  // completeness 0.558 / 0.583 / 0.583 / 0.573, accuracy 0.584 / 0.588 /
+  // 0.588 / 0.581, adjusted Rand index 0.925 / 0.930 / 0.930 / 0.930.
+  // Checking the members kept in their feature cluster too moved
+  // misplaced ones out but lowered the index to 0.89.
   double context_ring = 0.3;
-  double max_context_free = 1;
-  int nest_clusters = 0;
+  double max_context_free = 0.1;
   // The sensor position (world), when the cloud comes from one viewpoint
   // (the cloud's sensor origin). Then points whose surface normal (PCA of
   // their 10 nearest entity points) is more than veil_angle degrees from

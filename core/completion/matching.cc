@@ -315,6 +315,11 @@ MatchTarget::~MatchTarget() = default;
 MatchTarget::MatchTarget(MatchTarget&&) noexcept = default;
 
 Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) const {
+  return Candidates(entity, box).front();
+}
+
+std::vector<Match> MatchTarget::Candidates(const cloud::Points& entity,
+                                           const OrientedBox& box) const {
   const Impl& m = *impl_;
   const Cloud::Ptr source = Voxelized(entity, m.options.voxel);
   const Cloud::Ptr fine_source = Voxelized(entity, m.options.voxel / 3);
@@ -364,16 +369,14 @@ Match MatchTarget::Align(const cloud::Points& entity, const OrientedBox& box) co
     }
     refined[i] = {refined_score, Match{t, share, rms}};
   });
-  Match best;
-  double best_score = -1;
-  for (const auto& [refined_score, match] : refined) {
-    if (refined_score > best_score + 1e-9 ||
-        (std::abs(refined_score - best_score) <= 1e-9 && match.rms < best.rms)) {
-      best_score = refined_score;
-      best = match;
-    }
-  }
-  return best;
+  std::stable_sort(refined.begin(), refined.end(), [](const auto& a, const auto& b) {
+    return a.first > b.first + 1e-9 ||
+           (std::abs(a.first - b.first) <= 1e-9 && a.second.rms < b.second.rms);
+  });
+  std::vector<Match> out;
+  for (const auto& [refined_score, match] : refined) out.push_back(match);
+  if (out.empty()) out.emplace_back();
+  return out;
 }
 
 Match MatchTarget::Refine(const cloud::Points& entity,

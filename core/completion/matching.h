@@ -87,6 +87,10 @@ class MatchTarget {
   // Starts are scored and refined on all cores (parallel.h); the result
   // does not depend on the threads.
   Match Align(const cloud::Points& entity, const OrientedBox& box) const;
+  // Every refined start's result, the best first (what Align returns):
+  // for a caller that can rule poses out by other evidence (completion.h
+  // max_context_free). At least one.
+  std::vector<Match> Candidates(const cloud::Points& entity, const OrientedBox& box) const;
   // The point-to-plane refinement alone (full pose, correspondences up to
   // twice and then once fine_distance), from `entity_to_reference`.
   Match Refine(const cloud::Points& entity, const Eigen::Isometry3f& entity_to_reference) const;

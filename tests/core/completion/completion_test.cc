@@ -177,6 +177,49 @@ TEST(Complete, VeilPointsStayOutOfThePrototypes) {
   EXPECT_GT(s.points.size(), niche_points);
 }
 
+// Visibility of joins: a single niche fits one half of a double one (its
+// back, top, bottom and one reveal lie on the double's), so it joins the
+// doubles' sub-class by matching alone; placed there, the wall beside it
+// lands in the double's opening, where the beams from the viewpoint went
+// on to the back, and the check keeps it out.
+TEST(Complete, ASingleNicheDoesNotJoinDoublesWhereItsWallWouldBlockTheirOpening) {
+  Scene s;
+  s.niches = {{-5, 1.5, 1.8}, {-2.5, 1.5, 1.8}, {0, 1.5, 1.8}, {2.5, 1.5, 1.0}};
+  for (const Niche& n : s.niches) {
+    for (const auto& p : NichePoints(n, 0.02f, false)) {
+      s.points.push_back(p);
+      s.labels.push_back(kWindow);
+    }
+  }
+  for (float x = -6.5f; x <= 4; x += 0.05f) {
+    for (float z = 0; z <= 3; z += 0.05f) {
+      const bool in_hole = std::any_of(s.niches.begin(), s.niches.end(), [&](const Niche& n) {
+        return std::abs(x - n.x) < n.width / 2 + 0.03f && std::abs(z - n.z) < 0.73f;
+      });
+      if (in_hole) continue;
+      s.points.emplace_back(x, -0.01f, z);
+      s.labels.push_back(kWall);
+    }
+  }
+  Options options;
+  options.viewpoint = Eigen::Vector3f(-1, -8, 1.5);
+  for (const double max_free : {1.0, 0.1}) {
+    options.max_context_free = max_free;
+    auto result = Complete(s.points, s.labels, {kWindow}, options);
+    ASSERT_TRUE(result.ok()) << result.status();
+    ASSERT_EQ(result->entities.size(), 4u);
+    std::vector<int> subclass(4, -1);
+    for (const Entity& e : result->entities) subclass[NicheOf(s, e)] = e.subclass;
+    EXPECT_EQ(subclass[0], subclass[1]);
+    EXPECT_EQ(subclass[0], subclass[2]);
+    if (max_free < 1) {
+      EXPECT_NE(subclass[3], subclass[0]) << "the single joined the doubles";
+    } else {
+      EXPECT_EQ(subclass[3], subclass[0]) << "without the check the single fits a double";
+    }
+  }
+}
+
 TEST(Complete, AClassOfOneEntityKeepsItsOwnShape) {
   const Scene s = MakeScene();
   auto result = Complete(s.points, s.labels, {kWall}, Options());
@@ -211,9 +254,10 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
               ::testing::HasSubstr("iso_fraction"));
   EXPECT_THAT(Options::FromParameters({{"nosuch", "1"}}).status().message(),
               ::testing::HasSubstr("nosuch"));
-  for (const char* key : {"veil_angle", "fine_rotation", "passes", "prototype_support",
-                          "support_radius", "fine_distance", "mixed_pixel_tolerance",
-                          "mixed_pixel_beams", "refit_share", "rotation_prior"}) {
+  for (const char* key :
+       {"veil_angle", "fine_rotation", "passes", "prototype_support", "support_radius",
+        "fine_distance", "mixed_pixel_tolerance", "mixed_pixel_beams", "refit_share",
+        "rotation_prior", "context_ring", "max_context_free"}) {
     EXPECT_THAT(Options::FromParameters({{key, "-1"}}).status().message(),
                 ::testing::HasSubstr(key));
   }
@@ -221,12 +265,16 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
   EXPECT_FALSE(Options::FromParameters({{"fine_rotation", "2"}}).ok());
   EXPECT_FALSE(Options::FromParameters({{"refit_share", "1.5"}}).ok());
   EXPECT_FALSE(Options::FromParameters({{"mixed_pixel_beams", "0"}}).ok());
+  EXPECT_FALSE(Options::FromParameters({{"max_context_free", "1.5"}}).ok());
+  EXPECT_FALSE(Options::FromParameters({{"context_ring", "0"}}).ok());
   auto parsed = Options::FromParameters({{"min_points", "12"},
                                          {"mesh_cell", "0.03"},
                                          {"refit_share", "0.6"},
                                          {"rotation_prior", "0"},
                                          {"mixed_pixel_tolerance", "0.02"},
-                                         {"mixed_pixel_beams", "2"}});
+                                         {"mixed_pixel_beams", "2"},
+                                         {"context_ring", "0.5"},
+                                         {"max_context_free", "0.2"}});
   ASSERT_TRUE(parsed.ok()) << parsed.status();
   EXPECT_EQ(parsed->min_points, 12);
   EXPECT_DOUBLE_EQ(parsed->mesh.cell, 0.03);
@@ -234,6 +282,8 @@ TEST(Complete, RejectsBadInputWithClearErrors) {
   EXPECT_DOUBLE_EQ(parsed->match.rotation_prior, 0);
   EXPECT_DOUBLE_EQ(parsed->mixed_pixel_tolerance, 0.02);
   EXPECT_DOUBLE_EQ(parsed->mixed_pixel_beams, 2);
+  EXPECT_DOUBLE_EQ(parsed->context_ring, 0.5);
+  EXPECT_DOUBLE_EQ(parsed->max_context_free, 0.2);
 }
 
 // A long wall on a capped grid: the cells grow far beyond sigma and the
