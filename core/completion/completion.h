@@ -133,7 +133,7 @@ struct Options {
   // Keys: tolerance, min_points, plane_distance, subclass_threshold, match_voxel,
   // icp_distance, icp_iterations, inlier_distance, refined_starts,
   // fine_distance, passes, fine_rotation, rotation_prior, context_ring, max_context_free,
-  // nest_clusters, veil_angle, mixed_pixel_tolerance,
+  // veil_angle, mixed_pixel_tolerance,
   // mixed_pixel_beams, min_inlier_share, refit_share, free_space_margin, free_space_beams,
   // prototype_voxel, prototype_support,
   // support_radius, mesh_cell, mesh_sigma, iso_fraction. Unknown keys and bad values are
