@@ -106,9 +106,51 @@ cloud::Points Supported(const cloud::Points& points, const std::vector<int>& sou
   return kept.empty() ? points : kept;  // No consensus at all: keep what was seen.
 }
 
+// The indices of a cloud's finite points bucketed in cubes of `cell`
+// metres, for gathering the points near a box.
+class PointGrid {
+ public:
+  PointGrid(const cloud::Points& points, float cell) : cell_(cell) {
+    for (size_t i = 0; i < points.size(); ++i) {
+      if (points[i].allFinite()) cells_[Key(points[i])].push_back(static_cast<uint32_t>(i));
+    }
+  }
+  // The points in the cells that the axis-aligned box [low, high] touches.
+  std::vector<uint32_t> Near(const Eigen::Vector3f& low, const Eigen::Vector3f& high) const {
+    std::vector<uint32_t> out;
+    const std::array<int64_t, 3> a = Key(low), b = Key(high);
+    for (int64_t x = a[0]; x <= b[0]; ++x) {
+      for (int64_t y = a[1]; y <= b[1]; ++y) {
+        for (int64_t z = a[2]; z <= b[2]; ++z) {
+          const auto it = cells_.find({x, y, z});
+          if (it != cells_.end()) out.insert(out.end(), it->second.begin(), it->second.end());
+        }
+      }
+    }
+    return out;
+  }
+
+ private:
+  std::array<int64_t, 3> Key(const Eigen::Vector3f& p) const {
+    return {static_cast<int64_t>(std::floor(p.x() / cell_)),
+            static_cast<int64_t>(std::floor(p.y() / cell_)),
+            static_cast<int64_t>(std::floor(p.z() / cell_))};
+  }
+  float cell_;
+  std::map<std::array<int64_t, 3>, std::vector<uint32_t>> cells_;
+};
+
+// Metres a context point may lie beyond its entity's box along the normal.
+constexpr float kContextDepth = 0.1f;
+// Metres: the cells of the grid that contexts are gathered from.
+constexpr float kGridCell = 0.5f;
+// Members of a sub-class whose free space a context is checked in.
+constexpr size_t kContextMembers = 4;
+
 // What Complete works on: the entities and their points.
 struct Work {
   const cloud::Points& points;
+  const std::vector<int32_t>& labels;
   const Options& options;
   std::vector<Entity> entities;
   std::vector<cloud::Points> entity_points;
@@ -154,6 +196,54 @@ struct Work {
   }
   std::vector<Prototype> prototypes;
   std::unique_ptr<FreeSpace> free_space;  // With a viewpoint and free_space.margin > 0.
+  std::unique_ptr<PointGrid> grid;        // Of all points, with free space and visibility.
+  std::vector<cloud::Points> context;     // Per entity (Options::max_context_free).
+
+  bool CheckVisibility() const { return grid != nullptr; }
+
+  // Entity e's context (Options::context_ring), voxel-averaged.
+  cloud::Points Context(int e) const {
+    const OrientedBox& box = entities[e].box;
+    const float ring = static_cast<float>(options.context_ring);
+    const Eigen::Vector3f half = box.size / 2 + Eigen::Vector3f(ring, ring, kContextDepth);
+    const Eigen::Vector3f reach = box.frame.linear().cwiseAbs() * half;
+    const Eigen::Vector3f centre = box.frame.translation();
+    const Eigen::Isometry3f to_box = box.frame.inverse();
+    cloud::Points out;
+    for (uint32_t i : grid->Near(centre - reach, centre + reach)) {
+      if (labels[i] == entities[e].label) continue;
+      const Eigen::Vector3f l = (to_box * points[i]).cwiseAbs();
+      if ((l.array() > half.array()).any()) continue;
+      if (l.x() <= box.size[0] / 2 && l.y() <= box.size[1] / 2) continue;  // In the opening.
+      out.push_back(points[i]);
+    }
+    return VoxelAverage(out, options.match.voxel);
+  }
+
+  // Whether entity e, moved into the reference's frame by `to_reference`,
+  // may join the members `group` (Options::max_context_free): at most that
+  // share of its context lies in free space at the up to kContextMembers
+  // members nearest it. True without visibility checks, context or members.
+  bool Visible(int e, const Eigen::Isometry3f& to_reference, const std::vector<int>& group) const {
+    if (!CheckVisibility() || context[e].empty() || group.empty()) return true;
+    std::vector<std::pair<float, int>> near;
+    const Eigen::Vector3f at = entities[e].box.frame.translation();
+    for (int f : group) {
+      if (f != e) near.emplace_back((entities[f].box.frame.translation() - at).squaredNorm(), f);
+    }
+    std::sort(near.begin(), near.end());
+    near.resize(std::min(near.size(), kContextMembers));
+    if (near.empty()) return true;
+    std::vector<Eigen::Isometry3f> placements;
+    for (const auto& [d, f] : near) placements.push_back(entities[f].prototype_to_entity);
+    cloud::Points moved;
+    for (const auto& p : context[e]) moved.push_back(to_reference * p);
+    const std::vector<bool> free =
+        PrototypeInFreeSpace(*free_space, moved, std::vector<int>(moved.size(), -1), placements);
+    const auto through = std::count(free.begin(), free.end(), true);
+    return static_cast<double>(through) <=
+           options.max_context_free * static_cast<double>(moved.size());
+  }
 
   void AddEntity(int32_t label, std::vector<uint32_t> indices) {
     Entity e;
@@ -238,6 +328,11 @@ struct Work {
         multi.push_back(&cluster);
       }
     }
+    if (CheckVisibility() && !multi.empty()) {
+      std::vector<int> all;
+      for (const auto& cluster : clusters) all.insert(all.end(), cluster.begin(), cluster.end());
+      ForEachIndex(all.size(), [&](size_t i) { context[all[i]] = Context(all[i]); });
+    }
     std::vector<std::vector<int>> groups(multi.size());
     std::vector<std::unique_ptr<MatchTarget>> targets(multi.size());
     ForEachIndex(multi.size(), [&](size_t s) {
@@ -267,9 +362,9 @@ struct Work {
       for (size_t r = 0; r < targets.size(); ++r) {
         // A reference the entity cannot fit well enough cannot take it.
         if (targets[r]->MaxInlierShare(match_points[e]) < options.min_inlier_share) continue;
-        const Match m = targets[r]->Align(match_points[e], entities[e].box);
-        if (joins[i].first < 0 || m.inlier_share > joins[i].second.inlier_share)
-          joins[i] = {static_cast<int>(r), m};
+        const std::optional<Match> m = VisibleMatch(*targets[r], e, groups[r]);
+        if (m && (joins[i].first < 0 || m->inlier_share > joins[i].second.inlier_share))
+          joins[i] = {static_cast<int>(r), *m};
       }
     });
     std::vector<std::vector<int>> singles;
@@ -288,6 +383,22 @@ struct Work {
     }
     groups.insert(groups.end(), singles.begin(), singles.end());
     return groups;
+  }
+
+  // The pose of entity e on `target` (of the registered members `group`):
+  // without visibility checks Align's (the caller compares its inlier
+  // share with min_inlier_share); with them the best of Align's
+  // candidates with an inlier share of at least min_inlier_share whose
+  // context is Visible there, or none.
+  std::optional<Match> VisibleMatch(const MatchTarget& target, int e,
+                                    const std::vector<int>& group) const {
+    if (!CheckVisibility()) return target.Align(match_points[e], entities[e].box);
+    const std::vector<Match> candidates = target.Candidates(match_points[e], entities[e].box);
+    for (const Match& m : candidates) {
+      if (m.inlier_share >= options.min_inlier_share && Visible(e, m.entity_to_reference, group))
+        return m;
+    }
+    return std::nullopt;
   }
 
   void Place(int e, const Match& m) {
@@ -421,6 +532,9 @@ absl::Status Options::Validate() const {
   if (!(match.fine_distance > 0))
     return absl::InvalidArgumentError("fine_distance must be > 0 metres");
   if (match.passes < 1) return absl::InvalidArgumentError("passes must be >= 1");
+  if (!(context_ring > 0)) return absl::InvalidArgumentError("context_ring must be > 0 metres");
+  if (!(max_context_free >= 0 && max_context_free <= 1))
+    return absl::InvalidArgumentError("max_context_free must be in [0, 1]");
   if (!(veil_angle > 0 && veil_angle <= 90))
     return absl::InvalidArgumentError("veil_angle must be in (0, 90] degrees");
   if (!(mixed_pixel_tolerance >= 0))
@@ -465,6 +579,8 @@ absl::StatusOr<Options> Options::FromParameters(const std::map<std::string, std:
       {"passes", &o.match.passes},
       {"fine_rotation", &o.match.fine_rotation},
       {"rotation_prior", &o.match.rotation_prior},
+      {"context_ring", &o.context_ring},
+      {"max_context_free", &o.max_context_free},
       {"veil_angle", &o.veil_angle},
       {"mixed_pixel_tolerance", &o.mixed_pixel_tolerance},
       {"mixed_pixel_beams", &o.mixed_pixel_beams},
@@ -509,7 +625,7 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   auto regions =
       FindEntities(points, labels, classes, options.tolerance, options.min_points, cancel);
   if (!regions.ok()) return regions.status();
-  Work w{points, options, {}, {}, {}, {}, {}, {}, {}, {}};
+  Work w{points, labels, options, {}, {}, {}, {}, {}, {}, {}, {}, {}, {}};
   if (options.viewpoint && options.mixed_pixel_tolerance > 0) {
     std::vector<bool> tested(points.size(), false);
     for (const auto& region : *regions) {
@@ -524,6 +640,10 @@ absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<i
   }
   for (auto& region : *regions) w.AddEntity(region.label, std::move(region.indices));
   w.ChooseBoxPlanes();
+  if (w.free_space && options.max_context_free < 1) {
+    w.grid = std::make_unique<PointGrid>(points, kGridCell);
+    w.context.resize(w.entities.size());
+  }
   result.seconds["entities"] = Since(start);
 
   start = Clock::now();
