@@ -498,24 +498,12 @@ absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
             [](const auto& a, const auto& b) { return a.first < b.first; });
   IcpResult best = coarse.front().second;
   double best_score = std::numeric_limits<double>::max();
-  for (size_t k = 0; k < std::min<size_t>(coarse.size(), o.refined_starts); ++k) {
-    auto fine = Icp(data, target, coarse[k].second.pose, fine_options, cancel);
-    if (!fine.ok()) {
-      if (fine.status().code() == absl::StatusCode::kCancelled) return fine.status();
-      continue;
-    }
-    if (const double sc = score(*fine, o.fine.min_distance); sc < best_score)
-      best_score = sc, best = *fine;
-  }
-  // Polish: the best fit turned and shifted in its own frame, each refined
-  // by the fine ICP; a better score takes over (shifts repeat from it).
-  IcpOptions polish_options = fine_options;
-  if (o.polish_iterations > 0) polish_options.iterations = o.polish_iterations;
-  const auto try_moves = [&](const std::vector<Eigen::Isometry3d>& moves) -> absl::StatusOr<bool> {
-    const IcpResult from = best;
+  // A fine ICP from each start; a better score takes over. true: one did.
+  const auto refine_from = [&](const std::vector<Eigen::Isometry3d>& starts_to_try,
+                               const IcpOptions& options) -> absl::StatusOr<bool> {
     bool improved = false;
-    for (const Eigen::Isometry3d& move : moves) {
-      auto r = Icp(data, target, move.inverse() * from.pose, polish_options, cancel);
+    for (const Eigen::Isometry3d& start : starts_to_try) {
+      auto r = Icp(data, target, start, options, cancel);
       if (!r.ok()) {
         if (r.status().code() == absl::StatusCode::kCancelled) return r.status();
         continue;
@@ -524,6 +512,20 @@ absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
         best_score = sc, best = *r, improved = true;
     }
     return improved;
+  };
+  std::vector<Eigen::Isometry3d> refined_starts;
+  for (size_t k = 0; k < std::min<size_t>(coarse.size(), o.refined_starts); ++k)
+    refined_starts.push_back(coarse[k].second.pose);
+  if (auto refined = refine_from(refined_starts, fine_options); !refined.ok())
+    return refined.status();
+  // Polish: the best fit turned and shifted in its own frame, each refined
+  // by the fine ICP; a better score takes over (shifts repeat from it).
+  IcpOptions polish_options = fine_options;
+  if (o.polish_iterations > 0) polish_options.iterations = o.polish_iterations;
+  const auto try_moves = [&](const std::vector<Eigen::Isometry3d>& moves) {
+    std::vector<Eigen::Isometry3d> moved;
+    for (const Eigen::Isometry3d& move : moves) moved.push_back(move.inverse() * best.pose);
+    return refine_from(moved, polish_options);
   };
   if (best_score < std::numeric_limits<double>::max()) {
     if (auto turned = try_moves(TurnMoves(o.polish_turns)); !turned.ok()) return turned.status();
