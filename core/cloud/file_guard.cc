@@ -95,6 +95,27 @@ std::streamoff ReadPcdHeader(std::ifstream& in, PcdHeader& h, bool& numbers_ok) 
   return -1;
 }
 
+// PCL's PCD reader goes on reading header lines after DATA (skipping
+// blank and comment lines) until one does not start with a keyword (it
+// compares prefixes), so a body whose first line does is parsed as header
+// and crashes it (found by fuzz/). True when the body starts so.
+bool BodyReadsAsHeader(std::ifstream& in, std::streamoff body) {
+  static const char* const kKeywords[] = {"VERSION",   "FIELDS", "COLUMNS", "SIZE",
+                                          "TYPE",      "COUNT",  "WIDTH",   "HEIGHT",
+                                          "VIEWPOINT", "POINTS", "DATA"};
+  in.clear();
+  in.seekg(body);
+  for (std::string line; std::getline(in, line);) {
+    if (in.tellg() > kMaxHeaderBytes) return false;
+    const std::vector<std::string> t = Tokens(line);
+    if (t.empty() || t[0][0] == '#') continue;
+    for (const char* keyword : kKeywords)
+      if (t[0].rfind(keyword, 0) == 0) return true;
+    return false;
+  }
+  return false;
+}
+
 // `needed`: the fewest bytes the body can have for the header to be true.
 absl::Status CheckPcdBody(const std::string& path, std::ifstream& in, std::streamoff body,
                           uint64_t needed) {
@@ -176,6 +197,7 @@ absl::Status CheckPcdHeader(const std::string& path) {
   }
   if (h.counts.empty()) h.counts.assign(h.fields, 1);
   if (h.counts.size() != h.fields) return bad("COUNT does not list one count per field");
+  if (BodyReadsAsHeader(in, body)) return bad("the data after DATA starts with a header keyword");
   uint64_t point_bytes = 0;
   uint64_t point_elements = 0;
   for (size_t i = 0; i < h.fields; ++i) {

@@ -153,6 +153,9 @@ TEST_F(IoTest, CorruptFilesAreInvalidArgumentNamingThePath) {
       {"unknown_line.pcd", std::string("RE7ON 0.7\nFIELDS x y\nSIZE 4 4\nTYPE F F\nCOUNT 1 1\n"
                                        "WIDTH 2\nPOINTS 2\nDATA binary\n") +
                                std::string(16, '\0')},
+      // PCL's reader parses a body line starting with a keyword as header
+      // (fuzz/regressions/cloud_readers/pcd_body_keyword).
+      {"body_keyword.pcd", pcd + "WIDTH 2\nHEIGHT 1\nDATA binary\n\nCOLUMNS x y\n"},
       {"bomb_binary.pcd", pcd + "WIDTH 4000000000\nHEIGHT 1\nDATA binary\n1234"},
       {"bomb_ascii.pcd", pcd + "WIDTH 400000000\nHEIGHT 1\nDATA ascii\n1\n2\n"},
       {"bomb_compressed.pcd",
