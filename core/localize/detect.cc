@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
@@ -180,12 +181,22 @@ std::vector<cv::Point> SimilarPositions(const std::vector<cv::Rect>& near, float
   return out;
 }
 
+// Whether a window spanning rows [top, top + height) of the image meets
+// the rows of one of `boxes`, each widened by half its height.
+bool MeetsRowsOf(const std::vector<cv::Rect>& boxes, int top, int height) {
+  return std::any_of(boxes.begin(), boxes.end(), [&](const cv::Rect& b) {
+    return top < b.y + b.height + b.height / 2 && top + height > b.y - b.height / 2;
+  });
+}
+
 // DetectWindows; with `near` (dense search only), a window is tested only
-// where it is similar to one of `near`.
-absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(const Cascade& full_a, const cv::Mat& image_a,
-                                                    const Cascade* full_b, const cv::Mat* image_b,
-                                                    const DetectOptions& o,
-                                                    const std::vector<cv::Rect>* near) {
+// where it is similar to one of `near`; with `rows_of`, only the rows of
+// windows that meet the rows of one of those boxes are searched (each row
+// as in the whole search).
+absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(
+    const Cascade& full_a, const cv::Mat& image_a, const Cascade* full_b, const cv::Mat* image_b,
+    const DetectOptions& o, const std::vector<cv::Rect>* near,
+    const std::vector<cv::Rect>* rows_of = nullptr) {
   if (absl::Status s = o.Validate(); !s.ok()) return s;
   Cascade storage_a, storage_b;
   const Cascade& a = Truncated(full_a, o.max_stages, &storage_a);
@@ -217,11 +228,13 @@ absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(const Cascade& full_a, const
   std::vector<cv::Rect> found;
   std::mutex mutex;
   std::vector<std::thread> pool;
+  // Scales are taken in turn, largest image first.
+  std::atomic<size_t> next{0};
   const int threads = std::min<int>(o.threads, std::max<size_t>(1, scales.size()));
   for (int t = 0; t < threads; ++t) {
-    pool.emplace_back([&, t] {
+    pool.emplace_back([&] {
       std::vector<cv::Rect> local;
-      for (size_t k = t; k < scales.size(); k += threads) {
+      for (size_t k = next++; k < scales.size(); k = next++) {
         const float f = scales[k];
         const cv::Size size(cvRound(image_a.cols / f), cvRound(image_a.rows / f));
         cv::Mat sa, sb;
@@ -248,7 +261,8 @@ absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(const Cascade& full_a, const
           }
           continue;
         }
-        for (int y = 0; y + a.height < size.height + 1; y += step)
+        for (int y = 0; y + a.height < size.height + 1; y += step) {
+          if (rows_of && !MeetsRowsOf(*rows_of, cvRound(y * f), window.height)) continue;
           for (int x = 0; x + a.width < size.width + 1; x += step) {
             const int result = fa.Run(x, y);
             if (result == 0 && !o.dense) x += step;  // Rejected by stage 0: OpenCV skips one.
@@ -256,6 +270,7 @@ absl::StatusOr<std::vector<cv::Rect>> SearchPyramid(const Cascade& full_a, const
             if (fb && !fb->Detects(x, y)) continue;
             local.emplace_back(cvRound(x * f), cvRound(y * f), window.width, window.height);
           }
+        }
       }
       std::lock_guard<std::mutex> lock(mutex);
       found.insert(found.end(), local.begin(), local.end());
@@ -425,13 +440,17 @@ absl::StatusOr<std::vector<Detection>> DetectJoint(const Cascade& a, const cv::M
       return absl::InvalidArgumentError("detect: the image must be a non-empty 8-bit grey image");
     return std::vector<Detection>{};
   }
-  auto second = Detect(b, image_b, options);
-  if (!second.ok()) return second.status();
+  std::vector<cv::Rect> first_boxes;
+  for (const Detection& d : *first) first_boxes.push_back(d.box);
+  auto second_windows = SearchPyramid(b, image_b, nullptr, nullptr, options, nullptr,
+                                      options.joint_rows_only ? &first_boxes : nullptr);
+  if (!second_windows.ok()) return second_windows.status();
+  const std::vector<Detection> second = GroupWindows(std::move(*second_windows), options);
   std::vector<Detection> out;
   for (const Detection& d : *first) {
     const Detection* best = nullptr;
     double best_overlap = options.joint_overlap;
-    for (const Detection& e : *second) {
+    for (const Detection& e : second) {
       const double i = (d.box & e.box).area(), u = d.box.area() + e.box.area() - i;
       if (u > 0 && i / u >= best_overlap) best_overlap = i / u, best = &e;
     }

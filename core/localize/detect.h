@@ -33,7 +33,8 @@
 // AND, either serially (default): a detection of the first cascade counts
 // when one of the second overlaps it (intersection over union >=
 // joint_overlap; the box is their average; the second cascade is not run
-// where the first found nothing), or interleaved per window
+// where the first found nothing, and by default only in the rows of the
+// first's detections), or interleaved per window
 // (joint_per_window): a window counts when both cascades accept it in their
 // images (or, joint_similar, when the other cascade accepts a similar
 // window: the two cascades seldom fire on the very same window of the
@@ -76,6 +77,11 @@ struct DetectOptions {
   // first's (the same windows, about 40 % less detection work).
   bool joint_similar = false;
   double joint_overlap = 0.4;  // (0, 1].
+  // Serial AND: the second cascade searches only the rows of windows that
+  // meet the rows of the first's detections (each widened by half its
+  // height; every searched row as in the whole search); false: the whole
+  // image.
+  bool joint_rows_only = true;
   absl::Status Validate() const;
 };
 

@@ -275,6 +275,35 @@ TEST(LocalizeJointCascadeTest, DenseSimilarPairingSearchesTheSecondCascadeNearTh
   EXPECT_EQ(Keys(*joint), Keys(GroupWindows(paired, o)));
 }
 
+// The second cascade searched in the rows of the first's detections only
+// gives what searching the whole image gives: blobs of the second image
+// in other rows (and one a few rows lower than the first's, so its windows
+// reach past the first's box) at every scale.
+TEST(LocalizeJointCascadeTest, SerialAndSearchesTheSecondCascadeInTheFirstsRowsOnly) {
+  const Cascade a = CentreCascade(1.0f);
+  DetectOptions o;
+  o.min_neighbors = 1;
+  const cv::Mat image_a = Blobs(1, {{20, 4}, {60, 8}});
+  const cv::Mat image_b = Blobs(2, {{22, 9}, {61, 8}, {40, 45}, {10, 50}});
+  o.joint_rows_only = false;
+  auto whole = DetectJoint(a, image_a, a, image_b, o);
+  o.joint_rows_only = true;
+  auto rows = DetectJoint(a, image_a, a, image_b, o);
+  ASSERT_TRUE(whole.ok() && rows.ok());
+  EXPECT_EQ(whole->size(), 2u);
+  EXPECT_EQ(Keys(*rows), Keys(*whole));
+  for (const double scale_factor : {1.05, 1.3}) {
+    o.scale_factor = scale_factor;
+    o.joint_rows_only = false;
+    whole = DetectJoint(a, image_a, a, image_b, o);
+    o.joint_rows_only = true;
+    rows = DetectJoint(a, image_a, a, image_b, o);
+    ASSERT_TRUE(whole.ok() && rows.ok());
+    EXPECT_FALSE(whole->empty());
+    EXPECT_EQ(Keys(*rows), Keys(*whole)) << scale_factor;
+  }
+}
+
 TEST(LocalizeJointCascadeTest, SerialAndNeedsOverlappingDetectionsOfBothCascades) {
   const Cascade a = CentreCascade(1.0f);
   DetectOptions o;
