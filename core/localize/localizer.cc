@@ -4,8 +4,10 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <map>
 #include <numbers>
+#include <numeric>
 #include <thread>
 
 #define PCL_NO_PRECOMPILE
@@ -96,6 +98,8 @@ absl::Status LocalizeOptions::Validate() const {
     return absl::InvalidArgumentError("localize verify_min_fitness must be in [0, 1]");
   if (!(verify_max_free_space >= 0 && verify_max_free_space <= 1))
     return absl::InvalidArgumentError("localize verify_max_free_space must be in [0, 1]");
+  if (!(same_object_share >= 0 && same_object_share <= 1))
+    return absl::InvalidArgumentError("localize same_object_share must be in [0, 1]");
   if (!(merge_distance >= 0))
     return absl::InvalidArgumentError("localize merge_distance must be >= 0");
   return absl::OkStatus();
@@ -539,15 +543,16 @@ absl::StatusOr<Fit> Match(const ClassModel& model, const cloud::Points& data,
   return Fit{true, best, best_score};
 }
 
-}  // namespace
+double RadiusOf(const ClassModel& model) {
+  return model.radius > 0 ? model.radius : ModelRadius(model.points);
+}
 
-absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
-                         const RenderedView& view, const LocalizeOptions& o,
-                         const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
-  auto t0 = Clock::now();
-  const double radius = model.radius > 0 ? model.radius : ModelRadius(model.points);
-  const Cast cast = CastBox(points, view, out->box, o, 1.5 * radius);
-  timings->raycast_ms += Ms(t0);
+// LocalizeBox on a box already cast.
+absl::Status LocalizeCast(const ClassModel& model, const cloud::Points& points,
+                          const RenderedView& view, const Cast& cast, const LocalizeOptions& o,
+                          const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
+  const double radius = RadiusOf(model);
+  Clock::time_point t0;
   // The chosen layer first; the box's other layers only while the best fit
   // scores worse than retry_score (an occluder or the background taken
   // for the object).
@@ -613,6 +618,76 @@ absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
   return absl::OkStatus();
 }
 
+// The chosen layer's point indices, sorted.
+std::vector<int> FirstLayer(const Cast& cast, const cloud::Points& points) {
+  cloud::Points layer;
+  std::vector<int> indices;
+  if (!cast.intervals.empty()) Select(cast, points, 0, &layer, &indices);
+  std::sort(indices.begin(), indices.end());
+  return indices;
+}
+
+size_t SharedCount(const std::vector<int>& a, const std::vector<int>& b) {
+  size_t shared = 0;
+  for (size_t i = 0, j = 0; i < a.size() && j < b.size();) {
+    if (a[i] < b[j])
+      ++i;
+    else if (b[j] < a[i])
+      ++j;
+    else
+      ++shared, ++i, ++j;
+  }
+  return shared;
+}
+
+// body(k) for k in [0, count) on `threads` workers, k taken in `order`.
+void ParallelFor(const std::vector<size_t>& order, int threads,
+                 const std::function<void(size_t)>& body) {
+  std::atomic<size_t> next{0};
+  const auto work = [&] {
+    for (size_t i = next++; i < order.size(); i = next++) body(order[i]);
+  };
+  std::vector<std::thread> pool;
+  for (int t = 1; t < std::min<int>(threads, static_cast<int>(order.size())); ++t)
+    pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+}
+
+}  // namespace
+
+absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
+                         const RenderedView& view, const LocalizeOptions& o,
+                         const CancelToken& cancel, Localized* out, LocalizeTimings* timings) {
+  const auto t0 = Clock::now();
+  const Cast cast = CastBox(points, view, out->box, o, 1.5 * RadiusOf(model));
+  timings->raycast_ms += Ms(t0);
+  return LocalizeCast(model, points, view, cast, o, cancel, out, timings);
+}
+
+std::vector<size_t> MatchedWith(const std::vector<Localized>& detections,
+                                const std::vector<std::vector<int>>& layers, double share) {
+  const size_t count = detections.size();
+  std::vector<size_t> order(count), with(count);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return layers[a].size() > layers[b].size(); });
+  std::vector<size_t> own;
+  for (const size_t k : order) {
+    with[k] = k;
+    for (const size_t r : own) {
+      const size_t smaller = std::min(layers[k].size(), layers[r].size());
+      if (share > 0 && detections[r].label == detections[k].label && smaller > 0 &&
+          SharedCount(layers[k], layers[r]) >= share * smaller) {
+        with[k] = r;
+        break;
+      }
+    }
+    if (with[k] == k) own.push_back(k);
+  }
+  return with;
+}
+
 bool Verified(const Localized& l, const LocalizeOptions& o) {
   if (o.verify_min_fitness <= 0 && o.verify_max_free_space >= 1) return true;
   return l.localized && l.fitness >= o.verify_min_fitness &&
@@ -653,27 +728,44 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
   }
   result.timings.detect_ms = Ms(t0);
   if (o.localize) {
-    // Detections are independent: `threads` workers take them in turn;
-    // each keeps its own timings (summed below, so the stage figures are
-    // the work done, not the wall time).
+    // Detections are independent: `threads` workers take them in turn
+    // (the largest data first); each keeps its own timings (summed below,
+    // so the stage figures are the work done, not the wall time).
     const size_t count = result.objects.size();
     std::vector<absl::Status> status(count);
     std::vector<LocalizeTimings> spent(count);
-    std::atomic<size_t> next{0};
-    const auto work = [&] {
-      for (size_t k = next++; k < count; k = next++) {
-        Localized& l = result.objects[k];
-        const ClassModel* model = nullptr;
-        for (const ClassModel& m : models)
-          if (m.object.label == l.label) model = &m;
-        status[k] = LocalizeBox(*model, *points, result.views[l.view], o, cancel, &l, &spent[k]);
-      }
-    };
-    std::vector<std::thread> pool;
-    for (int t = 1; t < std::min<int>(o.threads, static_cast<int>(count)); ++t)
-      pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
+    std::vector<const ClassModel*> model_of(count, nullptr);
+    std::vector<Cast> casts(count);
+    std::vector<std::vector<int>> layers(count);
+    std::vector<size_t> all(count);
+    std::iota(all.begin(), all.end(), 0);
+    ParallelFor(all, o.threads, [&](size_t k) {
+      const Localized& l = result.objects[k];
+      for (const ClassModel& m : models)
+        if (m.object.label == l.label) model_of[k] = &m;
+      const auto t = Clock::now();
+      casts[k] = CastBox(*points, result.views[l.view], l.box, o, 1.5 * RadiusOf(*model_of[k]));
+      layers[k] = FirstLayer(casts[k], *points);
+      spent[k].raycast_ms += Ms(t);
+    });
+    const std::vector<size_t> with = MatchedWith(result.objects, layers, o.same_object_share);
+    std::vector<size_t> own;
+    for (size_t k = 0; k < count; ++k)
+      if (with[k] == k) own.push_back(k);
+    std::stable_sort(own.begin(), own.end(),
+                     [&](size_t a, size_t b) { return layers[a].size() > layers[b].size(); });
+    ParallelFor(own, o.threads, [&](size_t k) {
+      Localized& l = result.objects[k];
+      status[k] = LocalizeCast(*model_of[k], *points, result.views[l.view], casts[k], o, cancel, &l,
+                               &spent[k]);
+    });
+    for (size_t k = 0; k < count; ++k) {
+      if (with[k] == k) continue;
+      Localized& l = result.objects[k];
+      const Localized seen = l;
+      l = result.objects[with[k]];
+      l.view = seen.view, l.box = seen.box, l.neighbors = seen.neighbors;
+    }
     for (size_t k = 0; k < count; ++k) {
       if (!status[k].ok()) return status[k];
       result.timings.raycast_ms += spent[k].raycast_ms;

@@ -168,11 +168,14 @@ struct LocalizeOptions {
   // behind the data's centroid, whatever the yaw.
   bool start_at_visible = true;
   // The upright fits from the yaw starts use at most this many of the
-  // ray-cast points (evenly strided in range order); 0 (default): all. The
-  // 6-DoF refinement always uses all. 200 cut the match time by ~40 % with
-  // the same validation count (39 of 52) but lost the Kurt of held-out
-  // scan 3 in server_cascade_kind_test (400 lost another), so it is off.
-  int coarse_points = 0;
+  // ray-cast points (evenly strided in range order); 0: all. The
+  // refinement and the polish always use all. 300, chosen on the
+  // validation scans 2001-2060 (300-scan cascades): truth-box poses within
+  // 2 cm and 2 deg 292 of 380 (all points: 291; 200: 291), matched
+  // detections within 262 of 304 (262, 262), 17 % less match time. (In
+  // an earlier state, 200 lost the Kurt of a held-out scan in
+  // server_cascade_kind_test; 300 keeps it.)
+  int coarse_points = 300;
   // Pruning the upright fits: every yaw start runs coarse_prune_after
   // iterations, only the coarse_survivors best (scored as the fits below,
   // at the limit reached) run the remaining ones, resumed with that limit
@@ -210,7 +213,14 @@ struct LocalizeOptions {
   double verify_min_fitness = 0;     // [0, 1].
   double verify_max_free_space = 1;  // [0, 1].
   double merge_distance = 0.3;       // Metres.
-  bool localize = true;              // false: detection only.
+  // [added] Detections of one class whose chosen layers share at least
+  // this share of the smaller layer's points show one object (seen in two
+  // overlapping views, or cut by one view's border): it is matched once,
+  // from the detection with the most points, and the others take that
+  // match (pose, D, fitness, free space, points; each keeps its view, box
+  // and neighbours). 0: every detection matched on its own.
+  double same_object_share = 0.5;  // [0, 1].
+  bool localize = true;            // false: detection only.
   // Detections localized at once (ray casting, ICP, D), [1, 64]; the
   // results do not depend on it.
   int threads = 2;
@@ -250,6 +260,14 @@ struct LocalizeResult {
 
 // The verification (LocalizeOptions::verify_*) of one localized detection.
 bool Verified(const Localized& object, const LocalizeOptions& options);
+
+// For each detection, the index of the detection whose match it takes
+// (LocalizeOptions::same_object_share): itself, or one of its class with
+// a larger chosen layer (`layers`: sorted point indices per detection)
+// that holds at least `share` of the smaller layer's points. Detections
+// are taken largest layer first, so a matched one always takes itself.
+std::vector<size_t> MatchedWith(const std::vector<Localized>& detections,
+                                const std::vector<std::vector<int>>& layers, double share);
 
 // INVALID_ARGUMENT for bad options or clouds (also a cloud without a
 // reflectance field: the reflectance cascades need one), FAILED_PRECONDITION

@@ -325,6 +325,10 @@ int Run(int argc, char** argv) {
       lo.coarse_points = v;
     else if (a == "--gas-t-max")
       lo.gas.t_max = v;
+    else if (a == "--joint-rows-only")
+      lo.detect.joint_rows_only = v != 0;
+    else if (a == "--same-object-share")
+      lo.same_object_share = std::atof(argv[i + 1]);
     else {
       std::cerr << "unknown option " << a << "\n";
       return 2;

@@ -132,23 +132,24 @@ void ExpectSamePose(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b,
   EXPECT_LT(Degrees(between.linear()), 0.1) << what;
 }
 
-// The upright fits from the yaw starts on 200 evenly strided points
-// (coarse_points 200; the default 0 uses all) end, after the 6-DoF
-// refinement on all points, where the fits on all points end (this Kurt).
+// The upright fits from the yaw starts on evenly strided subsets of the
+// points (coarse_points: the default 300, and 200) end, after the
+// refinement on all points, where the fits on all points (0) end (this Kurt).
 TEST(LocalizeBoxTest, CoarseFitsOnAStridedSubsetEndAtTheSamePose) {
   Fixture f = MakeFixture();
   ASSERT_GE(f.view, 0);
   LocalizeOptions o;
   o.floor_height = 0;
-  EXPECT_EQ(o.coarse_points, 0);
+  EXPECT_EQ(o.coarse_points, 300);
   std::vector<Localized> results;
-  for (const int coarse_points : {0, 200}) {
+  for (const int coarse_points : {0, 300, 200}) {
     o.coarse_points = coarse_points;
     results.push_back(LocalizeFixtureBox(f, o));
     ASSERT_TRUE(results.back().localized);
   }
-  ASSERT_GT(results[0].points, 200);  // The subset is a real one.
-  ExpectSamePose(results[0].pose, results[1].pose, "coarse_points 200");
+  ASSERT_GT(results[0].points, 300);  // The subsets are real ones.
+  ExpectSamePose(results[0].pose, results[1].pose, "coarse_points 300");
+  ExpectSamePose(results[0].pose, results[2].pose, "coarse_points 200");
   EXPECT_EQ(results[0].points, results[1].points);
 }
 
@@ -325,6 +326,30 @@ TEST(LocalizeFreeSpaceTest, AModelBeforeTheMeasuredSurfaceViolatesFreeSpace) {
   // Unweighted counts every point alike.
   const FreeSpace plain = FreeSpaceCheck(f.model.points, f.kurt->pose, view, 0.05, 2);
   EXPECT_GE(plain.supported + plain.violating, at_truth.supported + at_truth.violating);
+}
+
+TEST(LocalizeSameObjectTest, DetectionsSharingMostOfTheirPointsTakeTheLargestOnesMatch) {
+  const auto detection = [](int32_t label) {
+    Localized l;
+    l.label = label;
+    return l;
+  };
+  const auto range = [](int from, int to) {
+    std::vector<int> v;
+    for (int i = from; i < to; ++i) v.push_back(i);
+    return v;
+  };
+  // 0: a chair cut by its view's border (50 of 2's points); 1: another
+  // chair beside it (25 of its 100 points shared with 2); 2: the whole
+  // chair in the next view; 3: a Kurt on 2's points; 4: no points.
+  const std::vector<Localized> found = {detection(1), detection(1), detection(1), detection(2),
+                                        detection(1)};
+  const std::vector<std::vector<int>> layers = {
+      range(50, 100), range(95, 195), range(0, 120), range(0, 120), {}};
+  EXPECT_EQ(MatchedWith(found, layers, 0.5), (std::vector<size_t>{2, 1, 2, 3, 4}));
+  EXPECT_EQ(MatchedWith(found, layers, 0.3), (std::vector<size_t>{2, 1, 2, 3, 4}));
+  EXPECT_EQ(MatchedWith(found, layers, 0.25), (std::vector<size_t>{2, 2, 2, 3, 4}));
+  EXPECT_EQ(MatchedWith(found, layers, 0), (std::vector<size_t>{0, 1, 2, 3, 4}));
 }
 
 }  // namespace
