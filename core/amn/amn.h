@@ -112,7 +112,7 @@ struct Options {
   // inference, 0 = none; alpha-expansion cycles at most.
   double inference_voxel = 0;
   int max_cycles = 5;
-  int threads = 0;    // Learning threads; 0: every hardware thread.
+  int threads = 0;    // Learning threads (no effect on the model); 0: every hardware thread.
   uint64_t seed = 1;  // Of the fold samples and the forests (not forest.seed).
 
   absl::Status Validate() const;  // Names the first bad field.

@@ -1,1 +1,1 @@
-target_sources(percept_core PRIVATE job_context.cc)
+target_sources(percept_core PRIVATE job_context.cc parallel.cc)

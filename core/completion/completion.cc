@@ -13,7 +13,7 @@
 #include "absl/strings/strip.h"
 #include "core/completion/entities.h"
 #include "core/completion/free_space.h"
-#include "core/completion/parallel.h"
+#include "core/base/parallel.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/kdtree/kdtree_flann.h>

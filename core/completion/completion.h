@@ -50,8 +50,8 @@ struct Options {
   // 0.25 joins entities whose sizes differ by up to about 28 %, at any
   // scale. Chosen on the development seeds 1-6 of the facade experiment
   // (adjusted Rand index 0.88-0.93 there over two runs, against 0.85-0.90
-  // for 0.2: the amn labels vary a little from run to run;
-  // docs/benchmarks/completion.sh).
+  // for 0.2, measured while the amn's labels still changed with its
+  // learning threads from run to run; docs/benchmarks/completion.sh).
   double subclass_threshold = 0.25;
   MatchOptions match;
   // To join a sub-class by matching, in (0, 1]. Development seeds 1-6
@@ -177,7 +177,7 @@ struct Result {
 // indices to complete. INVALID_ARGUMENT for a label count that differs from
 // the points, bad options or no class; CANCELLED when `cancel` fires.
 // Classes, sub-classes, lone entities and the placed meshes are processed
-// on all cores (parallel.h), with the same result as one thread.
+// on all cores (core/base/parallel.h), with the same result as one thread.
 absl::StatusOr<Result> Complete(const cloud::Points& points, const std::vector<int32_t>& labels,
                                 const std::vector<int32_t>& classes, const Options& options,
                                 const CancelToken& cancel = {});

@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "core/completion/beams.h"
-#include "core/completion/parallel.h"
+#include "core/base/parallel.h"
 
 namespace percept::completion {
 

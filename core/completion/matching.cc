@@ -10,7 +10,7 @@
 #include <Eigen/Cholesky>
 
 #include "core/completion/cycle.h"
-#include "core/completion/parallel.h"
+#include "core/base/parallel.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>

@@ -4,12 +4,12 @@
 #include <atomic>
 #include <cmath>
 #include <mutex>
-#include <thread>
 
 #include <dlib/optimization.h>
-#include <dlib/svm_threaded.h>
+#include <dlib/svm.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/parallel.h"
 
 namespace percept::learn {
 namespace {
@@ -74,16 +74,16 @@ double TotalWeight(const AssociativeExample& example) {
   return total;
 }
 
-class Problem : public dlib::structural_svm_problem_threaded<Vector> {
+class Problem : public dlib::structural_svm_problem<Vector> {
  public:
   Problem(const std::vector<AssociativeExample>& examples, const Layout& layout, double scale,
-          const MaxMarginOptions& options, const JobContext& job, unsigned long threads)
-      : dlib::structural_svm_problem_threaded<Vector>(threads),
-        examples_(examples),
+          const MaxMarginOptions& options, const JobContext& job, int threads)
+      : examples_(examples),
         layout_(layout),
         scale_(scale),
         options_(options),
         job_(job),
+        threads_(threads),
         last_(examples.size()) {}
 
   long get_num_dimensions() const override { return layout_.size(); }
@@ -138,6 +138,22 @@ class Problem : public dlib::structural_svm_problem_threaded<Vector> {
   }
 
  private:
+  // The oracles run in parallel into per-network slots; the sums are taken
+  // in network order, so w does not depend on the thread count.
+  void call_separation_oracle_on_all_samples(const Vector& w, Vector& subgradient,
+                                             double& total_loss) const override {
+    const size_t n = examples_.size();
+    std::vector<double> losses(n);
+    std::vector<Vector> psis(n);
+    ForEachIndex(
+        n, [&](size_t i) { separation_oracle_cached(static_cast<long>(i), w, losses[i], psis[i]); },
+        threads_);
+    for (size_t i = 0; i < n; ++i) {
+      total_loss += losses[i];
+      subgradient += psis[i];
+    }
+  }
+
   void Report() const {
     const int round = ++rounds_;
     job_.Report("max-margin", std::min(1.0, static_cast<double>(round) / options_.max_iterations),
@@ -149,6 +165,7 @@ class Problem : public dlib::structural_svm_problem_threaded<Vector> {
   double scale_;
   MaxMarginOptions options_;
   const JobContext& job_;
+  int threads_;
   mutable std::vector<std::vector<int32_t>> last_;  // Each index is used by one thread at a time.
   mutable std::atomic<bool> cancelled_{false};
   mutable std::atomic<int> rounds_{0};
@@ -262,10 +279,8 @@ absl::StatusOr<MaxMarginResult> LearnMaxMargin(const std::vector<AssociativeExam
   }
   if (!(total_weight > 0)) return absl::InvalidArgumentError("examples: no node with weight > 0");
 
-  const unsigned long threads =
-      options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
   const double scale = static_cast<double>(examples.size()) / total_weight;
-  Problem problem(examples, layout, scale, options, job, threads);
+  Problem problem(examples, layout, scale, options, job, options.threads);
   problem.set_c(options.c);
   problem.set_epsilon(options.epsilon);
   problem.set_max_iterations(static_cast<unsigned long>(options.max_iterations));

@@ -22,9 +22,14 @@
 // two classes the two are the same problem, for more the QP's LP relaxation
 // and the cutting-plane's expansion oracle both approximate it.
 //
-// Solver: dlib's structural_svm_problem_threaded (1-slack cutting planes,
-// Joachims et al. 2009) with dlib's oca and the non-negativity constraint on
-// w_e (oca's num_nonnegative). The separation oracle is loss-augmented
+// Solver: dlib's structural_svm_problem (1-slack cutting planes, Joachims
+// et al. 2009) with dlib's oca and the non-negativity constraint on w_e
+// (oca's num_nonnegative). The networks' separation oracles run in
+// parallel, each into its own slot, and the risk and subgradient sum them
+// in network order: w is the same bit for bit on any number of threads
+// (dlib's structural_svm_problem_threaded adds them in the order the
+// threads finish, so its w, and every label of the learned model, changed
+// with the thread count and from run to run). The separation oracle is loss-augmented
 // inference: the Hamming loss is added to the node scores and the resulting
 // associative energy minimized by alpha_expansion.h (exact for two classes;
 // for more, the approximate oracle of Finley and Joachims, ICML 2008). Each
@@ -67,7 +72,7 @@ struct MaxMarginOptions {
   double c = 1.0;            // C of equation (5), > 0.
   double epsilon = 1e-3;     // Stop when the risk is within epsilon of optimal (dlib), > 0.
   int max_iterations = 500;  // Cutting-plane iterations at most, in [1, 100000].
-  int threads = 0;           // Oracle threads; 0: every hardware thread.
+  int threads = 0;           // Oracle threads (no effect on w); 0: every hardware thread.
   ExpansionOptions expansion;
 
   absl::Status Validate() const;  // Names the first bad field.

@@ -18,8 +18,8 @@
 //                           [--param KEY=VALUE]... [--option KEY=VALUE]...
 //                           [--baseline-cell METRES] [--entities 1] [--diagnose 1]
 //
-// --param goes to the amn (--param threads=1 makes its labels, and so every
-// figure, the same from run to run), --option to core/completion.
+// --param goes to the amn (its labels, and so every figure, are the same
+// for any threads value and from run to run), --option to core/completion.
 // --entities 1 adds every window entity's box, sub-class and pose error;
 // --diagnose 1 adds per scored window where the errors lie: the share of
 // the mesh, the placed prototype points and the entity's own points

@@ -77,6 +77,32 @@ TEST(AmnTrain, LabelsAnUnseenSceneWithNonNegativeEdgeWeights) {
   }
 }
 
+// The model, and so every label, is the same whatever the number of
+// learning threads (max_margin.h): the networks' oracle results are summed
+// in network order, not in the order the threads finish.
+TEST(AmnTrain, LabelsDoNotDependOnTheThreadCount) {
+  const std::vector<cloud::LabeledCloud> data = {Street(1), Street(2), Street(4)};
+  const cloud::LabeledCloud test = Street(3);
+  std::vector<Labeling> labelings;
+  std::vector<Model> models;
+  for (int threads : {1, 2, 3}) {
+    Options options = Fast();
+    options.threads = threads;
+    absl::StatusOr<Model> model = Train(data, kClasses, options);
+    ASSERT_TRUE(model.ok()) << model.status();
+    absl::StatusOr<Labeling> labeling = Label(*model, test.cloud);
+    ASSERT_TRUE(labeling.ok()) << labeling.status();
+    models.push_back(*std::move(model));
+    labelings.push_back(*std::move(labeling));
+  }
+  for (size_t t = 1; t < models.size(); ++t) {
+    EXPECT_EQ(models[t].node_weights(), models[0].node_weights()) << t + 1 << " threads";
+    EXPECT_EQ(models[t].edge_weights(), models[0].edge_weights()) << t + 1 << " threads";
+    EXPECT_EQ(labelings[t].labels, labelings[0].labels) << t + 1 << " threads";
+    EXPECT_EQ(labelings[t].confidence, labelings[0].confidence) << t + 1 << " threads";
+  }
+}
+
 TEST(AmnLabel, VoxelReductionCarriesLabelsBackToEveryPoint) {
   const cloud::LabeledCloud test = Street(4);
   absl::StatusOr<Model> coarse = Trained().WithInference(0.3, 5);

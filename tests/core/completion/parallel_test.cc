@@ -8,7 +8,7 @@
 #include <gtest/gtest.h>
 
 #include "core/completion/cycle.h"
-#include "core/completion/parallel.h"
+#include "core/base/parallel.h"
 
 namespace percept::completion {
 namespace {

@@ -241,6 +241,34 @@ TEST(LearnMaxMargin, SeparatesThreeClasses) {
   EXPECT_GE(learned->weights.edge.minCoeff(), 0.0f);
 }
 
+// Networks of uneven size finish their oracles in a different order on
+// every thread count; the learned weights must not depend on it, bit for
+// bit (dlib's threaded problem summed in finishing order: 2 and 3 threads
+// gave weights that differed from 1 thread's, and from run to run).
+TEST(LearnMaxMargin, WeightsDoNotDependOnTheThreadCount) {
+  std::mt19937 rng(8);
+  std::vector<AssociativeExample> train;
+  for (int nodes : {300, 30, 120, 60, 240, 45, 180, 90}) {
+    train.push_back(RandomGroups(rng, nodes, 3));
+  }
+  MaxMarginOptions options;
+  options.c = 10;
+  options.epsilon = 1e-5;
+  std::vector<MaxMarginResult> results;
+  for (int threads : {1, 2, 3, 1, 3}) {
+    options.threads = threads;
+    absl::StatusOr<MaxMarginResult> learned = LearnMaxMargin(train, 3, options);
+    ASSERT_TRUE(learned.ok()) << learned.status();
+    results.push_back(*std::move(learned));
+  }
+  ASSERT_GT(results[0].oracle_rounds, 5);
+  for (size_t r = 1; r < results.size(); ++r) {
+    EXPECT_EQ(results[r].oracle_rounds, results[0].oracle_rounds) << r;
+    EXPECT_EQ(results[r].objective, results[0].objective) << r;
+    EXPECT_EQ(Pack(results[r].weights), Pack(results[0].weights)) << r;
+  }
+}
+
 TEST(LearnMaxMargin, RejectsBadOptionsAndInputs) {
   const std::vector<AssociativeExample> train = {TwoGroups()};
   for (double c : {0.0, -1.0}) {

@@ -1,11 +1,11 @@
-#include "core/completion/parallel.h"
+#include "core/base/parallel.h"
 
 #include <algorithm>
 #include <atomic>
 #include <thread>
 #include <vector>
 
-namespace percept::completion {
+namespace percept {
 
 void ForEachIndex(size_t n, const std::function<void(size_t)>& fn, int threads) {
   const size_t cores = threads > 0 ? static_cast<size_t>(threads)
@@ -25,4 +25,4 @@ void ForEachIndex(size_t n, const std::function<void(size_t)>& fn, int threads) 
   for (std::thread& t : pool) t.join();
 }
 
-}  // namespace percept::completion
+}  // namespace percept
