@@ -281,6 +281,39 @@ Eigen::Matrix4d PointToPlaneStep(const Eigen::Matrix3Xd& from, const Eigen::Matr
   return update;
 }
 
+// The upright point-to-plane step: the small yaw about the vertical axis
+// through the pairs' centroid and the translation (horizontal only with
+// keep_height) minimising sum(((p + w e_z x p + t) - q) . n)^2; pairs with a
+// zero normal do not count, directions without a constraint do not move.
+Eigen::Matrix4d UprightPointToPlaneStep(const Eigen::Matrix3Xd& from, const Eigen::Matrix3Xd& to,
+                                        const Eigen::Matrix3Xd& normals, bool keep_height) {
+  const Eigen::Vector3d c = from.rowwise().mean();
+  const int dof = keep_height ? 3 : 4;
+  Eigen::Matrix4d a = Eigen::Matrix4d::Zero();
+  Eigen::Vector4d b = Eigen::Vector4d::Zero();
+  for (Eigen::Index i = 0; i < from.cols(); ++i) {
+    const Eigen::Vector3d n = normals.col(i);
+    if (n.squaredNorm() < 0.5) continue;
+    const Eigen::Vector3d p = from.col(i) - c;
+    const Eigen::Vector4d row(n.y() * p.x() - n.x() * p.y(), n.x(), n.y(), keep_height ? 0 : n.z());
+    a += row * row.transpose();
+    b += row * Eigen::Vector3d(to.col(i) - from.col(i)).dot(n);
+  }
+  // A tiny ridge keeps the unconstrained directions (all normals vertical,
+  // say) still instead of singular.
+  const double ridge = 1e-9 * (a.trace() + 1e-12);
+  Eigen::Vector4d x = Eigen::Vector4d::Zero();
+  x.head(dof) = (a.topLeftCorner(dof, dof) + ridge * Eigen::MatrixXd::Identity(dof, dof))
+                    .ldlt()
+                    .solve(b.head(dof));
+  Eigen::Matrix4d update = Eigen::Matrix4d::Identity();
+  if (!x.allFinite()) return update;
+  const Eigen::Matrix3d r = Eigen::AngleAxisd(x[0], Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  update.block<3, 3>(0, 0) = r;
+  update.block<3, 1>(0, 3) = c - r * c + Eigen::Vector3d(x[1], x[2], x[3]);
+  return update;
+}
+
 }  // namespace
 
 absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const cloud::Points& data,
@@ -307,7 +340,7 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
   IcpResult r;
   r.pose = initial;
   double limit = o.max_distance;
-  const bool plane = o.point_to_plane && !o.upright && prepared.has_normals();
+  const bool plane = o.point_to_plane && prepared.has_normals();
   // Per model point its match in the previous iteration (-1: none): the
   // distance to it bounds the search for the new nearest point.
   std::vector<int> previous(source.size(), -1);
@@ -340,7 +373,10 @@ absl::StatusOr<IcpResult> Icp(const cloud::Points& model, const IcpTarget& prepa
       return absl::FailedPreconditionError(
           absl::StrCat("icp: only ", pairs, " pairs within ", limit, " m in iteration ", it));
     Eigen::Matrix4d update;
-    if (o.upright) {
+    if (o.upright && plane) {
+      update = UprightPointToPlaneStep(from.leftCols(pairs), to.leftCols(pairs),
+                                       normal.leftCols(pairs), o.keep_height);
+    } else if (o.upright) {
       // Yaw about z and a translation: 2D Umeyama in x y, mean offset in z.
       const Eigen::Matrix2Xd f2 = from.leftCols(pairs).topRows<2>(),
                              t2 = to.leftCols(pairs).topRows<2>();

@@ -27,8 +27,9 @@ struct IcpOptions {
   // only), for an object whose base is known to stand on a known floor.
   bool keep_height = false;
   // Minimise the distances to the target's tangent planes (linearised
-  // 6-DoF least squares per iteration) where the target has normals
-  // (IcpTarget with normals); else, and for upright, point to point.
+  // least squares per iteration: 6 DoF, or with upright the yaw and the
+  // translation, horizontal with keep_height) where the target has normals
+  // (IcpTarget with normals); else point to point.
   bool point_to_plane = false;
   absl::Status Validate() const;
 };
