@@ -52,6 +52,7 @@ LocalizeOptions::LocalizeOptions() {
   coarse.keep_height = true;
   fine.upright = true;
   fine.keep_height = true;
+  fine.point_to_plane = true;
   fine.iterations = 40;
   fine.max_distance = 0.08;
   fine.min_distance = 0.02;

@@ -44,7 +44,8 @@
 // class closer than merge_distance: the one with the smaller D stays).
 // The paper's plain path: yaw_starts 1, refined_starts 1, polish_turns 0,
 // polish_rounds 0, start_at_visible false, layer_gap 0, free_space_weight
-// 0, fine.upright, coarse.keep_height and fine.keep_height false.
+// 0, fine.upright, fine.point_to_plane, coarse.keep_height and
+// fine.keep_height false.
 #pragma once
 
 #include <cstdint>
@@ -131,7 +132,16 @@ struct LocalizeOptions {
   // keep_height false. Planar cut the chairs' median translation error on
   // the truth boxes of validation scans 2001-2020 from 2.0 to 1.0 cm and
   // gave 80 of 131 poses within 2 cm and 2 deg (75 with 6 DoF; 76 with
-  // an upright fine fit free in height).
+  // an upright fine fit free in height). [added, default] The fine fit is
+  // point to plane (fine.point_to_plane: the distances to the model's
+  // tangent planes, not to its 1-2 cm voxel points, so thin parts like a
+  // Volksbot's bars do not pull the pose to the voxel grid); with the
+  // free-space change below, on the validation scans 2001-2060 (300-scan
+  // cascades): truth boxes within 2 cm and 2 deg 291 -> 305 of 380 (chair
+  // 121 -> 130 of 174, kurt 49 -> 50 of 59, volksbot 40 -> 43 of 56,
+  // person 81 -> 82 of 91), matched detections 263 of 306 -> 273 of 305 (chair
+  // 103 -> 107 of 131, kurt 45 -> 47 of 48, volksbot 40 -> 44 of 49);
+  // point to plane alone (margin 0.05, weight 1): 299 and 267.
   IcpOptions coarse;
   IcpOptions fine;
   // The paper's: 250 samples, lambda 10 -> 0.01, eps 0.5 -> 0.005, t_max 10000.
@@ -155,9 +165,17 @@ struct LocalizeOptions {
   // Fits are also scored by the share of model points the laser saw
   // through (more than free_space_margin metres in front of the measured
   // range): weight relative to the ICP's final distance limit; 0: the
-  // data-to-model distance alone.
-  double free_space_weight = 1.0;
-  double free_space_margin = 0.05;
+  // data-to-model distance alone. The margin (metres, > 0) is below a
+  // chair's 3 cm backrest so that a fit sliding the model's back face onto
+  // the data's front face (its front face then before the measured range)
+  // is seen through; the weight is halved because thin parts the beams
+  // passed beside (legs, bars) look seen through at the truth too.
+  // Validation scans 2001-2060 with the point-to-plane fine fit, truth boxes
+  // / matched detections within 2 cm and 2 deg: margin 0.05 weight 1: 299
+  // / 267; 0.02 and 1: 298 / 273; 0.02 and 0.5: 305 / 273 (default); 0.02
+  // and 0.25: 304 / 270; 0.03 and 0.5: 305 / 272.
+  double free_space_weight = 0.5;
+  double free_space_margin = 0.02;
   int free_space_window = 2;  // Pixels, [0, 8].
   // Height of the floor in the world frame; points below floor + 3 cm are
   // not object points. NaN: unknown (keep all).

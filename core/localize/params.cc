@@ -85,6 +85,7 @@ std::vector<Entry> LocalizeEntries(LocalizeOptions* o) {
           Bool("localize", &o->localize),
           Int("coarse_iterations", &o->coarse.iterations),
           Int("fine_iterations", &o->fine.iterations),
+          Bool("fine_point_to_plane", &o->fine.point_to_plane),
           Int("gas_samples", &o->gas.samples),
           Int("gas_t_max", &o->gas.t_max),
           Double("layer_gap", &o->layer_gap),

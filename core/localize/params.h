@@ -9,7 +9,7 @@
 //   detect_threads depth_margin max_slide floor_height
 //   (nan: unknown) yaw_starts refined_starts coarse_points coarse_survivors
 //   coarse_prune_after merge_distance localize
-//   coarse_iterations fine_iterations gas_samples gas_t_max layer_gap
+//   coarse_iterations fine_iterations fine_point_to_plane gas_samples gas_t_max layer_gap
 //   start_at_visible free_space_weight free_space_margin free_space_window
 //   training (LocalizerTrainOptions): stages features_per_stage splits
 //   min_hit_rate max_false_alarm max_trees_per_stage negatives_per_positive
