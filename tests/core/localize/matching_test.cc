@@ -124,6 +124,48 @@ TEST(LocalizeIcpTest, KeepHeightFitsOnlyYawAndAHorizontalShift) {
   EXPECT_LT(Eigen::AngleAxisd((truth.inverse() * kept->pose).linear()).angle(), 0.01);
 }
 
+// Two vertical walls of a corner (x = 0 and y = 0, 6 to 60 cm from it, 50
+// cm high) on a 3 cm grid, offset by `offset` metres along each wall's
+// horizontal axis, with the walls' normals.
+void CornerWalls(double offset, cloud::Points* points, cloud::Points* normals) {
+  for (int i = 2; i <= 20; ++i)
+    for (int k = 0; k <= 16; ++k) {
+      const float along = static_cast<float>(0.03 * i + offset), z = static_cast<float>(0.03 * k);
+      points->emplace_back(0.f, along, z), normals->emplace_back(1.f, 0.f, 0.f);
+      points->emplace_back(along, 0.f, z), normals->emplace_back(0.f, 1.f, 0.f);
+    }
+}
+
+// Upright point to plane: data sampled 1 cm beside the model's 3 cm grid
+// points pull a point-to-point fit toward the nearest grid points (it ends
+// 6 cm and 5 degrees off); the distances to the walls' planes do not, so
+// the upright point-to-plane fit (yaw and a horizontal shift) recovers the
+// pose (without it, point_to_plane with upright was point to point).
+TEST(LocalizeIcpTest, UprightPointToPlaneIsNotPulledToTheModelsSampling) {
+  cloud::Points model, normals, beside, unused;
+  CornerWalls(0, &model, &normals);
+  CornerWalls(0.01, &beside, &unused);
+  const IcpTarget target(model, normals);
+  const Eigen::Isometry3d truth = YawPose(0.08, {0.04, -0.03, 0.0});
+  IcpOptions o;
+  o.upright = o.keep_height = true;
+  o.max_distance = 0.1;
+  o.min_distance = 0.02;
+  o.iterations = 60;
+  const cloud::Points data = Transformed(beside, truth);
+  auto point = Icp(data, target, Eigen::Isometry3d::Identity(), o);
+  o.point_to_plane = true;
+  auto plane = Icp(data, target, Eigen::Isometry3d::Identity(), o);
+  ASSERT_TRUE(point.ok() && plane.ok());
+  const auto [point_metres, point_radians] = PoseError(truth.inverse(), point->pose);
+  const auto [plane_metres, plane_radians] = PoseError(truth.inverse(), plane->pose);
+  EXPECT_GT(point_metres, 0.01);
+  EXPECT_LT(plane_metres, 0.001);
+  EXPECT_LT(plane_radians, 0.05 * M_PI / 180);
+  EXPECT_EQ(plane->pose.translation().z(), 0.0);
+  EXPECT_NEAR(plane->pose.linear()(2, 2), 1.0, 1e-9);
+}
+
 TEST(LocalizeIcpTest, ReportsTooFewPoints) {
   EXPECT_EQ(Icp({{0, 0, 0}}, ChairLike(100, 1), Eigen::Isometry3d::Identity(), {}).status().code(),
             absl::StatusCode::kInvalidArgument);
