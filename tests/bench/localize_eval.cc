@@ -24,7 +24,7 @@
 // search missed it; a worse one: the score prefers the wrong pose).
 // --fine-upright, --fine-keep-height, --coarse-keep-height: IcpOptions.
 // --polish-turns, --polish-shift, --polish-rounds, --polish-iterations,
-// --free-space-margin: LocalizeOptions (localizer.h).
+// --free-space-margin, --free-space-window: LocalizeOptions (localizer.h).
 //
 // --test-seed moves the test scans to seeds S.. (a validation split, e.g.
 // 2001, to choose detection options without looking at the test scans).
@@ -313,6 +313,8 @@ int Run(int argc, char** argv) {
       lo.fine.tolerance = std::atof(argv[i + 1]);
     else if (a == "--free-space-margin")
       lo.free_space_margin = std::atof(argv[i + 1]);
+    else if (a == "--free-space-window")
+      lo.free_space_window = std::atoi(argv[i + 1]);
     else if (a == "--polish-turns")
       lo.polish_turns = v;
     else if (a == "--polish-shift")
