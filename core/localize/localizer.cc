@@ -1,14 +1,11 @@
 #include "core/localize/localizer.h"
 
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <map>
 #include <numbers>
 #include <numeric>
-#include <thread>
 
 #define PCL_NO_PRECOMPILE
 #include <pcl/features/normal_3d.h>
@@ -16,6 +13,7 @@
 #include <pcl/point_types.h>
 
 #include "absl/strings/str_cat.h"
+#include "core/base/parallel.h"
 #include "core/localize/icp_target.h"
 
 namespace percept::localize {
@@ -641,20 +639,6 @@ size_t SharedCount(const std::vector<int>& a, const std::vector<int>& b) {
   return shared;
 }
 
-// body(k) for k in [0, count) on `threads` workers, k taken in `order`.
-void ParallelFor(const std::vector<size_t>& order, int threads,
-                 const std::function<void(size_t)>& body) {
-  std::atomic<size_t> next{0};
-  const auto work = [&] {
-    for (size_t i = next++; i < order.size(); i = next++) body(order[i]);
-  };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < std::min<int>(threads, static_cast<int>(order.size())); ++t)
-    pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
-}
-
 }  // namespace
 
 absl::Status LocalizeBox(const ClassModel& model, const cloud::Points& points,
@@ -738,28 +722,33 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
     std::vector<const ClassModel*> model_of(count, nullptr);
     std::vector<Cast> casts(count);
     std::vector<std::vector<int>> layers(count);
-    std::vector<size_t> all(count);
-    std::iota(all.begin(), all.end(), 0);
-    ParallelFor(all, o.threads, [&](size_t k) {
-      const Localized& l = result.objects[k];
-      for (const ClassModel& m : models)
-        if (m.object.label == l.label) model_of[k] = &m;
-      const auto t = Clock::now();
-      casts[k] = CastBox(*points, result.views[l.view], l.box, o, 1.5 * RadiusOf(*model_of[k]));
-      layers[k] = FirstLayer(casts[k], *points);
-      spent[k].raycast_ms += Ms(t);
-    });
+    ForEachIndex(
+        count,
+        [&](size_t k) {
+          const Localized& l = result.objects[k];
+          for (const ClassModel& m : models)
+            if (m.object.label == l.label) model_of[k] = &m;
+          const auto t = Clock::now();
+          casts[k] = CastBox(*points, result.views[l.view], l.box, o, 1.5 * RadiusOf(*model_of[k]));
+          layers[k] = FirstLayer(casts[k], *points);
+          spent[k].raycast_ms += Ms(t);
+        },
+        o.threads);
     const std::vector<size_t> with = MatchedWith(result.objects, layers, o.same_object_share);
     std::vector<size_t> own;
     for (size_t k = 0; k < count; ++k)
       if (with[k] == k) own.push_back(k);
     std::stable_sort(own.begin(), own.end(),
                      [&](size_t a, size_t b) { return layers[a].size() > layers[b].size(); });
-    ParallelFor(own, o.threads, [&](size_t k) {
-      Localized& l = result.objects[k];
-      status[k] = LocalizeCast(*model_of[k], *points, result.views[l.view], casts[k], o, cancel, &l,
-                               &spent[k]);
-    });
+    ForEachIndex(
+        own.size(),
+        [&](size_t i) {
+          const size_t k = own[i];
+          Localized& l = result.objects[k];
+          status[k] = LocalizeCast(*model_of[k], *points, result.views[l.view], casts[k], o, cancel,
+                                   &l, &spent[k]);
+        },
+        o.threads);
     for (size_t k = 0; k < count; ++k) {
       if (with[k] == k) continue;
       Localized& l = result.objects[k];
