@@ -694,21 +694,35 @@ absl::StatusOr<LocalizeResult> Localize(const std::vector<ClassModel>& models,
   if (!points.ok()) return points.status();
   result.timings.render_ms = Ms(t0);
   t0 = Clock::now();
-  for (size_t v = 0; v < result.views.size(); ++v) {
-    for (const ClassModel& m : models) {
-      if (cancel.Cancelled()) return absl::CancelledError("localize cancelled");
-      auto found = DetectJoint(m.depth, result.views[v].depth8, m.reflectance,
-                               result.views[v].reflectance8, o.detect);
-      if (!found.ok()) return found.status();
-      for (const Detection& d : *found) {
-        Localized l;
-        l.label = m.object.label;
-        l.name = m.object.name;
-        l.view = static_cast<int>(v);
-        l.box = d.box;
-        l.neighbors = d.neighbors;
-        result.objects.push_back(l);
-      }
+  // One task per view and class on the detect threads (each search on
+  // one thread: the tasks balance better than a search's scales).
+  const size_t tasks = result.views.size() * models.size();
+  std::vector<absl::StatusOr<std::vector<Detection>>> found(tasks);
+  DetectOptions one_thread = o.detect;
+  one_thread.threads = 1;
+  ForEachIndex(
+      tasks,
+      [&](size_t k) {
+        if (cancel.Cancelled()) {
+          found[k] = absl::CancelledError("localize cancelled");
+          return;
+        }
+        const RenderedView& view = result.views[k / models.size()];
+        const ClassModel& m = models[k % models.size()];
+        found[k] = DetectJoint(m.depth, view.depth8, m.reflectance, view.reflectance8, one_thread);
+      },
+      o.detect.threads);
+  for (size_t k = 0; k < tasks; ++k) {
+    if (!found[k].ok()) return found[k].status();
+    const ClassModel& m = models[k % models.size()];
+    for (const Detection& d : *found[k]) {
+      Localized l;
+      l.label = m.object.label;
+      l.name = m.object.name;
+      l.view = static_cast<int>(k / models.size());
+      l.box = d.box;
+      l.neighbors = d.neighbors;
+      result.objects.push_back(l);
     }
   }
   result.timings.detect_ms = Ms(t0);

@@ -5,6 +5,7 @@
 #include <bit>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -22,18 +23,47 @@ uint64_t RankKey(float squared_distance, uint32_t index) {
   return static_cast<uint64_t>(std::bit_cast<uint32_t>(squared_distance)) << 32 | index;
 }
 
-// Sorts keys made in index order by their distance bits: a stable
-// least-significant-digit radix sort, one pass per byte (without the
-// mispredicted branches of a comparison sort), so ties keep index order.
-void RadixSort(std::vector<uint64_t>* keys, std::vector<uint64_t>* scratch) {
-  for (int shift = 32; shift < 64; shift += 8) {
-    std::array<uint32_t, 257> start{};
-    for (const uint64_t k : *keys) ++start[((k >> shift) & 0xff) + 1];
+// Sorts keys made in index order: a stable least-significant-digit radix
+// sort on the distance's upper 24 bits (sign, exponent and 15 mantissa
+// bits; one pass per byte, without the mispredicted branches of a
+// comparison sort), then an insertion sort on the whole keys, which moves
+// only the rare keys whose upper bits tie.
+void SortKeys(std::vector<uint64_t>* keys, std::vector<uint64_t>* scratch) {
+  constexpr int kPasses = 3, kFirstShift = 40;
+  std::array<std::array<uint32_t, 257>, kPasses> start{};
+  for (const uint64_t k : *keys)
+    for (int pass = 0; pass < kPasses; ++pass)
+      ++start[pass][((k >> (kFirstShift + 8 * pass)) & 0xff) + 1];
+  for (int pass = 0; pass < kPasses; ++pass) {
+    std::array<uint32_t, 257>& at = start[pass];
+    const int shift = kFirstShift + 8 * pass;
     // A byte all keys share leaves the order as it is.
-    if (std::find(start.begin(), start.end(), keys->size()) != start.end()) continue;
-    for (size_t b = 1; b < start.size(); ++b) start[b] += start[b - 1];
-    for (const uint64_t k : *keys) (*scratch)[start[(k >> shift) & 0xff]++] = k;
+    if (std::find(at.begin(), at.end(), keys->size()) != at.end()) continue;
+    for (size_t b = 1; b < at.size(); ++b) at[b] += at[b - 1];
+    for (const uint64_t k : *keys) (*scratch)[at[(k >> shift) & 0xff]++] = k;
     keys->swap(*scratch);
+  }
+  std::vector<uint64_t>& v = *keys;
+  for (size_t i = 1; i < v.size(); ++i) {
+    const uint64_t key = v[i];
+    size_t j = i;
+    for (; j > 0 && key < v[j - 1]; --j) v[j] = v[j - 1];
+    v[j] = key;
+  }
+}
+
+// The `ranks` smallest keys in order into `nearest` (one pass; each key
+// is compared with the worst kept one, and the few nearer ones inserted).
+void SmallestKeys(const std::vector<uint64_t>& keys, size_t ranks, std::vector<uint64_t>* nearest) {
+  uint64_t* kept_keys = nearest->data();
+  size_t kept = 0;
+  uint64_t worst = std::numeric_limits<uint64_t>::max();
+  for (const uint64_t key : keys) {
+    if (key >= worst) continue;
+    size_t at = kept < ranks ? kept++ : kept - 1;
+    for (; at > 0 && key < kept_keys[at - 1]; --at) kept_keys[at] = kept_keys[at - 1];
+    kept_keys[at] = key;
+    if (kept == ranks) worst = kept_keys[ranks - 1];
   }
 }
 
@@ -89,16 +119,10 @@ absl::StatusOr<cloud::Points> NeuralGas(const cloud::Points& points, const Neura
     // sorted list, many by sorting all.
     const uint64_t* order = keys.data();
     if (ranks <= kInsertionRanks) {
-      size_t kept = 0;
-      for (const uint64_t key : keys) {
-        if (kept == ranks && key >= nearest[kept - 1]) continue;
-        size_t at = kept < ranks ? kept++ : kept - 1;
-        for (; at > 0 && key < nearest[at - 1]; --at) nearest[at] = nearest[at - 1];
-        nearest[at] = key;
-      }
+      SmallestKeys(keys, ranks, &nearest);
       order = nearest.data();
     } else {
-      RadixSort(&keys, &scratch);
+      SortKeys(&keys, &scratch);
       order = keys.data();
     }
     // exp(-k / lambda) as powers of exp(-1 / lambda).

@@ -7,14 +7,18 @@
 // eval's defaults); the scan: localization seed 1 (fixed sizes).
 // Arguments: the LocalizeOptions threads (detections localized at once).
 // Counters: per-stage milliseconds of the last iteration (ray cast, match,
-// evaluate summed over detections) and the detections kept.
+// evaluate summed over detections) and the detections kept. Also neural
+// gas alone (BM_NeuralGas).
+#include <cmath>
 #include <cstdlib>
+#include <random>
 #include <string>
 #include <vector>
 
 #include <benchmark/benchmark.h>
 
 #include "core/localize/localizer.h"
+#include "core/localize/neural_gas.h"
 #include "core/localize/opencv_xml.h"
 #include "core/sim/simulate.h"
 
@@ -98,6 +102,28 @@ void BM_LocalizeScan(benchmark::State& state) {
   state.counters["objects"] = static_cast<double>(objects);
 }
 BENCHMARK(BM_LocalizeScan)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+// Neural gas with the paper's parameters (250 samples, t_max 10000) on
+// `range(0)` points of a curved 1 m x 1 m patch (a detection's data or a
+// model's visible side): twice per localized detection.
+void BM_NeuralGas(benchmark::State& state) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<float> u(0, 1);
+  cloud::Points points;
+  for (int64_t i = 0; i < state.range(0); ++i) {
+    const float x = u(rng), y = u(rng);
+    points.emplace_back(x, y, 0.2f * std::sin(3 * x) * std::cos(2 * y));
+  }
+  for (auto _ : state) {
+    auto samples = NeuralGas(points, NeuralGasOptions{});
+    if (!samples.ok()) {
+      state.SkipWithError(std::string(samples.status().message()).c_str());
+      return;
+    }
+    benchmark::DoNotOptimize(samples->data());
+  }
+}
+BENCHMARK(BM_NeuralGas)->Arg(500)->Arg(3000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace percept::localize
