@@ -120,6 +120,13 @@ def server(s, seconds, sim_scans):
     return out
 
 
+def gas(g):
+    times = {b["name"].split("/")[1]: b["real_time"] for b in g["benchmarks"]}
+    return ["Neural gas alone (BM_NeuralGas, the paper's parameters: 250 samples, t_max 10000; two runs "
+            "per localized detection, one for the data, one for the model's visible side): "
+            + ", ".join("%.1f ms for %s points" % (t, n) for n, t in times.items()) + ", one thread."]
+
+
 def main():
     a = argparse.ArgumentParser()
     a.add_argument("--eval")
@@ -127,6 +134,7 @@ def main():
     a.add_argument("--load")
     a.add_argument("--recall", help="the same cascades with the detection settings for recall")
     a.add_argument("--server")
+    a.add_argument("--gas", help="percept_bench_localize's BM_NeuralGas, JSON")
     a.add_argument("--server-train-seconds", default="0")
     a.add_argument("--server-sim-scans", default="0")
     args = a.parse_args()
@@ -134,6 +142,8 @@ def main():
     lines = ["## Object localization in laser scans (cascade paper)", "",
              provenance("docs/benchmarks/localize.sh", args.load), ""]
     lines += table_one(e) + [""] + training(e) + ["", "### Poses and match quality", ""] + poses(e)
+    if args.gas:
+        lines += [""] + gas(json.load(open(args.gas)))
     if args.recall:
         r = json.load(open(args.recall))
         r["train_scans"] = e["train_scans"]  # The recall run loads the cascades trained above.

@@ -17,7 +17,7 @@ data="${PERCEPT_SHARED_DATA:-$root/../shared/data}"
 out="$(mktemp -d)"
 trap '[ -f "$out/pid" ] && kill "$(cat "$out/pid")" 2>/dev/null; rm -rf "$out"' EXIT
 
-[ -n "${PERCEPT_SKIP_BUILD:-}" ] || cmake --build "$build" --target percept_localize_eval percept_localize_real percept perceptd >/dev/null
+[ -n "${PERCEPT_SKIP_BUILD:-}" ] || cmake --build "$build" --target percept_localize_eval percept_localize_real percept_bench_localize percept perceptd >/dev/null
 load="$(cut -d' ' -f1-3 /proc/loadavg)"
 echo "localize: training and Table I (load average $load) ..." >&2
 # 300 training scans (about 850 chair and 500 other boxes per class, three
@@ -34,6 +34,8 @@ echo "localize: the same cascades, detection settings for recall ..." >&2
 "$build/tests/bench/percept_localize_eval" --load "$out/cascades" --test 20 --grouping mode \
   --joint-per-window 1 --joint-similar 1 --dense 1 --min-neighbors 6 >"$out/recall.json" \
   2>"$out/recall.log"
+"$build/tests/bench/percept_bench_localize" --benchmark_filter=NeuralGas --benchmark_format=json \
+  >"$out/gas.json" 2>/dev/null
 echo "localize: real scans ..." >&2
 "$build/tests/bench/percept_localize_real" "$data" >"$out/real.json" 2>/dev/null
 sim_scans="${LOCALIZE_SIM_SCANS:-100}"
@@ -51,5 +53,5 @@ for seed in $(seq 1 "$test_scans"); do
 done
 "${percept[@]}" eval localize --model objects --data "${captures[@]}" --json >"$out/server.json"
 /usr/bin/python3 "$here/localize.py" --eval "$out/eval.json" --recall "$out/recall.json" \
-  --real "$out/real.json" --load "$load" \
+  --real "$out/real.json" --gas "$out/gas.json" --load "$load" \
   --server "$out/server.json" --server-train-seconds "$train_s" --server-sim-scans "$sim_scans"
