@@ -139,9 +139,8 @@ def main():
                   "seeds 101-106 are not used to choose it; the default is 0.25). The features "
                   "(core/completion/shape.h) are logarithms of the in-plane sizes and the edge "
                   "ratio, so the threshold is relative: 0.25 joins entities whose sizes differ "
-                  "by up to about 28 %, for windows and buildings alike. The amn labels vary a "
-                  "little from run to run (threads), which moves these figures by a few "
-                  "hundredths.", ""]
+                  "by up to about 28 %, for windows and buildings alike. The amn's training, and "
+                  "so every figure here, is the same for any thread count.", ""]
         lines += sweep(a.dev) + [""]
     lines += ["Time per test scene (labeling = amn features + inference; completion stages):", ""]
     lines += stages(ev["scenes"])
