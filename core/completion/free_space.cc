@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/completion/beams.h"
 #include "core/base/parallel.h"
+#include "core/completion/beams.h"
 
 namespace percept::completion {
 

@@ -9,8 +9,8 @@
 
 #include <Eigen/Cholesky>
 
-#include "core/completion/cycle.h"
 #include "core/base/parallel.h"
+#include "core/completion/cycle.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/filters/voxel_grid.h>

@@ -7,8 +7,8 @@
 
 #include <gtest/gtest.h>
 
-#include "core/completion/cycle.h"
 #include "core/base/parallel.h"
+#include "core/completion/cycle.h"
 
 namespace percept::completion {
 namespace {
