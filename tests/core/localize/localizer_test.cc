@@ -258,6 +258,11 @@ TEST(LocalizeOptionsTest, NamesBadThreadsAndCoarsePoints) {
   o.polish_iterations = -1;
   EXPECT_EQ(o.Validate().message(), "localize polish_iterations must be in [0, 10000]");
   o.polish_iterations = 20;
+  for (const double share : {-0.1, 1.5}) {
+    o.same_object_share = share;
+    EXPECT_EQ(o.Validate().message(), "localize same_object_share must be in [0, 1]");
+  }
+  o.same_object_share = 0.5;
   EXPECT_TRUE(o.Validate().ok());
 }
 
